@@ -1,0 +1,17 @@
+//! # slipmpc
+//!
+//! Hybrid model predictive control of a differential-drive robot whose wheels roll or slide under
+//! Coulomb friction, with a regenerative brake switched on or off (Wei, Žefran, Uthaichana, DeCarlo,
+//! "Hybrid Model Predictive Control for Stabilization of Wheeled Mobile Robots Subject to Wheel
+//! Slippage").
+//!
+//! Layout (dependencies point down the list):
+//! * [`model`]: the robot, its contact modes and brake, as pure functions generic over the scalar;
+//! * [`sim`]: the exact event-driven plant;
+//! * [`solver`]: a general NLP solver (knows nothing of robots);
+//! * [`ocp`]: the embedded optimal control problem and its collocation transcription;
+//! * [`mpc`]: the shrinking-horizon loop;
+//! * [`scenario`]: TOML scenario files, validated;
+//! * [`report`]: CSV, JSON and figures from records.
+
+pub mod model;

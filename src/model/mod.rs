@@ -1,0 +1,42 @@
+//! The robot of the paper (Eq. 1–8) as pure functions.
+//!
+//! * [`params`]: physical parameters, their defaults (MODEL.md §1) and validation.
+//! * [`dynamics`]: Eq. 1 in matrix form, slip velocities, the brake law (Eq. 8), the embedded torque
+//!   (Eq. 20) and the smooth-friction vector field used inside the optimiser.
+//! * [`contact`]: the four contact modes (RR, RS, SR, SS), their constraint forces and the memoryless
+//!   mode map η(z, u).
+//!
+//! Everything that is differentiated later is generic over the scalar type `T: Scalar`, which `f64` and
+//! every `num-dual` number type implement, so exact derivatives come from the same code.
+
+pub mod contact;
+pub mod dynamics;
+pub mod params;
+
+pub use contact::{select_modes, ContactForces, Mode, Modes};
+pub use dynamics::*;
+pub use params::{ParamError, Params};
+
+/// A scalar the model can be evaluated with: `f64` or a `num-dual` dual number over `f64`.
+pub trait Scalar: num_dual::DualNum<Primitive = f64> + Copy {}
+impl<T: num_dual::DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// Number of continuous states `z = [x, y, θ, vx, vy, ω, w1, w2]`.
+pub const NX: usize = 8;
+/// Number of embedded controls per interval `(α, u1, u2)`.
+pub const NU: usize = 3;
+
+/// Index of each state component in `z`.
+pub mod idx {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const THETA: usize = 2;
+    pub const VX: usize = 3;
+    pub const VY: usize = 4;
+    pub const OMEGA: usize = 5;
+    pub const W1: usize = 6;
+    pub const W2: usize = 7;
+}
+
+/// State names in order, as used in scenario files (`free = ["x"]`) and CSV headers.
+pub const STATE_NAMES: [&str; NX] = ["x", "y", "theta", "vx", "vy", "omega", "w1", "w2"];

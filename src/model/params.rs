@@ -1,0 +1,173 @@
+//! Physical parameters of the robot (MODEL.md §1) with documented defaults and validation.
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter value that cannot describe a physical robot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("robot parameter `{field}` = {value}: {reason}")]
+pub struct ParamError {
+    /// Name of the offending field, as spelled in scenario files.
+    pub field: &'static str,
+    /// The value that was rejected.
+    pub value: f64,
+    /// Why it was rejected.
+    pub reason: &'static str,
+}
+
+/// Physical parameters of the differential-drive robot.
+///
+/// Defaults are the paper's values (m_b, m_w, L, r, μ, g, Eq. 7–8) plus the inertias that the paper
+/// leaves open, fixed by MODEL.md: `I_b = m_b L²/2 = 0.5`, `I_w = m_w r²/2 = 4`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Body mass `m_b` [kg]. Default 1.
+    pub body_mass: f64,
+    /// Mass of one wheel `m_w` [kg]. Default 0.5.
+    pub wheel_mass: f64,
+    /// Half the track width `L` [m]: wheel 1 sits at body `y = −L`, wheel 2 at `y = +L`. Default 1.
+    pub half_track: f64,
+    /// Wheel radius `r` [m]. Default 4.
+    pub wheel_radius: f64,
+    /// Body yaw inertia `I_b` [kg m²]. Default 0.5.
+    pub body_inertia: f64,
+    /// Wheel spin inertia `I_w` [kg m²]. Default 4.
+    pub wheel_inertia: f64,
+    /// Static friction coefficient `μ_s` (must be ≥ `μ_d`). Default 0.7.
+    pub mu_static: f64,
+    /// Dynamic (sliding) friction coefficient `μ_d`. Default 0.6.
+    pub mu_dynamic: f64,
+    /// Gravitational acceleration `g` [m/s²]. Default 9.8.
+    pub gravity: f64,
+    /// Motor torque limit `u_max` [N m] (Eq. 7) and brake saturation (Eq. 8). Default 30.
+    pub torque_limit: f64,
+    /// Regenerative brake gain `K_b` [N m s] (Eq. 8). Default 10.
+    pub brake_gain: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            body_mass: 1.0,
+            wheel_mass: 0.5,
+            half_track: 1.0,
+            wheel_radius: 4.0,
+            body_inertia: 0.5,
+            wheel_inertia: 4.0,
+            mu_static: 0.7,
+            mu_dynamic: 0.6,
+            gravity: 9.8,
+            torque_limit: 30.0,
+            brake_gain: 10.0,
+        }
+    }
+}
+
+impl Params {
+    /// Total translating mass `m = m_b + 2 m_w`.
+    pub fn total_mass(&self) -> f64 {
+        self.body_mass + 2.0 * self.wheel_mass
+    }
+
+    /// Yaw inertia `I = I_b + 2 I_w`, exactly as printed in Eq. 1.
+    pub fn yaw_inertia(&self) -> f64 {
+        self.body_inertia + 2.0 * self.wheel_inertia
+    }
+
+    /// Normal load per wheel `N = (m_b/2 + m_w) g`.
+    pub fn normal_load(&self) -> f64 {
+        (0.5 * self.body_mass + self.wheel_mass) * self.gravity
+    }
+
+    /// Largest static friction force per wheel, `μ_s N`.
+    pub fn static_limit(&self) -> f64 {
+        self.mu_static * self.normal_load()
+    }
+
+    /// Sliding friction force magnitude per wheel, `μ_d N`.
+    pub fn sliding_force(&self) -> f64 {
+        self.mu_dynamic * self.normal_load()
+    }
+
+    /// Wheel speed above which the brake torque saturates, `u_max / K_b` (3 rad/s by default).
+    pub fn brake_saturation_speed(&self) -> f64 {
+        self.torque_limit / self.brake_gain
+    }
+
+    /// Diagonal of the generalised mass matrix `M = diag(m, m, I, I_w, I_w)`.
+    pub fn mass_diagonal(&self) -> [f64; 5] {
+        let m = self.total_mass();
+        [m, m, self.yaw_inertia(), self.wheel_inertia, self.wheel_inertia]
+    }
+
+    /// Checks that every value describes a physical robot: finite, positive masses, lengths,
+    /// inertias, gravity, limits and gains; `0 ≤ μ_d ≤ μ_s`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive: [(&'static str, f64); 9] = [
+            ("body_mass", self.body_mass),
+            ("wheel_mass", self.wheel_mass),
+            ("half_track", self.half_track),
+            ("wheel_radius", self.wheel_radius),
+            ("body_inertia", self.body_inertia),
+            ("wheel_inertia", self.wheel_inertia),
+            ("gravity", self.gravity),
+            ("torque_limit", self.torque_limit),
+            ("brake_gain", self.brake_gain),
+        ];
+        for (field, value) in positive.into_iter().chain([
+            ("mu_static", self.mu_static),
+            ("mu_dynamic", self.mu_dynamic),
+        ]) {
+            if !value.is_finite() {
+                return Err(ParamError { field, value, reason: "must be a finite number" });
+            }
+        }
+        for (field, value) in positive {
+            if value <= 0.0 {
+                return Err(ParamError { field, value, reason: "must be positive" });
+            }
+        }
+        if self.mu_dynamic <= 0.0 {
+            return Err(ParamError {
+                field: "mu_dynamic",
+                value: self.mu_dynamic,
+                reason: "must be positive",
+            });
+        }
+        if self.mu_static < self.mu_dynamic {
+            return Err(ParamError {
+                field: "mu_static",
+                value: self.mu_static,
+                reason: "must be at least mu_dynamic (static friction cannot be below sliding friction)",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derived_quantities_match_model_md() {
+        let p = Params::default();
+        assert_eq!(p.total_mass(), 2.0);
+        assert_eq!(p.yaw_inertia(), 8.5);
+        assert!((p.normal_load() - 9.8).abs() < 1e-12);
+        assert!((p.static_limit() - 6.86).abs() < 1e-12);
+        assert!((p.sliding_force() - 5.88).abs() < 1e-12);
+        assert!((p.brake_saturation_speed() - 3.0).abs() < 1e-12);
+        assert!(p.validate().is_ok());
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let p = Params { wheel_mass: -1.0, ..Params::default() };
+        assert_eq!(p.validate().unwrap_err().field, "wheel_mass");
+        let p = Params { gravity: f64::NAN, ..Params::default() };
+        assert_eq!(p.validate().unwrap_err().field, "gravity");
+        let p = Params { mu_static: 0.5, ..Params::default() };
+        assert_eq!(p.validate().unwrap_err().field, "mu_static");
+    }
+}
