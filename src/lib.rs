@@ -15,3 +15,9 @@
 //! * [`report`]: CSV, JSON and figures from records.
 
 pub mod model;
+pub mod mpc;
+pub mod ocp;
+pub mod report;
+pub mod scenario;
+pub mod sim;
+pub mod solver;

@@ -1,0 +1,3 @@
+//! The NLP solver.
+pub mod problem;
+pub use problem::Nlp;
