@@ -1,3 +1,25 @@
-//! The NLP solver.
+//! A general nonlinear-programming solver that knows nothing of robots.
+//!
+//! * [`problem`]: the [`Nlp`] trait and the [`StageLayout`] that the linear algebra exploits;
+//! * [`settings`], [`info`]: settings with documented defaults, the [`SolverStatus`] of a solve;
+//! * [`kkt`]: the block-tridiagonal KKT factorisation (cost linear in the number of stages);
+//! * [`ipm`]: the primal-dual interior-point method with a filter line search;
+//! * [`penalty`]: the quadratic-penalty reformulation `f + c4 Σ w_i c_i²` of a constrained problem;
+//! * [`continuation`]: the paper's scheme: penalty stages of increasing `c4`, then a hard solve.
+
+pub mod continuation;
+pub mod info;
+pub mod ipm;
+pub mod kkt;
+pub mod penalty;
 pub mod problem;
-pub use problem::Nlp;
+pub mod settings;
+
+pub use continuation::{Continuation, ContinuationResult, ContinuationSettings, StageLabel, StageReport};
+pub use info::{SolveInfo, SolverStatus};
+pub use ipm::{Ipm, IterationRecord, Observer, Silent, SolverError};
+pub use penalty::{PenaltyAdapter, PenaltyNlp};
+pub use problem::{Nlp, StageLayout};
+pub use settings::{PenaltyHessian, Settings, SettingsError};
+#[cfg(test)]
+mod tests;

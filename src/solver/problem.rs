@@ -38,4 +38,32 @@ pub trait Nlp {
     fn hessian_pattern(&self) -> Vec<(usize, usize)>;
     /// Values of `σ ∇²f(x) + Σ_i λ_i ∇²c_i(x)` in the order of [`Nlp::hessian_pattern`].
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]);
+    /// The stage structure; the default is one stage (no structure).
+    fn stage_layout(&self) -> StageLayout {
+        StageLayout::single(self.num_variables(), self.num_constraints())
+    }
+}
+
+/// The stage structure of a multistage problem, which the solver's linear algebra exploits.
+///
+/// Variables and constraints are split into consecutive stages `0..K`. The constraints of stage `k`
+/// and the Hessian entries of its variables may involve the variables of stage `k` and the last
+/// [`StageLayout::link`] variables of stage `k − 1` (its "link", e.g. the state node shared by two
+/// collocation intervals), and nothing else. The KKT matrix is then block tridiagonal and one
+/// factorisation costs `O(K)`. A problem without structure is one stage.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StageLayout {
+    /// Number of variables of each stage, in order; they add up to `n`.
+    pub variables: Vec<usize>,
+    /// Number of constraints of each stage, in order; they add up to `m`.
+    pub constraints: Vec<usize>,
+    /// Number of trailing variables of stage `k` that stage `k + 1` may touch.
+    pub link: usize,
+}
+
+impl StageLayout {
+    /// A single stage holding everything (dense linear algebra; for small problems).
+    pub fn single(n: usize, m: usize) -> Self {
+        Self { variables: vec![n], constraints: vec![m], link: 0 }
+    }
 }

@@ -1,0 +1,196 @@
+//! The paper's numerical scheme (Sec. IV-B): quadratic-penalty stages of increasing `c4`, each
+//! warm-starting the next, then the hard-constrained solve from the last penalty solution.
+//!
+//! Penalty stages are warm starts and are solved loosely; convergence is judged on the hard stage only.
+//! Between stages the primal point and the bound multipliers are carried over; the hard stage starts
+//! from the multipliers the penalty solution implies, `λ_i = 2 c4 w_i c_i(x)`.
+
+use super::info::{SolveInfo, SolverStatus};
+use super::ipm::{Ipm, Observer, SolverError};
+use super::penalty::PenaltyAdapter;
+use super::problem::Nlp;
+use super::settings::{PenaltyHessian, Settings};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// Which stage of the scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum StageLabel {
+    /// A penalty stage with weight `c4`.
+    Penalty(f64),
+    /// The hard-constrained stage.
+    Hard,
+}
+
+/// The outcome of one stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StageReport {
+    pub label: StageLabel,
+    pub info: SolveInfo,
+}
+
+/// The outcome of the whole scheme.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContinuationResult {
+    /// The hard stage's status (the scheme's status).
+    pub status: SolverStatus,
+    /// Per-stage reports, in order.
+    pub stages: Vec<StageReport>,
+    /// Iterations over all stages.
+    pub iterations: usize,
+    /// Wall-clock time of the whole scheme.
+    #[serde(skip)]
+    pub time: Duration,
+}
+
+/// Settings of the scheme.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuationSettings {
+    /// Penalty weights `c4`, increasing. Default `[1, 10, 100, 1e3, 1e4]` (the paper's).
+    pub schedule: Vec<f64>,
+    /// Settings of each penalty stage. Default: loose, tolerance 1e-6 (MODEL.md: the c4 = 1e4 stage
+    /// is ill-conditioned), 200 iterations.
+    pub penalty: Settings,
+    /// Settings of the hard stage. Default: [`Settings::default`].
+    pub hard: Settings,
+    /// Initial barrier parameter of every stage after the first. Default 1e-3.
+    pub warm_mu: f64,
+    /// Hessian of the penalty stages. Default exact.
+    pub hessian: PenaltyHessian,
+}
+
+impl Default for ContinuationSettings {
+    fn default() -> Self {
+        Self {
+            schedule: vec![1.0, 10.0, 100.0, 1e3, 1e4],
+            penalty: Settings { max_iterations: 200, ..Settings::loose(1e-6) },
+            hard: Settings::default(),
+            warm_mu: 1e-3,
+            hessian: PenaltyHessian::Exact,
+        }
+    }
+}
+
+/// Solver memory for the scheme on problems of one pattern (allocated once, reused).
+#[derive(Debug)]
+pub struct Continuation {
+    adapter: PenaltyAdapter,
+    penalty_ipm: Ipm,
+    hard_ipm: Ipm,
+    lambda: Vec<f64>,
+    zl: Vec<f64>,
+    zu: Vec<f64>,
+}
+
+impl Continuation {
+    /// Allocates for problems with `nlp`'s patterns.
+    pub fn new<P: Nlp + ?Sized>(nlp: &mut P, hessian: PenaltyHessian) -> Result<Self, SolverError> {
+        let mut adapter = PenaltyAdapter::new(nlp, hessian);
+        let penalty_ipm = Ipm::new(&adapter.view(nlp))?;
+        let hard_ipm = Ipm::new(nlp)?;
+        let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+        Ok(Self { adapter, penalty_ipm, hard_ipm, lambda: vec![0.0; m], zl: vec![0.0; n], zu: vec![0.0; n] })
+    }
+
+    /// The solution of the last scheme (or hard solve).
+    pub fn x(&self) -> &[f64] {
+        self.hard_ipm.x()
+    }
+
+    /// Constraint multipliers of the last hard solve.
+    pub fn lambda(&self) -> &[f64] {
+        self.hard_ipm.lambda()
+    }
+
+    /// Bound multipliers of the last hard solve.
+    pub fn bound_duals(&self) -> (&[f64], &[f64]) {
+        self.hard_ipm.bound_duals()
+    }
+
+    /// Runs the full scheme from `x0`: every penalty stage of the schedule, then the hard stage.
+    pub fn solve<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        x0: &[f64],
+        settings: &ContinuationSettings,
+        observer: &mut dyn Observer,
+    ) -> Result<ContinuationResult, SolverError> {
+        let start = Instant::now();
+        let mut stages = Vec::with_capacity(settings.schedule.len() + 1);
+        self.penalty_ipm.set_start(x0)?;
+        self.adapter.hessian = settings.hessian;
+        for (k, &c4) in settings.schedule.iter().enumerate() {
+            if !(c4.is_finite() && c4 > 0.0) {
+                return Err(SolverError::Settings(super::settings::SettingsError {
+                    field: "penalty_schedule",
+                    value: c4,
+                    reason: "every penalty weight must be positive and finite",
+                }));
+            }
+            self.adapter.c4 = c4;
+            let mut stage_settings = settings.penalty.clone();
+            if k > 0 {
+                stage_settings.mu_init = settings.warm_mu;
+                stage_settings.bound_push = stage_settings.bound_push.min(1e-6);
+                let (zl, zu) = self.penalty_ipm.bound_duals();
+                self.zl.copy_from_slice(zl);
+                self.zu.copy_from_slice(zu);
+                let x = self.penalty_ipm.x().to_vec();
+                self.penalty_ipm.set_primal_dual_start(&x, &[], (&self.zl, &self.zu))?;
+            }
+            let mut view = self.adapter.view(nlp);
+            let info = self.penalty_ipm.solve(&mut view, &stage_settings, observer)?;
+            // Refresh the constraint values at the solution for the multiplier estimate.
+            let x = self.penalty_ipm.x().to_vec();
+            let _ = view.objective(&x);
+            stages.push(StageReport { label: StageLabel::Penalty(c4), info });
+        }
+        let x = self.penalty_ipm.x().to_vec();
+        if settings.schedule.is_empty() {
+            self.hard_ipm.set_start(x0)?;
+        } else {
+            self.adapter.implied_multipliers(&mut self.lambda);
+            let (zl, zu) = self.penalty_ipm.bound_duals();
+            self.zl.copy_from_slice(zl);
+            self.zu.copy_from_slice(zu);
+            self.hard_ipm.set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
+        }
+        let mut hard = settings.hard.clone();
+        if !settings.schedule.is_empty() {
+            hard.mu_init = settings.warm_mu;
+            hard.bound_push = hard.bound_push.min(1e-6);
+        }
+        let info = self.hard_ipm.solve(nlp, &hard, observer)?;
+        stages.push(StageReport { label: StageLabel::Hard, info });
+        Ok(ContinuationResult {
+            status: info.status,
+            iterations: stages.iter().map(|s| s.info.iterations).sum(),
+            stages,
+            time: start.elapsed(),
+        })
+    }
+
+    /// Runs only the hard stage from a primal(-dual) warm start (an MPC step).
+    pub fn solve_hard<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        x0: &[f64],
+        duals: Option<(&[f64], &[f64], &[f64])>,
+        settings: &Settings,
+        observer: &mut dyn Observer,
+    ) -> Result<ContinuationResult, SolverError> {
+        let start = Instant::now();
+        match duals {
+            Some((l, zl, zu)) => self.hard_ipm.set_primal_dual_start(x0, l, (zl, zu))?,
+            None => self.hard_ipm.set_start(x0)?,
+        }
+        let info = self.hard_ipm.solve(nlp, settings, observer)?;
+        Ok(ContinuationResult {
+            status: info.status,
+            iterations: info.iterations,
+            stages: vec![StageReport { label: StageLabel::Hard, info }],
+            time: start.elapsed(),
+        })
+    }
+}

@@ -1,0 +1,476 @@
+//! The KKT system of one interior-point iteration and its stage-wise factorisation.
+//!
+//! ```text
+//! K = [ W + Σ + δw I    Jᵀ   ]      W = ∇²L (lower pattern, mirrored), Σ = barrier diagonal,
+//!     [ J             −δc I  ]      J = constraint Jacobian.
+//! ```
+//!
+//! Rows and columns are grouped by stage ([`StageLayout`]): block `k` holds stage `k`'s variables then
+//! its constraints. Stage `k` couples only to the last `link` variables of stage `k − 1`, so `K` is
+//! block tridiagonal with off-diagonal blocks `G_k` that are non-zero in the link columns only.
+//! A backward block elimination factorises it in `O(K)`:
+//!
+//! ```text
+//! M_{K−1} = S_{K−1};   M_{k−1} = S_{k−1} − G_kᵀ M_k⁻¹ G_k   (only the link × link corner changes)
+//! ```
+//!
+//! each `M_k` by a dense Bunch–Kaufman `LBLᵀ` (faer), which also gives its inertia. By Haynsworth's
+//! additivity the inertia of `K` is the sum of the blocks' inertias; the interior-point method needs
+//! exactly `n` positive and `m` negative eigenvalues and raises `δw` otherwise.
+//!
+//! All memory is allocated in [`StageKkt::new`]; `factorize` and `solve` do not allocate.
+
+use super::problem::StageLayout;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::lblt as bunch_kaufman;
+use faer::{Conj, MatMut, MatRef, Par};
+
+/// Why a KKT structure cannot be built from a problem's patterns.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StructureError {
+    /// The stage layout's sizes do not add up to the problem's.
+    #[error("stage layout covers {layout} {what}, the problem has {problem}")]
+    LayoutSize { what: &'static str, layout: usize, problem: usize },
+    /// A link longer than a stage.
+    #[error("stage {stage} has {vars} variables, fewer than the link of {link}")]
+    LinkTooLong { stage: usize, vars: usize, link: usize },
+    /// A Hessian entry couples variables that the layout says are not coupled.
+    #[error("Hessian entry ({row}, {col}) couples stages that the stage layout keeps apart")]
+    HessianOutsideLayout { row: usize, col: usize },
+    /// A Jacobian entry involves a variable that the layout says the constraint cannot touch.
+    #[error("Jacobian entry ({row}, {col}) lies outside the stage layout")]
+    JacobianOutsideLayout { row: usize, col: usize },
+    /// An index beyond the problem's size.
+    #[error("{what} pattern entry ({row}, {col}) is out of range")]
+    OutOfRange { what: &'static str, row: usize, col: usize },
+}
+
+/// Inertia of a symmetric matrix: numbers of positive, negative and zero eigenvalues.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Inertia {
+    pub positive: usize,
+    pub negative: usize,
+    pub zero: usize,
+}
+
+/// Where a pattern entry lands in the block storage.
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    /// Diagonal block `b`, local (row, col); mirrored when off the diagonal.
+    Diag { block: usize, row: usize, col: usize },
+    /// Coupling block `G_b` (rows of block b, columns = link variables of block b − 1).
+    Link { block: usize, row: usize, col: usize },
+}
+
+#[derive(Debug)]
+struct Block {
+    nv: usize,
+    nc: usize,
+    var_start: usize,
+    con_start: usize,
+    /// Dense s × s, column-major; overwritten by its LBLᵀ factor.
+    s: Vec<f64>,
+    subdiag: Vec<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    /// Coupling G (s × link), column-major; only for blocks ≥ 1.
+    g: Vec<f64>,
+    /// X = M⁻¹ G (s × link).
+    x: Vec<f64>,
+    /// Local right-hand side / solution.
+    rhs: Vec<f64>,
+}
+
+impl Block {
+    fn size(&self) -> usize {
+        self.nv + self.nc
+    }
+}
+
+/// Values that define one KKT matrix besides the derivative values.
+#[derive(Debug, Clone, Copy)]
+pub struct KktDiagonal<'a> {
+    /// Barrier diagonal `Σ` (length n).
+    pub sigma: &'a [f64],
+    /// Primal regularisation `δw`.
+    pub delta_w: f64,
+    /// Dual regularisation `δc`.
+    pub delta_c: f64,
+}
+
+/// Block-tridiagonal KKT matrix with its factorisation, allocated once per pattern.
+pub struct StageKkt {
+    n: usize,
+    m: usize,
+    link: usize,
+    blocks: Vec<Block>,
+    hess_slots: Vec<Slot>,
+    jac_slots: Vec<Slot>,
+    /// For each variable, (block, local index); for each constraint likewise.
+    var_pos: Vec<(usize, usize)>,
+    con_pos: Vec<(usize, usize)>,
+    mem: MemBuffer,
+    inertia: Inertia,
+}
+
+impl std::fmt::Debug for StageKkt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StageKkt")
+            .field("n", &self.n)
+            .field("m", &self.m)
+            .field("stages", &self.blocks.len())
+            .field("link", &self.link)
+            .finish_non_exhaustive()
+    }
+}
+
+fn col_major(v: &mut [f64], nrows: usize, ncols: usize) -> MatMut<'_, f64> {
+    MatMut::from_column_major_slice_mut(v, nrows, ncols)
+}
+
+impl StageKkt {
+    /// Builds the block structure from the problem's layout and patterns.
+    pub fn new(
+        layout: &StageLayout,
+        n: usize,
+        m: usize,
+        hessian_pattern: &[(usize, usize)],
+        jacobian_pattern: &[(usize, usize)],
+    ) -> Result<Self, StructureError> {
+        let nv_total: usize = layout.variables.iter().sum();
+        let nc_total: usize = layout.constraints.iter().sum();
+        if nv_total != n {
+            return Err(StructureError::LayoutSize { what: "variables", layout: nv_total, problem: n });
+        }
+        if nc_total != m || layout.constraints.len() != layout.variables.len() {
+            return Err(StructureError::LayoutSize { what: "constraints", layout: nc_total, problem: m });
+        }
+        let link = layout.link;
+        let mut blocks = Vec::with_capacity(layout.variables.len());
+        let mut var_pos = vec![(0, 0); n];
+        let mut con_pos = vec![(0, 0); m];
+        let (mut vs, mut cs) = (0, 0);
+        let mut max_size = 1;
+        for (k, (&nv, &nc)) in layout.variables.iter().zip(&layout.constraints).enumerate() {
+            if k + 1 < layout.variables.len() && nv < link {
+                return Err(StructureError::LinkTooLong { stage: k, vars: nv, link });
+            }
+            let s = nv + nc;
+            max_size = max_size.max(s);
+            for i in 0..nv {
+                var_pos[vs + i] = (k, i);
+            }
+            for i in 0..nc {
+                con_pos[cs + i] = (k, nv + i);
+            }
+            blocks.push(Block {
+                nv,
+                nc,
+                var_start: vs,
+                con_start: cs,
+                s: vec![0.0; s * s],
+                subdiag: vec![0.0; s],
+                perm: vec![0; s],
+                perm_inv: vec![0; s],
+                g: vec![0.0; if k > 0 { s * link } else { 0 }],
+                x: vec![0.0; if k > 0 { s * link } else { 0 }],
+                rhs: vec![0.0; s],
+            });
+            vs += nv;
+            cs += nc;
+        }
+        // Local link index of variable v of block b (b's trailing `link` variables).
+        let link_index = |blocks: &[Block], b: usize, local: usize| -> Option<usize> {
+            let nv = blocks[b].nv;
+            (local + link >= nv && local < nv).then(|| local + link - nv)
+        };
+        let mut hess_slots = Vec::with_capacity(hessian_pattern.len());
+        for &(r, c) in hessian_pattern {
+            if r >= n || c >= n {
+                return Err(StructureError::OutOfRange { what: "Hessian", row: r, col: c });
+            }
+            let (r, c) = if r >= c { (r, c) } else { (c, r) };
+            let (br, lr) = var_pos[r];
+            let (bc, lc) = var_pos[c];
+            let slot = if br == bc {
+                Slot::Diag { block: br, row: lr, col: lc }
+            } else if br == bc + 1 {
+                match link_index(&blocks, bc, lc) {
+                    Some(li) => Slot::Link { block: br, row: lr, col: li },
+                    None => return Err(StructureError::HessianOutsideLayout { row: r, col: c }),
+                }
+            } else {
+                return Err(StructureError::HessianOutsideLayout { row: r, col: c });
+            };
+            hess_slots.push(slot);
+        }
+        let mut jac_slots = Vec::with_capacity(jacobian_pattern.len());
+        for &(r, c) in jacobian_pattern {
+            if r >= m || c >= n {
+                return Err(StructureError::OutOfRange { what: "Jacobian", row: r, col: c });
+            }
+            let (br, lr) = con_pos[r];
+            let (bc, lc) = var_pos[c];
+            let slot = if br == bc {
+                Slot::Diag { block: br, row: lr, col: lc }
+            } else if br == bc + 1 {
+                match link_index(&blocks, bc, lc) {
+                    Some(li) => Slot::Link { block: br, row: lr, col: li },
+                    None => return Err(StructureError::JacobianOutsideLayout { row: r, col: c }),
+                }
+            } else {
+                return Err(StructureError::JacobianOutsideLayout { row: r, col: c });
+            };
+            jac_slots.push(slot);
+        }
+        let par = Par::Seq;
+        let req = faer::dyn_stack::StackReq::any_of(&[
+            bunch_kaufman::factor::cholesky_in_place_scratch::<usize, f64>(max_size, par, Default::default()),
+            bunch_kaufman::solve::solve_in_place_scratch::<usize, f64>(max_size, link.max(1), par),
+        ]);
+        Ok(Self {
+            n,
+            m,
+            link,
+            blocks,
+            hess_slots,
+            jac_slots,
+            var_pos,
+            con_pos,
+            mem: MemBuffer::new(req),
+            inertia: Inertia::default(),
+        })
+    }
+
+    /// Number of variables `n`.
+    pub fn num_variables(&self) -> usize {
+        self.n
+    }
+
+    /// Number of constraints `m`.
+    pub fn num_constraints(&self) -> usize {
+        self.m
+    }
+
+    /// Inertia of the last factorised matrix.
+    pub fn inertia(&self) -> Inertia {
+        self.inertia
+    }
+
+    fn add(&mut self, slot: Slot, v: f64, mirror: bool) {
+        match slot {
+            Slot::Diag { block, row, col } => {
+                let b = &mut self.blocks[block];
+                let s = b.size();
+                b.s[row + col * s] += v;
+                if mirror && row != col {
+                    b.s[col + row * s] += v;
+                }
+            }
+            Slot::Link { block, row, col } => {
+                let b = &mut self.blocks[block];
+                let s = b.size();
+                b.g[row + col * s] += v;
+            }
+        }
+    }
+
+    /// Assembles and factorises `K` for the given derivative values; returns the inertia.
+    pub fn factorize(&mut self, hessian: &[f64], jacobian: &[f64], diag: KktDiagonal<'_>) -> Inertia {
+        for b in &mut self.blocks {
+            b.s.fill(0.0);
+            b.g.fill(0.0);
+        }
+        for k in 0..self.hess_slots.len() {
+            self.add(self.hess_slots[k], hessian[k], true);
+        }
+        for k in 0..self.jac_slots.len() {
+            self.add(self.jac_slots[k], jacobian[k], true);
+        }
+        for (i, &(b, l)) in self.var_pos.iter().enumerate() {
+            let blk = &mut self.blocks[b];
+            let s = blk.size();
+            blk.s[l + l * s] += diag.sigma[i] + diag.delta_w;
+        }
+        for &(b, l) in &self.con_pos {
+            let blk = &mut self.blocks[b];
+            let s = blk.size();
+            blk.s[l + l * s] -= diag.delta_c;
+        }
+        let link = self.link;
+        let mut inertia = Inertia::default();
+        let mut stack = MemStack::new(&mut self.mem);
+        for k in (0..self.blocks.len()).rev() {
+            let (head, tail) = self.blocks.split_at_mut(k);
+            let b = &mut tail[0];
+            let s = b.size();
+            {
+                let a = col_major(&mut b.s, s, s);
+                let sub = faer::diag::DiagMut::from_slice_mut(&mut b.subdiag);
+                bunch_kaufman::factor::cholesky_in_place(
+                    a,
+                    sub,
+                    &mut b.perm,
+                    &mut b.perm_inv,
+                    Par::Seq,
+                    &mut stack,
+                    Default::default(),
+                );
+            }
+            let bi = block_inertia(&b.s, &b.subdiag, s);
+            inertia.positive += bi.positive;
+            inertia.negative += bi.negative;
+            inertia.zero += bi.zero;
+            if k == 0 {
+                continue;
+            }
+            // X = M⁻¹ G, then S_{k−1}[link, link] −= Gᵀ X.
+            b.x.copy_from_slice(&b.g);
+            {
+                let l = MatRef::from_column_major_slice(&b.s, s, s);
+                let perm = unsafe { faer::perm::PermRef::new_unchecked(&b.perm, &b.perm_inv, s) };
+                let rhs = col_major(&mut b.x, s, link);
+                bunch_kaufman::solve::solve_in_place_with_conj(
+                    l,
+                    l.diagonal(),
+                    faer::diag::DiagRef::from_slice(&b.subdiag),
+                    Conj::No,
+                    perm,
+                    rhs,
+                    Par::Seq,
+                    &mut stack,
+                );
+            }
+            let prev = &mut head[k - 1];
+            let ps = prev.size();
+            let off = prev.nv - link;
+            for c in 0..link {
+                for r in 0..link {
+                    let mut acc = 0.0;
+                    let gr = &b.g[r * s..(r + 1) * s];
+                    let xc = &b.x[c * s..(c + 1) * s];
+                    for i in 0..s {
+                        acc += gr[i] * xc[i];
+                    }
+                    prev.s[(off + r) + (off + c) * ps] -= acc;
+                }
+            }
+        }
+        self.inertia = inertia;
+        inertia
+    }
+
+    fn block_solve(b: &mut Block, stack: &mut MemStack) {
+        let s = b.size();
+        let l = MatRef::from_column_major_slice(&b.s, s, s);
+        let perm = unsafe { faer::perm::PermRef::new_unchecked(&b.perm, &b.perm_inv, s) };
+        let rhs = col_major(&mut b.rhs, s, 1);
+        bunch_kaufman::solve::solve_in_place_with_conj(
+            l,
+            l.diagonal(),
+            faer::diag::DiagRef::from_slice(&b.subdiag),
+            Conj::No,
+            perm,
+            rhs,
+            Par::Seq,
+            stack,
+        );
+    }
+
+    /// Solves `K [dx; dy] = [rx; ry]` in place with the last factorisation. `rx` has length n and
+    /// `ry` length m; on return they hold `dx` and `dy`.
+    pub fn solve(&mut self, rx: &mut [f64], ry: &mut [f64]) {
+        let link = self.link;
+        for b in &mut self.blocks {
+            let (nv, vs, cs) = (b.nv, b.var_start, b.con_start);
+            b.rhs[..nv].copy_from_slice(&rx[vs..vs + nv]);
+            let nc = b.nc;
+            b.rhs[nv..].copy_from_slice(&ry[cs..cs + nc]);
+        }
+        let mut stack = MemStack::new(&mut self.mem);
+        // Backward sweep: t_k = M_k⁻¹ r_k, r_{k−1}[link] −= G_kᵀ t_k.
+        for k in (0..self.blocks.len()).rev() {
+            let (head, tail) = self.blocks.split_at_mut(k);
+            let b = &mut tail[0];
+            Self::block_solve(b, &mut stack);
+            if k == 0 {
+                continue;
+            }
+            let s = b.size();
+            let prev = &mut head[k - 1];
+            let off = prev.nv - link;
+            for c in 0..link {
+                let gc = &b.g[c * s..(c + 1) * s];
+                let acc: f64 = gc.iter().zip(&b.rhs).map(|(g, t)| g * t).sum();
+                prev.rhs[off + c] -= acc;
+            }
+        }
+        // Forward sweep: x_k = t_k − X_k x_{k−1}[link].
+        for k in 1..self.blocks.len() {
+            let (head, tail) = self.blocks.split_at_mut(k);
+            let prev = &head[k - 1];
+            let b = &mut tail[0];
+            let s = b.size();
+            let off = prev.nv - link;
+            for c in 0..link {
+                let xl = prev.rhs[off + c];
+                if xl != 0.0 {
+                    let xc = &b.x[c * s..(c + 1) * s];
+                    for i in 0..s {
+                        b.rhs[i] -= xc[i] * xl;
+                    }
+                }
+            }
+        }
+        for b in &self.blocks {
+            let (nv, vs, cs, nc) = (b.nv, b.var_start, b.con_start, b.nc);
+            rx[vs..vs + nv].copy_from_slice(&b.rhs[..nv]);
+            ry[cs..cs + nc].copy_from_slice(&b.rhs[nv..]);
+        }
+    }
+}
+
+/// Inertia of a Bunch–Kaufman factor's block diagonal (diagonal on `l`'s diagonal, 2×2 blocks
+/// marked by a non-zero `subdiag`).
+fn block_inertia(l: &[f64], subdiag: &[f64], s: usize) -> Inertia {
+    let mut out = Inertia::default();
+    let mut i = 0;
+    // A pivot this small relative to the largest is treated as zero.
+    let scale = (0..s).map(|i| l[i + i * s].abs()).fold(0.0_f64, f64::max).max(1e-300);
+    let tiny = scale * 1e-14;
+    while i < s {
+        let d = l[i + i * s];
+        if i + 1 < s && subdiag[i] != 0.0 {
+            let (a, b, c) = (d, subdiag[i], l[(i + 1) + (i + 1) * s]);
+            let det = a * c - b * b;
+            if det < 0.0 {
+                out.positive += 1;
+                out.negative += 1;
+            } else if det > 0.0 {
+                if a + c > 0.0 {
+                    out.positive += 2;
+                } else {
+                    out.negative += 2;
+                }
+            } else {
+                out.zero += 1;
+                if a + c > 0.0 {
+                    out.positive += 1;
+                } else {
+                    out.negative += 1;
+                }
+            }
+            i += 2;
+        } else {
+            if d > tiny {
+                out.positive += 1;
+            } else if d < -tiny {
+                out.negative += 1;
+            } else {
+                out.zero += 1;
+            }
+            i += 1;
+        }
+    }
+    out
+}
