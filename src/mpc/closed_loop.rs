@@ -1,0 +1,270 @@
+//! The shrinking-horizon MPC loop of the paper (Sec. IV-A) on the exact plant.
+//!
+//! At step `k = 0 … N−1` (time `t_k = k h`) the planner solves the embedded OCP on `[t_k, T]`
+//! (`N − k` intervals) from the plant's state; the first interval's `(α, u1, u2)` is realised on the
+//! plant for `h`: with PWM (default) the motors run for `α h` and the brake for `(1 − α) h`; with
+//! rounding the motors run for the whole interval if `α ≥ 0.5`, the brake otherwise.
+//!
+//! Warm starts (default): from step 1 on, the hard stage alone starts from the shifted previous
+//! solution; when that fails or its predicted cost exceeds the previous step's by more than the guard
+//! ratio (5 %), the full cold scheme runs as well and the better converged plan is used (MODEL.md §3).
+//! A plan that does not converge never stops the loop: the shifted previous plan is applied and the
+//! step is recorded as a fallback.
+
+use super::planner::{Plan, PlanError, Planner, PlannerSettings};
+use crate::model::{Params, NX};
+use crate::ocp::OcpConfig;
+use crate::sim::{self, Phase, Plant, SimError};
+use crate::solver::{Silent, SolverStatus};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// How the relaxed α of the first interval becomes an on/off brake signal on the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Realization {
+    /// Motor for `α h`, then brake for `(1 − α) h`.
+    #[default]
+    Pwm,
+    /// Motor for the whole interval if `α ≥ 0.5`, else brake.
+    Round,
+}
+
+/// Settings of the closed loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcSettings {
+    /// Brake realisation. Default PWM.
+    pub realization: Realization,
+    /// Warm-start each step from the shifted previous solution. Default true.
+    pub warm_start: bool,
+    /// Re-run the cold scheme when a warm plan's cost exceeds the previous one's by this factor.
+    /// Default 1.05.
+    pub guard_ratio: f64,
+    /// Planner settings.
+    pub planner: PlannerSettings,
+    /// Plant (integrator) settings.
+    pub plant: sim::Settings,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self {
+            realization: Realization::Pwm,
+            warm_start: true,
+            guard_ratio: 1.05,
+            planner: PlannerSettings::default(),
+            plant: sim::Settings::default(),
+        }
+    }
+}
+
+/// What one MPC step did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepRecord {
+    /// Step index (0-based), solving on `[k h, T]`.
+    pub k: usize,
+    /// Time at the start of the step [s].
+    pub t: f64,
+    /// Wall time of all solves of this step [ms].
+    pub solve_ms: f64,
+    /// Solver iterations of this step (all stages and re-runs).
+    pub iterations: usize,
+    /// Status of the plan that was used (or of the last attempt, for a fallback).
+    pub status: SolverStatus,
+    /// The shifted previous plan was applied because this step's plan did not converge.
+    pub fallback: bool,
+    /// The full cold scheme ran (step 0, no warm start, or the guard fired).
+    pub cold: bool,
+    /// Predicted cost of the plan on the remaining horizon.
+    pub objective: f64,
+    /// Applied `α` (before realisation).
+    pub alpha: f64,
+    /// Applied motor torques `[u1, u2]`.
+    pub torque: [f64; 2],
+}
+
+/// Receives each step as it completes (progress reporting); the loop itself never prints.
+pub trait StepObserver {
+    fn step(&mut self, _record: &StepRecord, _total_steps: usize) {}
+}
+
+impl StepObserver for Silent {}
+
+/// The closed-loop problem: the task and the predictor's model, and the plant's (true) parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoopProblem {
+    /// The full-horizon OCP (the predictor's model in `params`).
+    pub ocp: OcpConfig,
+    /// The plant's parameters (model mismatch when they differ from `ocp.params`).
+    pub plant: Params,
+}
+
+/// Why the loop could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MpcError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error("plant: {0}")]
+    Plant(#[from] SimError),
+    #[error("mpc setting `{field}` = {value}: {reason}")]
+    Settings { field: &'static str, value: f64, reason: &'static str },
+}
+
+/// A finished closed-loop run.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// One record per step.
+    pub steps: Vec<StepRecord>,
+    /// The plant after the run (samples, events, quadratures).
+    pub plant: Plant,
+    /// Wall time of the whole loop.
+    pub wall: Duration,
+    /// The open-loop plan of step 0 (the paper's open-loop solution).
+    pub first_plan: Option<Plan>,
+}
+
+fn control_of(x: &[f64]) -> [f64; 3] {
+    [x[0], x[1], x[2]]
+}
+
+/// Input phases that realise `(α, u1, u2)` on the plant for one interval of length `h`.
+pub fn realize(control: [f64; 3], h: f64, realization: Realization) -> Vec<Phase> {
+    let alpha = control[0].clamp(0.0, 1.0);
+    let torque = [control[1], control[2]];
+    match realization {
+        Realization::Pwm => {
+            let on = alpha * h;
+            let mut phases = Vec::with_capacity(2);
+            if on > 0.0 {
+                phases.push(Phase { duration: on, brake_on: false, torque });
+            }
+            if h - on > 0.0 {
+                phases.push(Phase { duration: h - on, brake_on: true, torque: [0.0; 2] });
+            }
+            phases
+        }
+        Realization::Round => {
+            vec![Phase { duration: h, brake_on: alpha < 0.5, torque: if alpha < 0.5 { [0.0; 2] } else { torque } }]
+        }
+    }
+}
+
+/// Runs the shrinking-horizon MPC on the plant.
+pub fn run(
+    problem: &ClosedLoopProblem,
+    settings: &MpcSettings,
+    observer: &mut dyn StepObserver,
+) -> Result<ClosedLoop, MpcError> {
+    if !(settings.guard_ratio.is_finite() && settings.guard_ratio >= 1.0) {
+        return Err(MpcError::Settings {
+            field: "guard_ratio",
+            value: settings.guard_ratio,
+            reason: "must be a finite number ≥ 1",
+        });
+    }
+    problem.ocp.validate().map_err(PlanError::from)?;
+    let start = Instant::now();
+    let n = problem.ocp.intervals;
+    let h = problem.ocp.step();
+    let mut plant = Plant::new(problem.plant, problem.ocp.initial_state, settings.plant)?;
+    let mut steps = Vec::with_capacity(n);
+    // The plan in use: its solution and number of intervals.
+    let mut prev: Option<(Vec<f64>, usize, f64)> = None;
+    let mut first_plan = None;
+    for k in 0..n {
+        let remaining = n - k;
+        let z0: [f64; NX] = plant.state();
+        let config = OcpConfig {
+            intervals: remaining,
+            horizon: h * remaining as f64,
+            initial_state: z0,
+            ..problem.ocp
+        };
+        let t_solve = Instant::now();
+        let mut planner = Planner::new(config, &settings.planner)?;
+        let mut iterations = 0;
+        let mut cold = false;
+        let mut chosen: Option<Plan> = None;
+        let mut last_status = SolverStatus::NumericalFailure;
+        if let (true, Some((px, pn, pobj))) = (settings.warm_start, prev.as_ref()) {
+            let guess = planner.transcription().shifted_guess(px, *pn);
+            let plan = planner.solve_warm(&guess, &settings.planner, &mut Silent)?;
+            iterations += plan.result.iterations;
+            last_status = plan.status();
+            let ok = plan.status() == SolverStatus::Converged && plan.objective <= settings.guard_ratio * pobj;
+            if ok {
+                chosen = Some(plan);
+            } else if plan.status() == SolverStatus::Converged {
+                chosen = Some(plan);
+                cold = true;
+            } else {
+                cold = true;
+            }
+        } else {
+            cold = true;
+        }
+        if cold {
+            let plan = planner.solve_cold(&settings.planner, &mut Silent)?;
+            iterations += plan.result.iterations;
+            last_status = plan.status();
+            if plan.status() == SolverStatus::Converged
+                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
+            {
+                chosen = Some(plan);
+            } else if chosen.is_none() && k == 0 {
+                // Nothing to fall back on at the first step: keep the attempt if it is finite.
+                if plan.x.iter().all(|v| v.is_finite()) {
+                    first_plan = Some(plan.clone());
+                }
+            }
+        }
+        let solve_ms = t_solve.elapsed().as_secs_f64() * 1e3;
+        let (control, status, fallback, objective) = match chosen {
+            Some(plan) => {
+                let c = control_of(&plan.x);
+                let (st, obj) = (plan.status(), plan.objective);
+                prev = Some((plan.x.clone(), remaining, obj));
+                if k == 0 {
+                    first_plan = Some(plan);
+                }
+                (c, st, false, obj)
+            }
+            None => {
+                // Shift the plan in use by one interval and apply its first control.
+                let shifted = match prev.take() {
+                    Some((px, pn, pobj)) if pn > remaining => {
+                        let g = planner.transcription().shifted_guess(&px, pn);
+                        Some((g, remaining, pobj))
+                    }
+                    _ => first_plan.as_ref().map(|p| (p.x.clone(), remaining, p.objective)),
+                };
+                match shifted {
+                    Some((g, r, obj)) => {
+                        let c = control_of(&g);
+                        prev = Some((g, r, obj));
+                        (c, last_status, true, obj)
+                    }
+                    None => ([0.0, 0.0, 0.0], last_status, true, f64::NAN),
+                }
+            }
+        };
+        let record = StepRecord {
+            k,
+            t: plant.time(),
+            solve_ms,
+            iterations,
+            status,
+            fallback,
+            cold,
+            objective,
+            alpha: control[0].clamp(0.0, 1.0),
+            torque: [control[1], control[2]],
+        };
+        for phase in realize(control, h, settings.realization) {
+            plant.advance(&phase)?;
+        }
+        observer.step(&record, n);
+        steps.push(record);
+    }
+    Ok(ClosedLoop { steps, plant, wall: start.elapsed(), first_plan })
+}

@@ -1,0 +1,284 @@
+//! The smooth-friction transcription (the default, `[cost] friction = "smooth"`).
+//!
+//! Variables `x = [u_0, z_1, u_1, z_2, …, u_{N−1}, z_N]`, `n = 11 N`; constraints, 8 per interval,
+//! `c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j)` with `f` = [`model::smooth_dynamics`] at
+//! `z_mid = (z_j + z_{j+1})/2`. See the [module docs](super) for the whole formulation.
+//!
+//! Derivatives: per interval, the vector field is evaluated once with first-order duals (Jacobian) or
+//! second-order duals of `Σ_r λ_r f_r` (Hessian) over its 9 inputs `(z_mid[ACTIVE], α, u1, u2)`, and
+//! the chain rule through `z_mid` spreads the result onto `z_j` and `z_{j+1}` with factors ½.
+
+use super::assembly::{LocalBlock, Scatter};
+use super::config::{ConfigError, OcpConfig};
+use super::dual::{
+    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second, state_with_active,
+    ACTIVE,
+};
+use super::layout::Layout;
+use super::stages::{CostTerms, Stages};
+use crate::model::{self, Params, NU, NX};
+use crate::solver::Nlp;
+use num_dual::Dual2SVec64;
+
+/// Local index of `z_{j+1}` in an interval's local variables `[z_j, u_j, z_{j+1}]`.
+const NEXT: usize = NX + NU;
+/// Number of local variables of one interval.
+const LOCALS: usize = NEXT + NX;
+
+/// The embedded OCP with the smooth friction law, as an [`Nlp`] (MODEL.md §3).
+///
+/// Built once per horizon length; [`set_initial_state`](Self::set_initial_state) and
+/// [`set_params`](Self::set_params) change the data without rebuilding the patterns. The value
+/// routines do not allocate.
+#[derive(Debug, Clone)]
+pub struct SmoothTranscription {
+    stages: Stages,
+    jacobian: Scatter,
+    hessian: Scatter,
+    jacobian_block: LocalBlock,
+    hessian_block: LocalBlock,
+}
+
+impl SmoothTranscription {
+    /// Builds the transcription and its sparsity patterns.
+    pub fn new(config: OcpConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let layout = Layout::new(config.intervals, 0);
+        Ok(Self {
+            stages: Stages { config, layout },
+            jacobian: Scatter::jacobian(&layout, NX, &jacobian_pairs()),
+            hessian: Scatter::hessian(&layout, &hessian_pairs()),
+            jacobian_block: LocalBlock::new(NX, LOCALS),
+            hessian_block: LocalBlock::new(LOCALS, LOCALS),
+        })
+    }
+
+    /// The problem data.
+    pub fn config(&self) -> &OcpConfig {
+        &self.stages.config
+    }
+
+    /// Where `u_j` and `z_j` sit in `x`.
+    pub fn layout(&self) -> &Layout {
+        &self.stages.layout
+    }
+
+    /// Sets the measured state `z_0`.
+    pub fn set_initial_state(&mut self, z0: &[f64; NX]) {
+        self.stages.config.initial_state = *z0;
+    }
+
+    /// Sets the robot parameters (e.g. an adapted friction coefficient).
+    pub fn set_params(&mut self, params: Params) {
+        self.stages.config.params = params;
+    }
+
+    /// Nodes `z_0..z_N` (including the measured `z_0`) and controls `(α, u1, u2)` of each interval.
+    pub fn unpack(&self, x: &[f64]) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
+        self.stages.unpack(x)
+    }
+
+    /// The terms of the cost `J` at `x` (no defect penalty).
+    pub fn cost_terms(&self, x: &[f64]) -> CostTerms {
+        self.stages.cost_terms(x)
+    }
+
+    /// `‖c(x)‖_∞`, the largest midpoint defect.
+    pub fn max_defect(&self, x: &[f64]) -> f64 {
+        (0..self.layout().intervals())
+            .flat_map(|j| self.defect(x, j))
+            .fold(0.0, |m: f64, c| m.max(c.abs()))
+    }
+
+    /// `|z_N − z_f|` over the non-free components.
+    pub fn final_error(&self, x: &[f64]) -> f64 {
+        self.stages.final_error(x)
+    }
+
+    /// The paper's initial guess: all variables zero.
+    pub fn zero_guess(&self) -> Vec<f64> {
+        vec![0.0; self.layout().num_variables()]
+    }
+
+    /// The MPC warm start from the solution `prev_x` of a problem with `prev_intervals` intervals
+    /// (normally `N + 1`): the first `prev_intervals − N` intervals are dropped.
+    ///
+    /// # Panics
+    /// If `prev_intervals < N` or `prev_x.len() != 11 · prev_intervals`.
+    pub fn shifted_guess(&self, prev_x: &[f64], prev_intervals: usize) -> Vec<f64> {
+        self.stages.shifted_guess(prev_x, prev_intervals)
+    }
+
+    /// Defect `c_j` of interval `j`.
+    #[inline]
+    fn defect(&self, x: &[f64], j: usize) -> [f64; NX] {
+        let cfg = &self.stages.config;
+        let (zj, zn, u) = (self.stages.node(x, j), self.stages.node(x, j + 1), self.stages.control(x, j));
+        let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
+        let f = model::smooth_dynamics(&cfg.params, &zmid, &u, cfg.friction_smoothing);
+        let inv_h = 1.0 / cfg.step();
+        std::array::from_fn(|i| (zn[i] - zj[i]) * inv_h - f[i])
+    }
+
+    /// The 9 inputs `(z_mid[ACTIVE], α, u1, u2)` of interval `j`'s vector field and `z_mid`.
+    #[inline]
+    fn inputs(&self, x: &[f64], j: usize) -> ([f64; 9], [f64; NX]) {
+        let (zj, zn, u) = (self.stages.node(x, j), self.stages.node(x, j + 1), self.stages.control(x, j));
+        let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
+        let mut w = [0.0; 9];
+        for (k, &i) in ACTIVE.iter().enumerate() {
+            w[k] = zmid[i];
+        }
+        w[6..].copy_from_slice(&u);
+        (w, zmid)
+    }
+}
+
+/// Structural entries `(row, local)` of one interval's defect Jacobian: the difference quotient on
+/// the diagonal of `z_j` and `z_{j+1}`, the vector field's dependence on `z_mid[ACTIVE]` and `u_j`.
+fn jacobian_pairs() -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for r in 0..NX {
+        pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, c)));
+        pairs.extend((NX..NEXT).map(|c| (r, c)));
+        pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, NEXT + c)));
+    }
+    pairs
+}
+
+/// Whether local variable `a` of `[z_j, u_j, z_{j+1}]` enters the vector field or the cost
+/// nonlinearly.
+fn hessian_active(a: usize) -> bool {
+    match a {
+        a if a < NX => is_active(a),
+        a if a < NEXT => true,
+        a => is_active(a - NEXT),
+    }
+}
+
+/// Structural lower-triangular entries of one interval's Lagrangian Hessian: all pairs of
+/// [`hessian_active`] locals plus the whole diagonal (the terminal cost touches the position, and a
+/// full diagonal lets the solver regularise in place).
+fn hessian_pairs() -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for a in 0..LOCALS {
+        for b in 0..=a {
+            if a == b || (hessian_active(a) && hessian_active(b)) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    pairs
+}
+
+impl Nlp for SmoothTranscription {
+    fn num_variables(&self) -> usize {
+        self.layout().num_variables()
+    }
+
+    fn num_constraints(&self) -> usize {
+        NX * self.layout().intervals()
+    }
+
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+        self.stages.control_bounds(lower, upper);
+    }
+
+    fn stage_layout(&self) -> crate::solver::StageLayout {
+        // Interval j owns [u_j, w_j, z_{j+1}] and its constraints; it touches z_j of interval j − 1.
+        let n = self.layout().intervals();
+        crate::solver::StageLayout { variables: vec![self.layout().stride(); n], constraints: vec![NX; n], link: NX }
+    }
+
+    fn constraint_weights(&self, weights: &mut [f64]) {
+        weights.fill(self.stages.config.step());
+    }
+
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        self.stages.cost_terms(x).total()
+    }
+
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+        self.stages.gradient(x, grad);
+    }
+
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        for j in 0..self.layout().intervals() {
+            c[NX * j..NX * (j + 1)].copy_from_slice(&self.defect(x, j));
+        }
+    }
+
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        self.jacobian.pattern().to_vec()
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        values.fill(0.0);
+        let cfg = self.stages.config;
+        let inv_h = 1.0 / cfg.step();
+        let map = midpoint_inputs(NEXT);
+        for j in 0..self.layout().intervals() {
+            let (w, zmid) = self.inputs(x, j);
+            let d = seed_first(w);
+            let z = state_with_active(&zmid, &d[..6]);
+            let f = model::smooth_dynamics(&cfg.params, &z, &[d[6], d[7], d[8]], cfg.friction_smoothing);
+            let block = &mut self.jacobian_block;
+            block.clear();
+            for (r, fr) in f.iter().enumerate() {
+                block.add(r, r, -inv_h);
+                block.add(r, NEXT + r, inv_h);
+                for &(a, k, da) in &map {
+                    block.add(r, a, -da * first_derivative(fr, k));
+                }
+            }
+            self.jacobian.add(j, block, values);
+        }
+    }
+
+    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
+        self.hessian.pattern().to_vec()
+    }
+
+    fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
+        values.fill(0.0);
+        let cfg = self.stages.config;
+        let map = midpoint_inputs(NEXT);
+        for j in 0..self.layout().intervals() {
+            let (w, zmid) = self.inputs(x, j);
+            let d = seed_second(w);
+            let z = state_with_active(&zmid, &d[..6]);
+            let f = model::smooth_dynamics(&cfg.params, &z, &[d[6], d[7], d[8]], cfg.friction_smoothing);
+            // λ_jᵀ c_j = λ_jᵀ (difference quotient) − λ_jᵀ f: only −λ_jᵀ f is curved.
+            let lam = &lambda[NX * j..NX * (j + 1)];
+            let mut l = Dual2SVec64::<9>::from_re(0.0);
+            for (fr, &lr) in f.iter().zip(lam) {
+                l -= *fr * lr;
+            }
+            let block = &mut self.hessian_block;
+            block.clear();
+            for (ia, &(a, ka, da)) in map.iter().enumerate() {
+                for &(b, kb, db) in &map[..=ia] {
+                    block.add(a, b, da * db * hessian_entry(&l, ka, kb));
+                }
+            }
+            self.stages.add_cost_hessian(x, j, sigma, NEXT, block);
+            self.hessian.add(j, block, values);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn patterns_have_the_documented_size() {
+        let t = SmoothTranscription::new(OcpConfig { intervals: 4, ..OcpConfig::default() }).unwrap();
+        assert_eq!(t.num_variables(), 44);
+        // Per interval: 2 rows × 7 + 6 rows × 6 entries per node block, 8 × 3 for u.
+        let per_node = 2 * 7 + 6 * 6;
+        assert_eq!(t.jacobian_pattern().len(), 4 * (2 * per_node + 24) - per_node);
+    }
+}
