@@ -44,6 +44,9 @@ pub struct ContinuationResult {
     pub time: Duration,
 }
 
+/// Default tolerance of the penalty stages (overridable through `PENALTY_TOL` in tests only).
+const PENALTY_TOL: f64 = 1e-4;
+
 /// Settings of the scheme.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContinuationSettings {
@@ -56,7 +59,7 @@ pub struct ContinuationSettings {
     pub hard: Settings,
     /// Initial barrier parameter of every stage after the first. Default 1e-3.
     pub warm_mu: f64,
-    /// Hessian of the penalty stages. Default exact.
+    /// Hessian of the penalty stages. Default exact (Gauss–Newton converges slowly at low `c4`).
     pub hessian: PenaltyHessian,
 }
 
@@ -64,7 +67,7 @@ impl Default for ContinuationSettings {
     fn default() -> Self {
         Self {
             schedule: vec![1.0, 10.0, 100.0, 1e3, 1e4],
-            penalty: Settings { max_iterations: 200, ..Settings::loose(1e-6) },
+            penalty: Settings { max_iterations: 200, ..Settings::loose(PENALTY_TOL) },
             hard: Settings::default(),
             warm_mu: 1e-3,
             hessian: PenaltyHessian::Exact,
