@@ -1,0 +1,67 @@
+//! The embedded OCP solved by the paper's scheme against MODEL.md's reference optima, and the
+//! solver's behaviour on degenerate and unfinishable problems.
+
+use slipmpc::mpc::{Planner, PlannerSettings};
+use slipmpc::ocp::OcpConfig;
+use slipmpc::solver::{Silent, SolverStatus};
+
+fn task2() -> OcpConfig {
+    let mut cfg = OcpConfig { intervals: 50, ..OcpConfig::default() };
+    cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
+    cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
+    cfg.free[0] = true;
+    cfg
+}
+
+fn solve(cfg: OcpConfig, settings: &PlannerSettings) -> slipmpc::mpc::Plan {
+    let mut planner = Planner::new(cfg, settings).unwrap();
+    planner.solve_cold(settings, &mut Silent).unwrap()
+}
+
+#[test]
+fn task1_reaches_the_reference_optimum() {
+    let plan = solve(OcpConfig::default(), &PlannerSettings::default());
+    assert_eq!(plan.status(), SolverStatus::Converged);
+    assert!(plan.max_defect <= 1e-8, "max defect {}", plan.max_defect);
+    // MODEL.md §3: J ≈ 89.15 (independent implementation).
+    assert!((plan.objective - 89.15).abs() <= 0.005 * 89.15, "J = {}", plan.objective);
+    assert_eq!(plan.result.stages.len(), 6);
+    let t = plan.terms;
+    assert!((t.terminal + t.motor + t.slip - plan.objective).abs() < 1e-9);
+}
+
+#[test]
+fn task2_reaches_the_reference_optimum() {
+    let plan = solve(task2(), &PlannerSettings::default());
+    assert_eq!(plan.status(), SolverStatus::Converged);
+    assert!(plan.max_defect <= 1e-8, "max defect {}", plan.max_defect);
+    assert!((plan.objective - 99.27).abs() <= 0.005 * 99.27, "J = {}", plan.objective);
+}
+
+#[test]
+fn degenerate_problem_with_undetermined_torques_converges() {
+    // At rest on the target: J = 0 is optimal with zero torque; wherever α = 0 the motor torques do
+    // not enter the problem at all (α u² = 0 and the embedded torque is the brake's), so the
+    // Hessian is singular in u there.
+    let cfg = OcpConfig {
+        initial_state: [0.0; 8],
+        target: [0.0; 8],
+        intervals: 20,
+        horizon: 2.0,
+        ..OcpConfig::default()
+    };
+    let plan = solve(cfg, &PlannerSettings::default());
+    assert_eq!(plan.status(), SolverStatus::Converged);
+    assert!(plan.objective.abs() < 1e-6, "J = {}", plan.objective);
+    assert!(plan.max_defect <= 1e-8);
+}
+
+#[test]
+fn one_iteration_gives_a_status() {
+    let mut settings = PlannerSettings::default();
+    settings.scheme.penalty.max_iterations = 1;
+    settings.scheme.hard.max_iterations = 1;
+    let plan = solve(OcpConfig::default(), &settings);
+    assert_eq!(plan.status(), SolverStatus::IterationLimit);
+    assert!(plan.result.stages.iter().all(|s| s.info.iterations <= 1));
+}
