@@ -1,1 +1,31 @@
-//! (being written)
+//! Reports from plain records: atomic JSON/CSV writers and the figures.
+//!
+//! This module knows nothing about the simulator, the optimiser or the MPC loop: its inputs are plain
+//! structs of `Vec<f64>`/`Vec<bool>` that those modules fill in.
+//!
+//! * [`io`]: atomic output helpers (write to `name.tmp`, then rename), JSON and CSV writers and the
+//!   creation of output folders.
+//! * [`figure`]: the closed-loop figure (`figure.png`, `figure.svg`) in the layout of the paper's
+//!   Fig. 2 and Fig. 3: path, velocities, modes and brake, torques, and optionally the friction
+//!   estimate.
+//! * [`sweep_plot`]: `sweep.png`, final error against friction mismatch for a Monte Carlo sweep.
+//! * [`compare_plot`]: `compare.png`, wall time and objective gap against the number of intervals
+//!   for the embedded and combinatorial methods.
+//! * [`error`]: [`ReportError`], every failure naming the file or folder involved.
+
+pub mod compare_plot;
+pub mod error;
+pub mod figure;
+pub mod io;
+mod style;
+pub mod sweep_plot;
+
+pub use compare_plot::{write_compare_plot, CompareData, MethodSeries};
+pub use error::ReportError;
+pub use figure::{
+    write_figure, write_figure_png, write_figure_svg, FigureData, FrictionSeries, LineTarget,
+};
+pub use io::{
+    create_output_dir, write_atomic, write_bytes, write_csv, write_csv_records, write_json,
+};
+pub use sweep_plot::{write_sweep_plot, SweepPlotData, SweepPoint};
