@@ -29,12 +29,14 @@
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
 use super::dual::{
-    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second, state_with_active,
-    ACTIVE,
+    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second,
+    state_with_active, ACTIVE,
 };
 use super::layout::Layout;
 use super::stages::{CostTerms, Stages};
-use crate::model::{embedded_torque, idx, slip_velocities, state_derivative, Params, Scalar, NU, NX};
+use crate::model::{
+    embedded_torque, idx, slip_velocities, state_derivative, Params, Scalar, NU, NX,
+};
 use crate::solver::Nlp;
 use num_dual::Dual2SVec64;
 
@@ -122,7 +124,10 @@ impl Interval {
 
 /// The wheel torques of Eq. 20 at `z`.
 fn torques<T: Scalar>(p: &Params, z: &[T; NX], u: [T; NU]) -> [T; 2] {
-    [embedded_torque(p, u[0], u[1], z[idx::W1]), embedded_torque(p, u[0], u[2], z[idx::W2])]
+    [
+        embedded_torque(p, u[0], u[1], z[idx::W1]),
+        embedded_torque(p, u[0], u[2], z[idx::W2]),
+    ]
 }
 
 impl ComplementarityTranscription {
@@ -130,7 +135,10 @@ impl ComplementarityTranscription {
     pub fn new(config: OcpConfig, tau: f64) -> Result<Self, ConfigError> {
         config.validate()?;
         if !(tau.is_finite() && tau >= 0.0) {
-            return Err(ConfigError::Negative { field: "tau", value: tau });
+            return Err(ConfigError::Negative {
+                field: "tau",
+                value: tau,
+            });
         }
         let layout = Layout::new(config.intervals, ALGEBRAIC);
         Ok(Self {
@@ -186,7 +194,12 @@ impl ComplementarityTranscription {
                 let o = self.layout().algebraic(j);
                 std::array::from_fn(|i| {
                     let v = &x[o + PER_WHEEL * i..o + PER_WHEEL * (i + 1)];
-                    WheelContact { force: [v[FX], v[FY]], ratio: v[S], cone_slack: v[Q], complementarity_slack: v[P] }
+                    WheelContact {
+                        force: [v[FX], v[FY]],
+                        ratio: v[S],
+                        cone_slack: v[Q],
+                        complementarity_slack: v[P],
+                    }
                 })
             })
             .collect()
@@ -228,7 +241,11 @@ impl ComplementarityTranscription {
 
     fn max_abs(&self, x: &[f64], rows: std::ops::Range<usize>) -> f64 {
         (0..self.layout().intervals())
-            .map(|j| self.residual(&self.interval(x, j))[rows.clone()].iter().fold(0.0, |m: f64, c| m.max(c.abs())))
+            .map(|j| {
+                self.residual(&self.interval(x, j))[rows.clone()]
+                    .iter()
+                    .fold(0.0, |m: f64, c| m.max(c.abs()))
+            })
             .fold(0.0, f64::max)
     }
 
@@ -295,13 +312,22 @@ fn hessian_active(a: usize) -> bool {
 /// Structural entries `(row, local)` of one interval's constraint Jacobian, each row's columns in
 /// increasing order.
 fn jacobian_pairs() -> Vec<(usize, usize)> {
-    let forces = [wheel_local(0, FX), wheel_local(0, FY), wheel_local(1, FX), wheel_local(1, FY)];
+    let forces = [
+        wheel_local(0, FX),
+        wheel_local(0, FY),
+        wheel_local(1, FX),
+        wheel_local(1, FY),
+    ];
     let mut pairs = Vec::new();
     for r in 0..NX {
         pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, c)));
         pairs.extend((NX..ALG).map(|c| (r, c)));
         pairs.extend(forces.iter().map(|&c| (r, c)));
-        pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, NEXT + c)));
+        pairs.extend(
+            (0..NX)
+                .filter(|&c| c == r || is_active(c))
+                .map(|c| (r, NEXT + c)),
+        );
     }
     for i in 0..2 {
         for k in [FX, FY] {
@@ -363,7 +389,6 @@ impl Nlp for ComplementarityTranscription {
         }
     }
 
-    /// Every constraint has the weight `h` (the penalty approximates a time integral).
     fn stage_layout(&self) -> crate::solver::StageLayout {
         // Interval j owns [u_j, w_j, z_{j+1}] and its constraints; it touches z_j of interval j − 1.
         let n = self.layout().intervals();
@@ -374,6 +399,7 @@ impl Nlp for ComplementarityTranscription {
         }
     }
 
+    /// Every constraint has the weight `h` (the penalty approximates a time integral).
     fn constraint_weights(&self, weights: &mut [f64]) {
         weights.fill(self.stages.config.step());
     }
@@ -430,12 +456,12 @@ impl Nlp for ComplementarityTranscription {
                     block.add(r, wheel_local(i, k), -first_derivative(fr, 9 + n));
                 }
             }
-            for i in 0..2 {
+            for (i, vi) in v.iter().enumerate() {
                 let s = iv.wheel(i, S);
                 for k in [FX, FY] {
                     let row = wheel_row(i, k);
                     for &(a, kin, da) in map.iter().filter(|m| m.1 < ACTIVE.len()) {
-                        block.add(row, a, da * first_derivative(&v[i][k], kin));
+                        block.add(row, a, da * first_derivative(&vi[k], kin));
                     }
                     block.add(row, wheel_local(i, k), s);
                     block.add(row, wheel_local(i, S), iv.wheel(i, k));
@@ -507,13 +533,33 @@ mod tests {
 
     #[test]
     fn sizes_and_bounds() {
-        let mut t =
-            ComplementarityTranscription::new(OcpConfig { intervals: 3, ..OcpConfig::default() }, 1e-6).unwrap();
+        let mut t = ComplementarityTranscription::new(
+            OcpConfig {
+                intervals: 3,
+                ..OcpConfig::default()
+            },
+            1e-6,
+        )
+        .unwrap();
         assert_eq!((t.num_variables(), t.num_constraints()), (63, 48));
         let (mut lo, mut up) = (vec![0.0; 63], vec![0.0; 63]);
         t.bounds(&mut lo, &mut up);
         assert_eq!(&lo[0..3], &[0.0, -30.0, -30.0]);
-        assert_eq!(&lo[3..13], &[f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0.0, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0.0]);
+        assert_eq!(
+            &lo[3..13],
+            &[
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                0.0,
+                0.0,
+                0.0,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                0.0,
+                0.0,
+                0.0
+            ]
+        );
         assert!(up[3..13].iter().all(|u| *u == f64::INFINITY));
         t.set_tau(1e-3);
         assert_eq!(t.tau(), 1e-3);

@@ -1,1 +1,66 @@
-//! (being written)
+//! The embedded optimal control problem (MODEL.md §3) and its direct-collocation transcriptions.
+//!
+//! # The problem
+//!
+//! On the horizon `[0, T]`, split into `N` intervals of length `h = T/N`, find nodes `z_1..z_N`
+//! (`z_0` is the measured state, a parameter) and per-interval controls `u_j = (α_j, u1_j, u2_j)`,
+//! `α ∈ [0, 1]`, `u1, u2 ∈ [−u_max, u_max]`, that minimise (Eq. 25)
+//!
+//! ```text
+//! J = c0 Σ_{i non-free} (z_N,i − z_f,i)²                      terminal
+//!   + Σ_j h (c1 α_j u1_j² + c2 α_j u2_j²)                      motor
+//!   + c3 Σ_j h (S(z_j) + S(z_{j+1}))/2,  S = |v_r1|² + |v_r2|²  slip (trapezoid over the nodes)
+//! ```
+//!
+//! subject to the midpoint defects, 8 per interval, in interval order,
+//!
+//! ```text
+//! c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j) = 0,    z_mid = (z_j + z_{j+1})/2,
+//! ```
+//!
+//! where `f` is Eq. 1 with the embedded torque of Eq. 20, `τ_i = α u_i + (1 − α) u_brake(w_i,mid)`.
+//! The solver's penalty stages minimise `J + c4 Σ_j h |c_j|²`, so every constraint has the weight `h`
+//! ([`Nlp::constraint_weights`](crate::solver::Nlp::constraint_weights)).
+//!
+//! The friction inside the predictor is a choice ([`OcpConfig`] is shared):
+//!
+//! * [`SmoothTranscription`] (default): `F_i = −μ_d N v_ri / sqrt(|v_ri|² + ε²)` at `z_mid`, i.e.
+//!   `f =` [`model::smooth_dynamics`](crate::model::smooth_dynamics).
+//!   Variables `x = [u_0, z_1, u_1, z_2, …, u_{N−1}, z_N]`, `n = 11 N`, `m = 8 N`.
+//! * [`ComplementarityTranscription`]: the contact forces of each interval are variables, with
+//!   slacks and a relaxed complementarity, per interval `j` and wheel `i`:
+//!
+//!   ```text
+//!   v_ri(z_mid) + s_i F_i = 0            (2 rows: the force opposes the slip, or v_ri = 0 when s_i = 0)
+//!   q_i − (μ_d N)² + |F_i|² = 0          (inside the friction cone, q_i ≥ 0)
+//!   s_i q_i + p_i − τ = 0                (s_i q_i ≤ τ: sliding only on the cone's boundary)
+//!   F_i ∈ R²,  s_i, q_i, p_i ≥ 0
+//!   ```
+//!
+//!   and the defects use `f = ` [`model::state_derivative`](crate::model::state_derivative)`(z_mid,
+//!   τ, [F_1, F_2])`. Variables per interval `[u_j, F_1, s_1, q_1, p_1, F_2, s_2, q_2, p_2, z_{j+1}]`
+//!   (21), constraints per interval `[c_j (8), wheel 1 (4), wheel 2 (4)]` (16). `τ` is set by the
+//!   caller's schedule ([`ComplementarityTranscription::set_tau`]).
+//!
+//! # Ordering and derivatives
+//!
+//! The variables are ordered stage-wise ([`Layout`]): interval `j` owns the contiguous slice
+//! `[u_j, w_j, z_{j+1}]`, so the Jacobian is block-bidiagonal and the Hessian block-tridiagonal in the
+//! stages, which the solver's linear algebra exploits. The patterns are fixed at construction and
+//! grouped per interval; the Hessian pattern is the deduplicated lower triangle and always contains
+//! the whole diagonal. Exact first and second derivatives come from the generic model code evaluated
+//! with `num-dual` numbers, once per interval and call, through scratch allocated at construction.
+
+mod assembly;
+pub mod complementarity;
+pub mod config;
+mod dual;
+pub mod layout;
+pub mod smooth;
+mod stages;
+
+pub use complementarity::{ComplementarityTranscription, WheelContact};
+pub use config::{ConfigError, OcpConfig};
+pub use layout::Layout;
+pub use smooth::SmoothTranscription;
+pub use stages::CostTerms;

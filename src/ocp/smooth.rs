@@ -11,8 +11,8 @@
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
 use super::dual::{
-    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second, state_with_active,
-    ACTIVE,
+    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second,
+    state_with_active, ACTIVE,
 };
 use super::layout::Layout;
 use super::stages::{CostTerms, Stages};
@@ -113,7 +113,11 @@ impl SmoothTranscription {
     #[inline]
     fn defect(&self, x: &[f64], j: usize) -> [f64; NX] {
         let cfg = &self.stages.config;
-        let (zj, zn, u) = (self.stages.node(x, j), self.stages.node(x, j + 1), self.stages.control(x, j));
+        let (zj, zn, u) = (
+            self.stages.node(x, j),
+            self.stages.node(x, j + 1),
+            self.stages.control(x, j),
+        );
         let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
         let f = model::smooth_dynamics(&cfg.params, &zmid, &u, cfg.friction_smoothing);
         let inv_h = 1.0 / cfg.step();
@@ -123,7 +127,11 @@ impl SmoothTranscription {
     /// The 9 inputs `(z_mid[ACTIVE], α, u1, u2)` of interval `j`'s vector field and `z_mid`.
     #[inline]
     fn inputs(&self, x: &[f64], j: usize) -> ([f64; 9], [f64; NX]) {
-        let (zj, zn, u) = (self.stages.node(x, j), self.stages.node(x, j + 1), self.stages.control(x, j));
+        let (zj, zn, u) = (
+            self.stages.node(x, j),
+            self.stages.node(x, j + 1),
+            self.stages.control(x, j),
+        );
         let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
         let mut w = [0.0; 9];
         for (k, &i) in ACTIVE.iter().enumerate() {
@@ -141,7 +149,11 @@ fn jacobian_pairs() -> Vec<(usize, usize)> {
     for r in 0..NX {
         pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, c)));
         pairs.extend((NX..NEXT).map(|c| (r, c)));
-        pairs.extend((0..NX).filter(|&c| c == r || is_active(c)).map(|c| (r, NEXT + c)));
+        pairs.extend(
+            (0..NX)
+                .filter(|&c| c == r || is_active(c))
+                .map(|c| (r, NEXT + c)),
+        );
     }
     pairs
 }
@@ -189,7 +201,11 @@ impl Nlp for SmoothTranscription {
     fn stage_layout(&self) -> crate::solver::StageLayout {
         // Interval j owns [u_j, w_j, z_{j+1}] and its constraints; it touches z_j of interval j − 1.
         let n = self.layout().intervals();
-        crate::solver::StageLayout { variables: vec![self.layout().stride(); n], constraints: vec![NX; n], link: NX }
+        crate::solver::StageLayout {
+            variables: vec![self.layout().stride(); n],
+            constraints: vec![NX; n],
+            link: NX,
+        }
     }
 
     fn constraint_weights(&self, weights: &mut [f64]) {
@@ -223,7 +239,12 @@ impl Nlp for SmoothTranscription {
             let (w, zmid) = self.inputs(x, j);
             let d = seed_first(w);
             let z = state_with_active(&zmid, &d[..6]);
-            let f = model::smooth_dynamics(&cfg.params, &z, &[d[6], d[7], d[8]], cfg.friction_smoothing);
+            let f = model::smooth_dynamics(
+                &cfg.params,
+                &z,
+                &[d[6], d[7], d[8]],
+                cfg.friction_smoothing,
+            );
             let block = &mut self.jacobian_block;
             block.clear();
             for (r, fr) in f.iter().enumerate() {
@@ -249,7 +270,12 @@ impl Nlp for SmoothTranscription {
             let (w, zmid) = self.inputs(x, j);
             let d = seed_second(w);
             let z = state_with_active(&zmid, &d[..6]);
-            let f = model::smooth_dynamics(&cfg.params, &z, &[d[6], d[7], d[8]], cfg.friction_smoothing);
+            let f = model::smooth_dynamics(
+                &cfg.params,
+                &z,
+                &[d[6], d[7], d[8]],
+                cfg.friction_smoothing,
+            );
             // λ_jᵀ c_j = λ_jᵀ (difference quotient) − λ_jᵀ f: only −λ_jᵀ f is curved.
             let lam = &lambda[NX * j..NX * (j + 1)];
             let mut l = Dual2SVec64::<9>::from_re(0.0);
@@ -275,10 +301,17 @@ mod tests {
 
     #[test]
     fn patterns_have_the_documented_size() {
-        let t = SmoothTranscription::new(OcpConfig { intervals: 4, ..OcpConfig::default() }).unwrap();
+        let t = SmoothTranscription::new(OcpConfig {
+            intervals: 4,
+            ..OcpConfig::default()
+        })
+        .unwrap();
         assert_eq!(t.num_variables(), 44);
         // Per interval: 2 rows × 7 + 6 rows × 6 entries per node block, 8 × 3 for u.
         let per_node = 2 * 7 + 6 * 6;
-        assert_eq!(t.jacobian_pattern().len(), 4 * (2 * per_node + 24) - per_node);
+        assert_eq!(
+            t.jacobian_pattern().len(),
+            4 * (2 * per_node + 24) - per_node
+        );
     }
 }

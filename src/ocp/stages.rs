@@ -1,0 +1,205 @@
+//! What both transcriptions share: reading nodes and controls out of `x`, the cost `J` of Eq. 25 with
+//! its exact derivatives, unpacking a solution and shifting it into a warm start.
+
+use super::assembly::LocalBlock;
+use super::config::OcpConfig;
+use super::dual::{
+    first_derivative, hessian_entry, seed_first, seed_second, state_with_active, ACTIVE,
+};
+use super::layout::Layout;
+use crate::model::{slip_cost, NU, NX};
+
+/// The three terms of the cost `J` (MODEL.md §3, Eq. 25), without any penalty on the defects.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CostTerms {
+    /// `c0 Σ_{non-free i} (z_N,i − z_f,i)²`.
+    pub terminal: f64,
+    /// `Σ_j h (c1 α_j u1_j² + c2 α_j u2_j²)`.
+    pub motor: f64,
+    /// `c3 Σ_j h (S(z_j) + S(z_{j+1})) / 2`, including the constant `S(z_0)` term.
+    pub slip: f64,
+}
+
+impl CostTerms {
+    /// `J = terminal + motor + slip`.
+    pub fn total(&self) -> f64 {
+        self.terminal + self.motor + self.slip
+    }
+}
+
+/// The problem data and the variable layout, with the routines that only depend on them.
+#[derive(Debug, Clone)]
+pub(crate) struct Stages {
+    pub(crate) config: OcpConfig,
+    pub(crate) layout: Layout,
+}
+
+impl Stages {
+    /// Node `z_j` (the measured state for `j = 0`).
+    #[inline]
+    pub(crate) fn node(&self, x: &[f64], j: usize) -> [f64; NX] {
+        match self.layout.node(j) {
+            None => self.config.initial_state,
+            Some(o) => std::array::from_fn(|i| x[o + i]),
+        }
+    }
+
+    /// Controls `u_j = (α_j, u1_j, u2_j)`.
+    #[inline]
+    pub(crate) fn control(&self, x: &[f64], j: usize) -> [f64; NU] {
+        let o = self.layout.control(j);
+        [x[o], x[o + 1], x[o + 2]]
+    }
+
+    /// Trapezoid weight `h/2` of the end nodes and `h` of the interior ones.
+    fn node_weight(&self, j: usize) -> f64 {
+        let h = self.config.step();
+        if j == 0 || j == self.layout.intervals() {
+            0.5 * h
+        } else {
+            h
+        }
+    }
+
+    /// The bounds of the controls, written into every `u_j` block; other entries are left alone.
+    pub(crate) fn control_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let umax = self.config.params.torque_limit;
+        for j in 0..self.layout.intervals() {
+            let o = self.layout.control(j);
+            lower[o..o + NU].copy_from_slice(&[0.0, -umax, -umax]);
+            upper[o..o + NU].copy_from_slice(&[1.0, umax, umax]);
+        }
+    }
+
+    /// The terms of `J` at `x`.
+    pub(crate) fn cost_terms(&self, x: &[f64]) -> CostTerms {
+        let cfg = &self.config;
+        let n = self.layout.intervals();
+        let h = cfg.step();
+        let z_n = self.node(x, n);
+        let terminal = cfg.terminal
+            * (0..NX)
+                .filter(|&i| !cfg.free[i])
+                .map(|i| (z_n[i] - cfg.target[i]).powi(2))
+                .sum::<f64>();
+        let motor = (0..n)
+            .map(|j| {
+                let [a, u1, u2] = self.control(x, j);
+                h * a * (cfg.motor[0] * u1 * u1 + cfg.motor[1] * u2 * u2)
+            })
+            .sum();
+        let slip = cfg.slip
+            * (0..=n)
+                .map(|j| self.node_weight(j) * slip_cost(&cfg.params, &self.node(x, j)))
+                .sum::<f64>();
+        CostTerms {
+            terminal,
+            motor,
+            slip,
+        }
+    }
+
+    /// Writes `∇J(x)` into `grad` (entries of algebraic variables are zero).
+    pub(crate) fn gradient(&self, x: &[f64], grad: &mut [f64]) {
+        grad.fill(0.0);
+        let cfg = &self.config;
+        let n = self.layout.intervals();
+        let h = cfg.step();
+        for j in 0..n {
+            let o = self.layout.control(j);
+            let [a, u1, u2] = self.control(x, j);
+            grad[o] = h * (cfg.motor[0] * u1 * u1 + cfg.motor[1] * u2 * u2);
+            grad[o + 1] = 2.0 * h * cfg.motor[0] * a * u1;
+            grad[o + 2] = 2.0 * h * cfg.motor[1] * a * u2;
+        }
+        for j in 1..=n {
+            let o = self.layout.node(j).expect("nodes after z_0 are variables");
+            let z = self.node(x, j);
+            let w = cfg.slip * self.node_weight(j);
+            let duals = seed_first(ACTIVE.map(|i| z[i]));
+            let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
+            for (k, &i) in ACTIVE.iter().enumerate() {
+                grad[o + i] += w * first_derivative(&s, k);
+            }
+        }
+        let o = self.layout.node(n).expect("z_N is a variable");
+        for i in (0..NX).filter(|&i| !cfg.free[i]) {
+            grad[o + i] += 2.0 * cfg.terminal * (x[o + i] - cfg.target[i]);
+        }
+    }
+
+    /// Adds `σ ∇²` of the cost terms owned by interval `j` to its local lower-triangular block: the
+    /// motor term of `u_j` (local `8..11`), the slip term of `z_{j+1}` and, for the last interval,
+    /// the terminal term. `next` is the local index of `z_{j+1}`.
+    pub(crate) fn add_cost_hessian(
+        &self,
+        x: &[f64],
+        j: usize,
+        sigma: f64,
+        next: usize,
+        block: &mut LocalBlock,
+    ) {
+        let cfg = &self.config;
+        let h = cfg.step();
+        let [a, u1, u2] = self.control(x, j);
+        let (ia, i1, i2) = (NX, NX + 1, NX + 2);
+        block.add(i1, ia, sigma * 2.0 * h * cfg.motor[0] * u1);
+        block.add(i1, i1, sigma * 2.0 * h * cfg.motor[0] * a);
+        block.add(i2, ia, sigma * 2.0 * h * cfg.motor[1] * u2);
+        block.add(i2, i2, sigma * 2.0 * h * cfg.motor[1] * a);
+
+        let z = self.node(x, j + 1);
+        let w = sigma * cfg.slip * self.node_weight(j + 1);
+        let duals = seed_second(ACTIVE.map(|i| z[i]));
+        let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
+        for (k, &r) in ACTIVE.iter().enumerate() {
+            for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
+                block.add(next + r, next + c, w * hessian_entry(&s, k, l));
+            }
+        }
+
+        if j + 1 == self.layout.intervals() {
+            for i in (0..NX).filter(|&i| !cfg.free[i]) {
+                block.add(next + i, next + i, sigma * 2.0 * cfg.terminal);
+            }
+        }
+    }
+
+    /// `|z_N − z_f|` over the non-free components.
+    pub(crate) fn final_error(&self, x: &[f64]) -> f64 {
+        let z = self.node(x, self.layout.intervals());
+        let cfg = &self.config;
+        (0..NX)
+            .filter(|&i| !cfg.free[i])
+            .map(|i| (z[i] - cfg.target[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Nodes `z_0..z_N` (with the measured `z_0`) and controls `u_0..u_{N−1}`.
+    pub(crate) fn unpack(&self, x: &[f64]) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
+        let n = self.layout.intervals();
+        (
+            (0..=n).map(|j| self.node(x, j)).collect(),
+            (0..n).map(|j| self.control(x, j)).collect(),
+        )
+    }
+
+    /// The warm start from a solution `prev_x` of the same transcription with `prev_intervals ≥ N`
+    /// intervals: its first `prev_intervals − N` intervals are dropped (for MPC, one), so the guess
+    /// keeps the tail of the previous solution and starts at the new measured state.
+    ///
+    /// # Panics
+    /// If `prev_intervals < N` or `prev_x` does not have `prev_intervals` intervals' variables.
+    pub(crate) fn shifted_guess(&self, prev_x: &[f64], prev_intervals: usize) -> Vec<f64> {
+        let n = self.layout.intervals();
+        let stride = self.layout.stride();
+        assert!(prev_intervals >= n, "shifted_guess: the previous problem ({prev_intervals} intervals) is shorter than this one ({n})");
+        assert_eq!(
+            prev_x.len(),
+            prev_intervals * stride,
+            "shifted_guess: prev_x does not hold {prev_intervals} intervals"
+        );
+        prev_x[(prev_intervals - n) * stride..].to_vec()
+    }
+}
