@@ -95,10 +95,32 @@ pub fn contact_forces<T: Scalar>(
     let zero = T::from(0.0);
     let v = slip_velocities(p, z);
     let any_rolling = modes.contains(&Mode::Rolling);
+    let mut sliding = [[zero; 2]; 2];
+    for i in 0..2 {
+        if modes[i] == Mode::Sliding {
+            sliding[i] = sliding_force(p, v[i], !any_rolling, hints[i]);
+        }
+    }
+    constraint_forces(p, z, torque, modes, sliding)
+}
+
+/// Contact forces in the given modes when the friction forces of the sliding wheels are given
+/// (`sliding[i]`, used only where `modes[i]` is sliding): solves for the rolling wheels' constraint
+/// forces. [`contact_forces`] is this with the Coulomb law of Eq. 4; the plant uses it with that law
+/// extended smoothly past zero slip inside a step.
+pub fn constraint_forces<T: Scalar>(
+    p: &Params,
+    z: &[T; NX],
+    torque: [T; 2],
+    modes: Modes,
+    sliding: [Vec2<T>; 2],
+) -> ContactForces<T> {
+    let zero = T::from(0.0);
+    let any_rolling = modes.contains(&Mode::Rolling);
     let mut forces = [[zero; 2]; 2];
     for i in 0..2 {
         if modes[i] == Mode::Sliding {
-            forces[i] = sliding_force(p, v[i], !any_rolling, hints[i]);
+            forces[i] = sliding[i];
         }
     }
     if !any_rolling {
@@ -229,16 +251,20 @@ pub fn project_onto_rolling(p: &Params, z: &mut [f64; NX], modes: Modes) {
     let md = p.mass_diagonal();
     let minv = md.map(|m| 1.0 / m);
     // Rows of the active constraints on ν = [vx, vy, ω, w1, w2].
-    let mut rows: Vec<[f64; 5]> = Vec::with_capacity(3);
+    // (A fixed array, not a Vec: the plant calls this after every integration step.)
+    let mut rows = [[0.0; 5]; 3];
+    let mut k = 0;
     if modes[0] == Mode::Rolling {
-        rows.push([1.0, 0.0, l, r, 0.0]);
+        rows[k] = [1.0, 0.0, l, r, 0.0];
+        k += 1;
     }
     if modes[1] == Mode::Rolling {
-        rows.push([1.0, 0.0, -l, 0.0, r]);
+        rows[k] = [1.0, 0.0, -l, 0.0, r];
+        k += 1;
     }
-    rows.push([0.0, 1.0, 0.0, 0.0, 0.0]);
+    rows[k] = [0.0, 1.0, 0.0, 0.0, 0.0];
+    k += 1;
     let nu = [z[idx::VX], z[idx::VY], z[idx::OMEGA], z[idx::W1], z[idx::W2]];
-    let k = rows.len();
     let mut g = [[0.0; 3]; 3];
     let mut b = [0.0; 3];
     for a in 0..k {

@@ -1,1 +1,218 @@
-//! (being written)
+//! The exact, event-driven plant: the "real" robot that MPC controls (MODEL.md §2).
+//!
+//! * [`integrator`]: Dormand–Prince 5(4) with dense output.
+//! * [`field`]: the vector field of one contact mode under one input phase, augmented with the running
+//!   quadratures (work of torques and friction, motor effort, slip).
+//! * [`modes`]: the mode map used at restarts (η of `model::select_modes`, with the candidate set given
+//!   explicitly so that a wheel whose slip just began can be forced to slide).
+//! * [`events`]: witness functions with a direction and their localisation on the dense output.
+//! * [`plant`]: the stateful [`Plant`] that advances over piecewise-constant input [`Phase`]s.
+//! * [`record`]: writers of `trajectory.csv`, `events.csv` and `summary.json` (atomic).
+//!
+//! How a run proceeds: each accepted step is checked for witness crossings; the earliest crossing is
+//! localised on the interpolant to [`Settings::event_time_tol`], a last exact step lands on it, and the
+//! modes are reselected there. Rolling wheels are integrated on their constraint manifold: Runge–Kutta
+//! preserves the linear invariant `v_r = J ν = 0`, and every accepted step is additionally projected
+//! M-orthogonally onto it so that roundoff never accumulates.
+
+pub mod events;
+pub mod field;
+pub mod integrator;
+pub mod modes;
+pub mod plant;
+pub mod record;
+
+pub use plant::{Plant, Quadratures};
+
+use crate::model::{Mode, ParamError, NX};
+
+/// Settings of the plant. Every field has a documented default ([`Settings::default`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Relative tolerance of the integrator. Default `1e-10`.
+    pub rtol: f64,
+    /// Absolute tolerance of the integrator. Default `1e-12`.
+    pub atol: f64,
+    /// Largest integration step [s]; also bounds how long a witness can go unobserved. Default `0.05`.
+    pub max_step: f64,
+    /// Interval of the trajectory samples [s] (on the global grid `k · sample_interval`). Default `0.01`.
+    pub sample_interval: f64,
+    /// Keep trajectory samples at all. Default `true`.
+    pub record_samples: bool,
+    /// Slip speed `δ` at which a sliding wheel is taken to have stopped slipping [m/s]: the witness
+    /// `|v_r| − δ` falls through zero there. Default `1e-10`.
+    pub stick_delta: f64,
+    /// Slip speed up to which a wheel is a rolling candidate when the modes are reselected (it is then
+    /// projected onto `v_r = 0` before the cone test) [m/s]. Must exceed `stick_delta`. Default `1e-8`.
+    pub stick_tol: f64,
+    /// Event localisation tolerance [s]. Default `1e-12`.
+    pub event_time_tol: f64,
+    /// Stop on the kink of the saturating brake law (`|w| = u_max / K_b`) while braking. Default `true`.
+    pub brake_breakpoints: bool,
+    /// Zeno guard: more than `zeno_max_events` events within `zeno_window` seconds is an error.
+    /// Default `1e-6` s.
+    pub zeno_window: f64,
+    /// Zeno guard, see `zeno_window`. Default `100`.
+    pub zeno_max_events: usize,
+    /// Largest number of accepted plus rejected steps in one [`Plant::advance`]. Default `1_000_000`.
+    pub max_steps: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-10,
+            atol: 1e-12,
+            max_step: 0.05,
+            sample_interval: 0.01,
+            record_samples: true,
+            stick_delta: 1e-10,
+            stick_tol: 1e-8,
+            event_time_tol: 1e-12,
+            brake_breakpoints: true,
+            zeno_window: 1e-6,
+            zeno_max_events: 100,
+            max_steps: 1_000_000,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks that every value is usable.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = [
+            ("rtol", self.rtol),
+            ("atol", self.atol),
+            ("max_step", self.max_step),
+            ("sample_interval", self.sample_interval),
+            ("stick_delta", self.stick_delta),
+            ("stick_tol", self.stick_tol),
+            ("event_time_tol", self.event_time_tol),
+            ("zeno_window", self.zeno_window),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidSettings {
+                    field,
+                    value,
+                    reason: "must be a positive finite number",
+                });
+            }
+        }
+        if self.stick_tol <= self.stick_delta {
+            return Err(SimError::InvalidSettings {
+                field: "stick_tol",
+                value: self.stick_tol,
+                reason: "must exceed stick_delta",
+            });
+        }
+        if self.zeno_max_events == 0 {
+            return Err(SimError::InvalidSettings {
+                field: "zeno_max_events",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(SimError::InvalidSettings {
+                field: "max_steps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A piecewise-constant input: motor torques, or the brake on (then the torques are the brake law of
+/// the current wheel speeds and `torque` is ignored). PWM of the brake is a sequence of phases.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Phase {
+    /// Length of the phase [s], `≥ 0`.
+    pub duration: f64,
+    /// Regenerative brake on (α = 0) instead of the motors (α = 1).
+    pub brake_on: bool,
+    /// Motor torques `[u1, u2]` [N m] while the brake is off; saturated at `±u_max` like the real motors.
+    pub torque: [f64; 2],
+}
+
+impl Phase {
+    /// Motor torques `torque` for `duration` seconds.
+    pub fn motor(duration: f64, torque: [f64; 2]) -> Self {
+        Self {
+            duration,
+            brake_on: false,
+            torque,
+        }
+    }
+
+    /// The brake on for `duration` seconds.
+    pub fn brake(duration: f64) -> Self {
+        Self {
+            duration,
+            brake_on: true,
+            torque: [0.0; 2],
+        }
+    }
+}
+
+/// A change of one wheel's contact mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// Time of the change [s].
+    pub t: f64,
+    /// The wheel, numbered as in the paper: 1 or 2.
+    pub wheel: usize,
+    /// Mode before.
+    pub from: Mode,
+    /// Mode after.
+    pub to: Mode,
+}
+
+/// One row of the trajectory log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time [s].
+    pub t: f64,
+    /// State `[x, y, θ, vx, vy, ω, w1, w2]`.
+    pub z: [f64; NX],
+    /// Contact modes of wheels 1 and 2.
+    pub modes: [Mode; 2],
+    /// Torques applied to the wheels [N m] (the brake law's value while braking).
+    pub torque: [f64; 2],
+    /// The brake is on.
+    pub brake_on: bool,
+}
+
+/// Why the plant could not continue.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A physical parameter is invalid.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// A setting is invalid.
+    #[error("plant setting `{field}` = {value}: {reason}")]
+    InvalidSettings {
+        field: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    /// An input phase or state change is invalid (non-finite or negative duration, non-finite torque).
+    #[error("invalid input: {0}")]
+    InvalidInput(String),
+    /// The initial state is not finite.
+    #[error("initial state component `{name}` = {value} is not finite")]
+    InvalidState { name: &'static str, value: f64 },
+    /// The state or vector field became non-finite.
+    #[error("the state became non-finite at t = {t}")]
+    NonFinite { t: f64 },
+    /// The step size fell below the resolution of time.
+    #[error("step size {h:e} underflowed at t = {t}")]
+    StepUnderflow { t: f64, h: f64 },
+    /// Too many steps in one phase.
+    #[error("more than {max} integration steps in one phase (at t = {t})")]
+    TooManySteps { t: f64, max: u64 },
+    /// Too many events in too short a time.
+    #[error("Zeno behaviour: {count} events within {window} s ending at t = {t}")]
+    Zeno { t: f64, count: usize, window: f64 },
+}

@@ -1,0 +1,485 @@
+//! The stateful plant: the robot advanced exactly over piecewise-constant input phases.
+
+use super::events::{slip_directions, Crossing, Witness, WitnessSet};
+use super::field::{q, robot_state, Field, NA};
+use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
+use super::modes::{candidates, select};
+use super::{Event, Phase, Sample, Settings, SimError};
+use crate::model::contact::project_onto_rolling;
+use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
+
+/// Running integrals over the whole run, integrated with the state.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Quadratures {
+    /// Work of the wheel torques `∫ u1 w1 + u2 w2 dt` (motor and brake) [J].
+    pub work_torque: f64,
+    /// Work of the contact forces `∫ F1·v_r1 + F2·v_r2 dt` (≤ 0: sliding friction) [J].
+    pub work_friction: f64,
+    /// Motor effort `[∫ u1² dt, ∫ u2² dt]` over the phases with the brake off [N² m² s].
+    pub motor_effort: [f64; 2],
+    /// `∫ |v_r1|² + |v_r2|² dt` [m² s⁻¹].
+    pub slip: f64,
+    /// Work of the motors `∫ u·w dt` over the phases with the brake off [J].
+    pub motor_work: f64,
+}
+
+/// The event-driven plant.
+///
+/// ```
+/// use slipmpc::model::Params;
+/// use slipmpc::sim::{Phase, Plant, Settings};
+/// let mut plant = Plant::new(Params::default(), [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0], Settings::default())?;
+/// plant.advance(&Phase::motor(1.0, [0.0, 0.0]))?;
+/// assert!((plant.events()[0].t - 4.0 / 29.4).abs() < 1e-11);
+/// assert!(plant.energy_residual().abs() < 1e-8);
+/// # Ok::<(), slipmpc::sim::SimError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Plant {
+    params: Params,
+    settings: Settings,
+    t: f64,
+    /// Augmented state `[z, quadratures]`.
+    y: [f64; NA],
+    modes: Modes,
+    hints: [Vec2<f64>; 2],
+    /// The input currently applied (the last phase).
+    input: Phase,
+    ke0: f64,
+    external_energy: f64,
+    events: Vec<Event>,
+    samples: Vec<Sample>,
+    integ: Dopri5<NA>,
+    next_sample: u64,
+    /// Ring buffer of the times of the last witness-triggered restarts (Zeno guard).
+    recent: Vec<f64>,
+    recent_pos: usize,
+    restarts: u64,
+}
+
+impl Plant {
+    /// A plant at state `z0` at time 0, its modes selected by the mode map (wheels with slip up to
+    /// `settings.stick_tol` are projected onto rolling first). The input is zero motor torque until the
+    /// first [`Plant::advance`].
+    pub fn new(params: Params, z0: [f64; NX], settings: Settings) -> Result<Self, SimError> {
+        params.validate()?;
+        settings.validate()?;
+        for (i, v) in z0.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(SimError::InvalidState {
+                    name: STATE_NAMES[i],
+                    value: *v,
+                });
+            }
+        }
+        let mut y = [0.0; NA];
+        y[..NX].copy_from_slice(&z0);
+        let tol = Tolerances {
+            rtol: settings.rtol,
+            atol: settings.atol,
+            max_step: settings.max_step,
+        };
+        let zeno_len = settings.zeno_max_events + 1;
+        let mut plant = Self {
+            params,
+            settings,
+            t: 0.0,
+            y,
+            modes: [Mode::Sliding; 2],
+            hints: [[0.0; 2]; 2],
+            input: Phase::motor(0.0, [0.0; 2]),
+            ke0: 0.0,
+            external_energy: 0.0,
+            events: Vec::new(),
+            samples: Vec::new(),
+            integ: Dopri5::new(tol),
+            next_sample: 0,
+            recent: vec![f64::NEG_INFINITY; zeno_len],
+            recent_pos: 0,
+            restarts: 0,
+        };
+        let sel = plant.select_memoryless();
+        plant.modes = sel.0;
+        plant.hints = sel.1;
+        plant.ke0 = plant.kinetic_energy();
+        Ok(plant)
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state `[x, y, θ, vx, vy, ω, w1, w2]`.
+    pub fn state(&self) -> [f64; NX] {
+        robot_state(&self.y)
+    }
+
+    /// Current contact modes.
+    pub fn modes(&self) -> Modes {
+        self.modes
+    }
+
+    /// Current physical parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The input applied last.
+    pub fn input(&self) -> Phase {
+        self.input
+    }
+
+    /// The mode changes so far, in time order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// The trajectory samples so far: every `sample_interval` on the global grid, one row at every
+    /// event (after it), one at the start of every phase and one at the end of the run so far.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// Removes and returns the samples recorded so far (to bound memory in long runs).
+    pub fn take_samples(&mut self) -> Vec<Sample> {
+        std::mem::take(&mut self.samples)
+    }
+
+    /// Running quadratures since time 0.
+    pub fn quadratures(&self) -> Quadratures {
+        Quadratures {
+            work_torque: self.y[q::WORK_TORQUE],
+            work_friction: self.y[q::WORK_FRICTION],
+            motor_effort: [self.y[q::EFFORT1], self.y[q::EFFORT2]],
+            slip: self.y[q::SLIP],
+            motor_work: self.y[q::MOTOR_WORK],
+        }
+    }
+
+    /// Kinetic energy of the current state under the current parameters [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        kinetic_energy(&self.params, &self.state())
+    }
+
+    /// Kinetic energy at time 0 [J].
+    pub fn initial_kinetic_energy(&self) -> f64 {
+        self.ke0
+    }
+
+    /// Kinetic-energy jumps imposed from outside (velocity changes, parameter changes) so far [J].
+    pub fn external_energy(&self) -> f64 {
+        self.external_energy
+    }
+
+    /// Energy balance `ΔKE − (W_torque + W_friction) − external jumps`; zero for an exact plant.
+    pub fn energy_residual(&self) -> f64 {
+        let qd = self.quadratures();
+        self.kinetic_energy()
+            - self.ke0
+            - (qd.work_torque + qd.work_friction)
+            - self.external_energy
+    }
+
+    /// Contact forces at the current state, in the current modes, under the current input.
+    pub fn contact_forces(&self) -> ContactForces<f64> {
+        self.field().forces(&self.state())
+    }
+
+    /// Work counters of the integrator, and the number of witness-triggered restarts.
+    pub fn stats(&self) -> (IntegratorStats, u64) {
+        (self.integ.stats(), self.restarts)
+    }
+
+    /// Replaces the physical parameters (model mismatch, a friction patch) and reselects the modes.
+    /// The kinetic-energy change this causes is booked as external energy.
+    pub fn set_params(&mut self, params: Params) -> Result<(), SimError> {
+        params.validate()?;
+        let before = self.kinetic_energy();
+        self.params = params;
+        self.reselect_memoryless();
+        self.external_energy += self.kinetic_energy() - before;
+        Ok(())
+    }
+
+    /// Adds `dnu` to the generalised velocity `[vx, vy, ω, w1, w2]` (an impulsive disturbance) and
+    /// reselects the modes. The kinetic-energy change is booked as external energy.
+    pub fn apply_velocity_change(&mut self, dnu: [f64; 5]) -> Result<(), SimError> {
+        if !dnu.iter().all(|v| v.is_finite()) {
+            return Err(SimError::InvalidInput(format!(
+                "velocity change {dnu:?} is not finite"
+            )));
+        }
+        let before = self.kinetic_energy();
+        for (k, d) in dnu.iter().enumerate() {
+            self.y[3 + k] += d;
+        }
+        self.reselect_memoryless();
+        self.external_energy += self.kinetic_energy() - before;
+        Ok(())
+    }
+
+    /// Advances over a sequence of phases.
+    pub fn run(&mut self, phases: &[Phase]) -> Result<(), SimError> {
+        phases.iter().try_for_each(|ph| self.advance(ph))
+    }
+
+    /// The vector field at the current state (slip directions of the current state).
+    fn field(&self) -> Field<'_> {
+        Field {
+            params: &self.params,
+            modes: self.modes,
+            hints: self.hints,
+            brake_on: self.input.brake_on,
+            torque: self.input.torque,
+            dirs: slip_directions(&self.params, &self.state()),
+        }
+    }
+
+    /// Mode map with candidates by slip speed; projects the candidates. Returns modes and hints.
+    fn select_memoryless(&mut self) -> (Modes, [Vec2<f64>; 2]) {
+        let mut z = self.state();
+        let cand = candidates(&self.params, &z, self.settings.stick_tol);
+        let field = self.field();
+        let sel = select(&self.params, &mut z, |z| field.torques(z), cand, [None; 2]);
+        self.y[..NX].copy_from_slice(&z);
+        (sel.modes, sel.hints)
+    }
+
+    /// Reselects the modes memorylessly and logs the changes.
+    fn reselect_memoryless(&mut self) {
+        let (modes, hints) = self.select_memoryless();
+        self.set_modes(modes, hints);
+    }
+
+    fn set_modes(&mut self, modes: Modes, hints: [Vec2<f64>; 2]) {
+        for i in 0..2 {
+            if modes[i] != self.modes[i] {
+                self.events.push(Event {
+                    t: self.t,
+                    wheel: i + 1,
+                    from: self.modes[i],
+                    to: modes[i],
+                });
+            }
+        }
+        self.modes = modes;
+        self.hints = hints;
+        self.integ.restart(0.0);
+    }
+
+    fn sample_row(&self, t: f64, y: &[f64; NA]) -> Sample {
+        let mut z = robot_state(y);
+        project_onto_rolling(&self.params, &mut z, self.modes);
+        Sample {
+            t,
+            z,
+            modes: self.modes,
+            torque: self.field().torques(&z),
+            brake_on: self.input.brake_on,
+        }
+    }
+
+    /// Records a row at the current time unless the last row already shows this time, modes and input.
+    fn push_sample_now(&mut self) {
+        if self.settings.record_samples {
+            let s = self.sample_row(self.t, &self.y);
+            if let Some(last) = self.samples.last() {
+                let same_input =
+                    last.brake_on == s.brake_on && (s.brake_on || last.torque == s.torque);
+                if last.t == s.t && last.modes == s.modes && same_input {
+                    return;
+                }
+            }
+            self.samples.push(s);
+        }
+    }
+
+    /// Records grid samples in `(t0, t1]` from the integrator's dense output.
+    fn push_grid_samples(&mut self, t1: f64) {
+        if !self.settings.record_samples {
+            return;
+        }
+        let dt = self.settings.sample_interval;
+        let slack = 1e-12 * t1.abs().max(1.0);
+        let mut y = [0.0; NA];
+        loop {
+            let ts = self.next_sample as f64 * dt;
+            if ts > t1 + slack {
+                break;
+            }
+            let after_last = self.samples.last().is_none_or(|s| ts > s.t + slack);
+            if after_last && ts >= self.integ.step_start() - slack {
+                self.integ.interpolate(ts.min(t1), &mut y);
+                let row = self.sample_row(ts, &y);
+                self.samples.push(row);
+            }
+            self.next_sample += 1;
+        }
+    }
+
+    fn check_zeno(&mut self) -> Result<(), SimError> {
+        self.restarts += 1;
+        let n = self.recent.len();
+        self.recent[self.recent_pos] = self.t;
+        self.recent_pos = (self.recent_pos + 1) % n;
+        // The oldest entry is the one about to be overwritten next.
+        let oldest = self.recent[self.recent_pos];
+        if self.t - oldest <= self.settings.zeno_window {
+            return Err(SimError::Zeno {
+                t: self.t,
+                count: n,
+                window: self.settings.zeno_window,
+            });
+        }
+        Ok(())
+    }
+
+    /// Applies `phase` for `phase.duration` seconds: reselects the modes for the new input, then
+    /// integrates event by event to the end of the phase.
+    pub fn advance(&mut self, phase: &Phase) -> Result<(), SimError> {
+        if !(phase.duration.is_finite() && phase.duration >= 0.0) {
+            return Err(SimError::InvalidInput(format!(
+                "phase duration {} must be finite and ≥ 0",
+                phase.duration
+            )));
+        }
+        if !phase.torque.iter().all(|u| u.is_finite()) {
+            return Err(SimError::InvalidInput(format!(
+                "torque {:?} is not finite",
+                phase.torque
+            )));
+        }
+        let umax = self.params.torque_limit;
+        self.input = Phase {
+            duration: phase.duration,
+            brake_on: phase.brake_on,
+            torque: phase.torque.map(|u| u.clamp(-umax, umax)),
+        };
+        self.reselect_memoryless();
+        self.push_sample_now();
+        let t_end = self.t + phase.duration;
+        let delta = self.settings.stick_delta;
+        let kinks = self.settings.brake_breakpoints;
+        let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+        let mut steps = 0u64;
+        let mut y1 = [0.0; NA];
+        let mut ytmp = [0.0; NA];
+        while self.t < t_end {
+            let stats0 = self.integ.stats();
+            let params = self.params;
+            let field = Field {
+                params: &params,
+                dirs: witnesses.dirs,
+                ..self.field()
+            };
+            let mut rhs = |_t: f64, y: &[f64; NA], dy: &mut [f64; NA]| field.eval(y, dy);
+            let t0 = self.t;
+            let y0 = self.y;
+            let mut t1 = self
+                .integ
+                .step(&mut rhs, t0, &y0, t_end, &mut y1)
+                .map_err(|e| step_error(t0, e))?;
+            let cur = witnesses.values(&field, &y1, delta);
+            let integ = &self.integ;
+            let cross = witnesses.crossings(
+                &field,
+                &cur,
+                t0,
+                t1,
+                delta,
+                self.settings.event_time_tol,
+                |t, out| integ.interpolate(t, out),
+            );
+            let first = cross
+                .iter()
+                .flatten()
+                .map(|c| c.t)
+                .fold(f64::INFINITY, f64::min);
+            let mut fired: [Option<Crossing>; 4] = [None; 4];
+            if first.is_finite() {
+                let window = 2.0 * self.settings.event_time_tol;
+                for k in 0..4 {
+                    fired[k] = cross[k].filter(|c| c.t <= first + window);
+                }
+                if first < t1 {
+                    self.integ
+                        .step_to(&mut rhs, t0, &y0, first - t0, &mut ytmp)
+                        .map_err(|e| step_error(t0, e))?;
+                    y1 = ytmp;
+                    t1 = first;
+                }
+            }
+            let st = self.integ.stats();
+            steps += (st.accepted + st.rejected) - (stats0.accepted + stats0.rejected);
+            let mut z = robot_state(&y1);
+            project_onto_rolling(&params, &mut z, self.modes);
+            y1[..NX].copy_from_slice(&z);
+            if !y1.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFinite { t: t1 });
+            }
+            self.push_grid_samples(t1);
+            self.t = t1;
+            self.y = y1;
+            if fired.iter().any(Option::is_some) {
+                let disarm = self.handle_event(&fired)?;
+                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &disarm);
+            } else {
+                witnesses.rebase(&field, &self.y, &cur, delta);
+            }
+            if steps >= self.settings.max_steps && self.t < t_end {
+                return Err(SimError::TooManySteps {
+                    t: self.t,
+                    max: self.settings.max_steps,
+                });
+            }
+        }
+        self.t = t_end;
+        self.push_sample_now();
+        Ok(())
+    }
+
+    /// Handles the witnesses that fired at the current time. Returns the witnesses to disarm.
+    fn handle_event(&mut self, fired: &[Option<Crossing>; 4]) -> Result<Vec<Witness>, SimError> {
+        self.check_zeno()?;
+        let mut disarm = Vec::new();
+        let mut mode_event = false;
+        let mut forced: [Option<Vec2<f64>>; 2] = [None; 2];
+        let z0 = self.state();
+        let hold = self.field().forces(&z0).forces;
+        for c in fired.iter().flatten() {
+            match c.witness {
+                Witness::Cone(i) => {
+                    forced[i] = Some(hold[i]);
+                    mode_event = true;
+                }
+                Witness::Stick(_) => mode_event = true,
+                Witness::BrakeKink(_) => disarm.push(c.witness),
+            }
+        }
+        if mode_event {
+            let mut z = z0;
+            let cand = candidates(&self.params, &z, self.settings.stick_tol);
+            let field = self.field();
+            let sel = select(&self.params, &mut z, |z| field.torques(z), cand, forced);
+            self.y[..NX].copy_from_slice(&z);
+            self.set_modes(sel.modes, sel.hints);
+        } else {
+            self.integ.restart(0.0);
+        }
+        self.push_sample_now();
+        Ok(disarm)
+    }
+}
+
+fn step_error(t: f64, e: StepFailure) -> SimError {
+    match e {
+        StepFailure::Underflow { h } => SimError::StepUnderflow { t, h },
+        StepFailure::NonFinite => SimError::NonFinite { t },
+    }
+}
