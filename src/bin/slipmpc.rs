@@ -1,1 +1,179 @@
-fn main() {}
+//! The `slipmpc` command-line tool. Each subcommand is a thin shell around the library: parse the
+//! arguments, call the library, write the outputs, print a short report.
+
+use clap::{Args, Parser, Subcommand};
+use slipmpc::model::{Mode, STATE_NAMES};
+use slipmpc::scenario::Scenario;
+use slipmpc::sim::record::{write_run, Summary};
+use slipmpc::sim::{Phase, Plant, Settings};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Hybrid model predictive control of a differential-drive robot whose wheels roll or slide.
+///
+/// Scenario files (TOML) describe the robot, the task, the cost and the real plant; see
+/// `scenarios/paper-point.toml`. Outputs go to `out/<scenario name>/` unless `--out` says otherwise.
+#[derive(Debug, Parser)]
+#[command(name = "slipmpc", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate the exact hybrid plant under a constant input.
+    ///
+    /// Starts from the scenario's initial state with the `[plant]` parameters and applies either
+    /// constant motor torques (`--torque U1,U2`) or the regenerative brake (`--brake`) for
+    /// `--duration` seconds. Writes `trajectory.csv` (t, the 8 states, each wheel's mode, the applied
+    /// torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t, wheel, from,
+    /// to) and `summary.json` (final state, events, energy residual, running integrals).
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["torque", "brake"])))]
+struct SimulateArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Constant motor torques of wheel 1 and wheel 2 [N m], e.g. `--torque 0,0` or
+    /// `--torque=-5,5`; each within ±torque_limit of the plant.
+    #[arg(long, value_name = "U1,U2", value_parser = parse_torque, allow_hyphen_values = true)]
+    torque: Option<[f64; 2]>,
+    /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).
+    #[arg(long)]
+    brake: bool,
+    /// Simulated time [s], positive.
+    #[arg(long, value_name = "T", value_parser = parse_duration)]
+    duration: f64,
+    /// Output folder (created if needed) [default: out/<scenario name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+fn parse_torque(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(format!(
+            "expected two comma-separated numbers U1,U2, got `{s}`"
+        ));
+    }
+    let mut out = [0.0; 2];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .map_err(|e| format!("`{p}` is not a number: {e}"))?;
+        if !o.is_finite() {
+            return Err(format!("`{p}` is not a finite number"));
+        }
+    }
+    Ok(out)
+}
+
+fn parse_duration(s: &str) -> Result<f64, String> {
+    let t: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{s}` is not a number: {e}"))?;
+    if !(t.is_finite() && t > 0.0) {
+        return Err(format!(
+            "must be a positive finite number of seconds, got `{s}`"
+        ));
+    }
+    Ok(t)
+}
+
+type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+fn default_out(name: &str) -> PathBuf {
+    Path::new("out").join(name)
+}
+
+fn simulate(args: &SimulateArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let params = scenario.plant;
+    let (phase, input) = match args.torque {
+        Some(u) => {
+            if let Some(x) = u.iter().find(|x| x.abs() > params.torque_limit) {
+                return Err(format!(
+                    "--torque {x} exceeds the plant's torque_limit {}",
+                    params.torque_limit
+                )
+                .into());
+            }
+            (
+                Phase::motor(args.duration, u),
+                format!("torque {},{}", u[0], u[1]),
+            )
+        }
+        None => (Phase::brake(args.duration), "brake".to_owned()),
+    };
+    let mut plant = Plant::new(params, scenario.task.initial_state, Settings::default())?;
+    plant.advance(&phase)?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&scenario.name));
+    let summary = Summary::of(&plant, &scenario.name, &input);
+    write_run(&dir, &plant, &summary)
+        .map_err(|e| format!("cannot write outputs to {}: {e}", dir.display()))?;
+
+    println!(
+        "scenario {} ({}), {input} for {} s",
+        scenario.name,
+        args.scenario.display(),
+        args.duration
+    );
+    let initial = plant
+        .samples()
+        .first()
+        .map(|s| s.modes)
+        .unwrap_or(plant.modes());
+    println!("initial modes: {}", modes_text(initial));
+    for e in plant.events() {
+        println!(
+            "  t = {:.6} s  wheel {}: {} -> {}",
+            e.t,
+            e.wheel,
+            e.from.name(),
+            e.to.name()
+        );
+    }
+    if plant.events().is_empty() {
+        println!("  no mode changes");
+    }
+    let z = plant.state();
+    let named: Vec<String> = STATE_NAMES
+        .iter()
+        .zip(z)
+        .map(|(n, v)| format!("{n}={v:.6}"))
+        .collect();
+    println!("final state at t = {}: {}", plant.time(), named.join(" "));
+    println!("final modes: {}", modes_text(plant.modes()));
+    println!("energy_residual = {:.3e} J", plant.energy_residual());
+    println!(
+        "wrote {}/{{trajectory.csv, events.csv, summary.json}}",
+        dir.display()
+    );
+    Ok(())
+}
+
+fn modes_text(m: [Mode; 2]) -> String {
+    format!("wheel 1 {}, wheel 2 {}", m[0].name(), m[1].name())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Simulate(args) => simulate(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // The library's messages already include their causes.
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

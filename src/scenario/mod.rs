@@ -1,1 +1,440 @@
-//! (being written)
+//! Scenario files: TOML, validated.
+//!
+//! ```toml
+//! name = "paper-point"            # optional; default: the file's stem
+//! [robot]                         # every key optional; defaults in MODEL.md (model::Params)
+//! wheel_radius = 4.0
+//! [task]
+//! initial_state = [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]   # x y theta vx vy omega w1 w2
+//! target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+//! free = []                       # names among x y theta vx vy omega w1 w2; default []
+//! horizon = 8.0                   # T [s]
+//! intervals = 80                  # N
+//! tolerance = 0.05                # success: |z(T) − z_f| over non-free components; default 0.05
+//! [cost]                          # optional; defaults in MODEL.md §3
+//! terminal = 1e4                  # c0
+//! motor = [0.3, 0.3]              # c1, c2
+//! slip = 1.0                      # c3
+//! penalty_schedule = [1.0, 10.0, 100.0, 1000.0, 10000.0]
+//! friction_smoothing = 1e-3       # ε of the smooth friction law
+//! friction = "smooth"             # or "complementarity"
+//! [plant]                         # optional: any [robot] key; the real robot differs from the model
+//! mu_static = 0.5
+//! ```
+//!
+//! Unknown keys are rejected everywhere; a value out of range gives a [`ScenarioError::Invalid`] that
+//! names the file, the dotted key (`task.horizon`) and the value.
+//!
+//! **Adding a table** (e.g. `[mpc]`): write a struct with `#[serde(deny_unknown_fields, default)]` and a
+//! `validate(&self) -> Result<(), Invalid>` method, add it as a field of [`RawScenario`] and of
+//! [`Scenario`], and call its `validate` in [`Scenario::from_toml`].
+
+use crate::model::{Params, NX, STATE_NAMES};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A scenario file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (it names the key and shows the line).
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{}: `{key}` = {value}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Dotted key, e.g. `task.horizon`.
+        key: String,
+        /// The offending value, as written.
+        value: String,
+        /// Why it was rejected.
+        reason: String,
+    },
+}
+
+impl ScenarioError {
+    /// The dotted key of an [`ScenarioError::Invalid`] error.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Invalid { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+/// A rejected value, before the file name is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    /// Dotted key.
+    pub key: String,
+    /// The value, formatted.
+    pub value: String,
+    /// Why it was rejected.
+    pub reason: String,
+}
+
+impl Invalid {
+    fn new(key: impl Into<String>, value: impl fmt::Debug, reason: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            value: format!("{value:?}"),
+            reason: reason.into(),
+        }
+    }
+
+    fn into_error(self, path: &Path) -> ScenarioError {
+        ScenarioError::Invalid {
+            path: path.to_owned(),
+            key: self.key,
+            value: self.value,
+            reason: self.reason,
+        }
+    }
+}
+
+fn finite(key: &str, v: f64) -> Result<(), Invalid> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Invalid::new(key, v, "must be a finite number"))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), Invalid> {
+    finite(key, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(Invalid::new(key, v, "must be positive"))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), Invalid> {
+    finite(key, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Invalid::new(key, v, "must not be negative"))
+    }
+}
+
+fn state(key: &str, v: &[f64]) -> Result<[f64; NX], Invalid> {
+    if v.len() != NX {
+        return Err(Invalid::new(
+            key,
+            v,
+            format!("must have {NX} components ({})", STATE_NAMES.join(" ")),
+        ));
+    }
+    for (i, x) in v.iter().enumerate() {
+        finite(&format!("{key}[{i}] ({})", STATE_NAMES[i]), *x)?;
+    }
+    let mut out = [0.0; NX];
+    out.copy_from_slice(v);
+    Ok(out)
+}
+
+/// How the optimiser's predictor models friction (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Friction {
+    /// `F = −μ_d N v / sqrt(|v|² + ε²)` (default).
+    #[default]
+    Smooth,
+    /// Contact forces as NLP variables with friction-cone and relaxed complementarity constraints.
+    Complementarity,
+}
+
+/// `[task]` as written in the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTask {
+    initial_state: Vec<f64>,
+    target: Vec<f64>,
+    #[serde(default)]
+    free: Vec<String>,
+    horizon: f64,
+    intervals: i64,
+    #[serde(default = "default_tolerance")]
+    tolerance: f64,
+}
+
+fn default_tolerance() -> f64 {
+    0.05
+}
+
+/// The control task: from `initial_state` to `target` in `horizon` seconds over `intervals`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Task {
+    /// Initial state `z0`.
+    pub initial_state: [f64; NX],
+    /// Target state `z_f` (free components are ignored).
+    pub target: [f64; NX],
+    /// Components of the target left free (excluded from the terminal cost and the success test).
+    pub free: [bool; NX],
+    /// Horizon `T` [s].
+    pub horizon: f64,
+    /// Number of intervals `N`.
+    pub intervals: usize,
+    /// Success threshold on `|z(T) − z_f|` over the non-free components.
+    pub tolerance: f64,
+}
+
+impl Task {
+    /// Interval length `h = T / N` [s].
+    pub fn step(&self) -> f64 {
+        self.horizon / self.intervals as f64
+    }
+
+    /// Names of the free components.
+    pub fn free_names(&self) -> Vec<&'static str> {
+        (0..NX)
+            .filter(|&i| self.free[i])
+            .map(|i| STATE_NAMES[i])
+            .collect()
+    }
+
+    /// Euclidean distance `|z − z_f|` over the non-free components.
+    pub fn terminal_error(&self, z: &[f64; NX]) -> f64 {
+        (0..NX)
+            .filter(|&i| !self.free[i])
+            .map(|i| (z[i] - self.target[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+impl RawTask {
+    fn validate(&self) -> Result<Task, Invalid> {
+        let initial_state = state("task.initial_state", &self.initial_state)?;
+        let target = state("task.target", &self.target)?;
+        let mut free = [false; NX];
+        for name in &self.free {
+            match STATE_NAMES.iter().position(|n| n == name) {
+                Some(i) if free[i] => {
+                    return Err(Invalid::new("task.free", name, "is listed twice"));
+                }
+                Some(i) => free[i] = true,
+                None => {
+                    return Err(Invalid::new(
+                        "task.free",
+                        name,
+                        format!("is not a state name (one of {})", STATE_NAMES.join(" ")),
+                    ));
+                }
+            }
+        }
+        positive("task.horizon", self.horizon)?;
+        if self.intervals < 1 {
+            return Err(Invalid::new(
+                "task.intervals",
+                self.intervals,
+                "must be at least 1",
+            ));
+        }
+        positive("task.tolerance", self.tolerance)?;
+        Ok(Task {
+            initial_state,
+            target,
+            free,
+            horizon: self.horizon,
+            intervals: self.intervals as usize,
+            tolerance: self.tolerance,
+        })
+    }
+}
+
+/// `[cost]`: the weights of Eq. 25 and the optimiser's friction model (MODEL.md §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Cost {
+    /// Terminal weight `c0`. Default `1e4`.
+    pub terminal: f64,
+    /// Motor weights `[c1, c2]`. Default `[0.3, 0.3]`.
+    pub motor: [f64; 2],
+    /// Slip weight `c3`. Default `1`.
+    pub slip: f64,
+    /// Defect-penalty weights `c4` of the continuation stages, strictly increasing and positive
+    /// (may be empty: hard stage only). Default `[1, 10, 100, 1e3, 1e4]`.
+    pub penalty_schedule: Vec<f64>,
+    /// `ε` of the smooth friction law [m/s]. Default `1e-3`.
+    pub friction_smoothing: f64,
+    /// Friction model of the predictor. Default `smooth`.
+    pub friction: Friction,
+}
+
+impl Default for Cost {
+    fn default() -> Self {
+        Self {
+            terminal: 1e4,
+            motor: [0.3, 0.3],
+            slip: 1.0,
+            penalty_schedule: vec![1.0, 10.0, 100.0, 1e3, 1e4],
+            friction_smoothing: 1e-3,
+            friction: Friction::Smooth,
+        }
+    }
+}
+
+impl Cost {
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        non_negative("cost.terminal", self.terminal)?;
+        non_negative("cost.motor[0]", self.motor[0])?;
+        non_negative("cost.motor[1]", self.motor[1])?;
+        non_negative("cost.slip", self.slip)?;
+        for (i, c) in self.penalty_schedule.iter().enumerate() {
+            positive(&format!("cost.penalty_schedule[{i}]"), *c)?;
+            if i > 0 && *c <= self.penalty_schedule[i - 1] {
+                return Err(Invalid::new(
+                    "cost.penalty_schedule",
+                    &self.penalty_schedule,
+                    "must be strictly increasing",
+                ));
+            }
+        }
+        positive("cost.friction_smoothing", self.friction_smoothing)?;
+        Ok(())
+    }
+}
+
+/// A scenario file as written (before validation).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    name: Option<String>,
+    #[serde(default)]
+    robot: Params,
+    task: RawTask,
+    #[serde(default)]
+    cost: Cost,
+    /// Overrides of `[robot]` for the plant, kept as a table so that only the given keys override.
+    #[serde(default)]
+    plant: toml::Table,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Name (default: the file's stem). Safe as a folder name.
+    pub name: String,
+    /// The file it came from.
+    pub source: PathBuf,
+    /// The robot the controller believes in (`[robot]`).
+    pub robot: Params,
+    /// The task.
+    pub task: Task,
+    /// Cost weights and the predictor's friction model.
+    pub cost: Cost,
+    /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
+    pub plant: Params,
+}
+
+fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
+    Invalid::new(format!("{table}.{}", e.field), e.value, e.reason)
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses and validates scenario text; `path` names it in errors and gives the default name.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let parse = |message: String| ScenarioError::Parse {
+            path: path.to_owned(),
+            message,
+        };
+        let raw: RawScenario = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let name = match raw.name {
+            Some(n) => n,
+            None => path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        };
+        let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
+        ok(validate_name(&name))?;
+        ok(raw.robot.validate().map_err(|e| param_error("robot", e)))?;
+        let task = raw.task.validate().map_err(|e| e.into_error(path))?;
+        ok(raw.cost.validate())?;
+        let plant =
+            plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
+        ok(plant.validate().map_err(|e| param_error("plant", e)))?;
+        Ok(Self {
+            name,
+            source: path.to_owned(),
+            robot: raw.robot,
+            task,
+            cost: raw.cost,
+            plant,
+        })
+    }
+}
+
+fn validate_name(name: &str) -> Result<(), Invalid> {
+    let ok_char = |c: char| c.is_ascii_alphanumeric() || "-_.+".contains(c);
+    if name.is_empty() || name.starts_with('.') || !name.chars().all(ok_char) {
+        return Err(Invalid::new(
+            "name",
+            name,
+            "must be a non-empty folder name of letters, digits and - _ . + (not starting with .)",
+        ));
+    }
+    Ok(())
+}
+
+/// `robot` with the keys of `overrides` replaced.
+fn plant_params(robot: &Params, overrides: toml::Table) -> Result<Params, String> {
+    let mut table = toml::Table::try_from(robot).map_err(|e| e.to_string())?;
+    for (k, v) in overrides {
+        if !table.contains_key(&k) {
+            let known: Vec<&str> = table.keys().map(String::as_str).collect();
+            return Err(format!(
+                "unknown field `{k}`, expected one of {}",
+                known.join(", ")
+            ));
+        }
+        table.insert(k, v);
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plant_overrides_only_given_keys() {
+        let text = "[robot]\nwheel_mass = 0.7\n[task]\ninitial_state = [0,0,0,0,0,0,0,0]\n\
+                    target = [0,0,0,0,0,0,0,0]\nhorizon = 1.0\nintervals = 10\n[plant]\nmu_static = 0.65\n";
+        let s = Scenario::from_toml(text, Path::new("dir/my-case.toml")).unwrap();
+        assert_eq!(s.name, "my-case");
+        assert_eq!(s.plant.wheel_mass, 0.7);
+        assert_eq!(s.plant.mu_static, 0.65);
+        assert_eq!(s.robot.mu_static, 0.7);
+    }
+}
