@@ -6,7 +6,9 @@
 //! from the multipliers the penalty solution implies, `λ_i = 2 c4 w_i c_i(x)`.
 
 use super::info::{SolveInfo, SolverStatus};
-use super::ipm::{Ipm, Observer, SolverError};
+use super::ipm::{ConstraintMode, Ipm, Observer, SolverError};
+#[allow(unused_imports)]
+use super::penalty::PenaltyNlp;
 use super::penalty::PenaltyAdapter;
 use super::problem::Nlp;
 use super::settings::{PenaltyHessian, Settings};
@@ -57,10 +59,32 @@ pub struct ContinuationSettings {
     pub penalty: Settings,
     /// Settings of the hard stage. Default: [`Settings::default`].
     pub hard: Settings,
-    /// Initial barrier parameter of every stage after the first. Default 1e-3.
+    /// Iteration limit of the last (stiffest) penalty stage, whose solution only warm-starts the hard
+    /// stage. Default 30: the `c4 = 1e4` stage is ill-conditioned (MODEL.md §3) and the hard stage
+    /// finishes from its partial solution in a few iterations; cutting the middle stages instead
+    /// leads the scheme into worse local optima (measured: task 1 J 90.6–92.2 instead of 89.15).
+    pub last_stage_max_iterations: usize,
+    /// Initial barrier parameter of every stage after the first. Default 0.1 (measured on task 1 and
+    /// six perturbed starts: smaller values keep the iterates near the previous stage's active set and
+    /// more often end in worse local optima).
     pub warm_mu: f64,
-    /// Hessian of the penalty stages. Default exact (Gauss–Newton converges slowly at low `c4`).
+    /// How the penalty stages are solved. Default primal-dual.
+    pub form: PenaltyForm,
+    /// Hessian of the penalty stages in [`PenaltyForm::Primal`]. Default exact (Gauss–Newton
+    /// converges slowly at low `c4`).
     pub hessian: PenaltyHessian,
+}
+
+/// Formulation of the penalty stages; both minimise the same penalty function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PenaltyForm {
+    /// Newton steps on `f + c4 Σ w c²` with the constraint multipliers as extra unknowns
+    /// ([`ConstraintMode::Penalty`]): the same KKT structure as the hard stage, no `c4 JᵀJ` term.
+    #[default]
+    PrimalDual,
+    /// Newton steps on `f + c4 Σ w c²` as a bound-constrained problem ([`PenaltyNlp`]), with the
+    /// Hessian `∇²f + 2 c4 (Jᵀ W J + Σ w c ∇²c)`.
+    Primal,
 }
 
 impl Default for ContinuationSettings {
@@ -69,7 +93,9 @@ impl Default for ContinuationSettings {
             schedule: vec![1.0, 10.0, 100.0, 1e3, 1e4],
             penalty: Settings { max_iterations: 200, ..Settings::loose(PENALTY_TOL) },
             hard: Settings::default(),
-            warm_mu: 1e-3,
+            last_stage_max_iterations: 30,
+            warm_mu: 0.1,
+            form: PenaltyForm::PrimalDual,
             hessian: PenaltyHessian::Exact,
         }
     }
@@ -119,6 +145,9 @@ impl Continuation {
         settings: &ContinuationSettings,
         observer: &mut dyn Observer,
     ) -> Result<ContinuationResult, SolverError> {
+        if settings.form == PenaltyForm::PrimalDual {
+            return self.solve_primal_dual(nlp, x0, settings, observer);
+        }
         let start = Instant::now();
         let mut stages = Vec::with_capacity(settings.schedule.len() + 1);
         self.penalty_ipm.set_start(x0)?;
@@ -133,6 +162,9 @@ impl Continuation {
             }
             self.adapter.c4 = c4;
             let mut stage_settings = settings.penalty.clone();
+            if k + 1 == settings.schedule.len() {
+                stage_settings.max_iterations = stage_settings.max_iterations.min(settings.last_stage_max_iterations.max(1));
+            }
             if k > 0 {
                 stage_settings.mu_init = settings.warm_mu;
                 stage_settings.bound_push = stage_settings.bound_push.min(1e-6);
@@ -168,6 +200,50 @@ impl Continuation {
         stages.push(StageReport { label: StageLabel::Hard, info });
         Ok(ContinuationResult {
             status: info.status,
+            iterations: stages.iter().map(|s| s.info.iterations).sum(),
+            stages,
+            time: start.elapsed(),
+        })
+    }
+
+    fn solve_primal_dual<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        x0: &[f64],
+        settings: &ContinuationSettings,
+        observer: &mut dyn Observer,
+    ) -> Result<ContinuationResult, SolverError> {
+        let start = Instant::now();
+        let mut stages = Vec::with_capacity(settings.schedule.len() + 1);
+        self.hard_ipm.set_start(x0)?;
+        let count = settings.schedule.len();
+        for k in 0..=count {
+            let (mode, label, mut stage_settings) = if k < count {
+                let c4 = settings.schedule[k];
+                let mut s = settings.penalty.clone();
+                if k + 1 == count {
+                    s.max_iterations = s.max_iterations.min(settings.last_stage_max_iterations.max(1));
+                }
+                (ConstraintMode::Penalty { c4 }, StageLabel::Penalty(c4), s)
+            } else {
+                (ConstraintMode::Hard, StageLabel::Hard, settings.hard.clone())
+            };
+            if k > 0 {
+                stage_settings.mu_init = settings.warm_mu;
+                stage_settings.bound_push = stage_settings.bound_push.min(1e-6);
+                self.lambda.copy_from_slice(self.hard_ipm.lambda());
+                let (zl, zu) = self.hard_ipm.bound_duals();
+                self.zl.copy_from_slice(zl);
+                self.zu.copy_from_slice(zu);
+                let x = self.hard_ipm.x().to_vec();
+                self.hard_ipm.set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
+            }
+            let info = self.hard_ipm.solve_with(nlp, &stage_settings, mode, observer)?;
+            stages.push(StageReport { label, info });
+        }
+        let status = stages.last().map(|s| s.info.status).unwrap_or(SolverStatus::NumericalFailure);
+        Ok(ContinuationResult {
+            status,
             iterations: stages.iter().map(|s| s.info.iterations).sum(),
             stages,
             time: start.elapsed(),

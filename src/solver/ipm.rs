@@ -42,6 +42,19 @@ pub enum SolverError {
     ProblemSize { got: usize, expected: usize },
 }
 
+/// How the equality constraints enter a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConstraintMode {
+    /// `c(x) = 0` exactly.
+    Hard,
+    /// The quadratic penalty `c4 Σ w_i c_i²` instead, in primal-dual form: the multipliers are kept
+    /// as variables with `c(x) − D λ = 0`, `D = diag(1/(2 c4 w_i))`, so the Newton step is that of the
+    /// penalty function with the Lagrangian Hessian at the current `λ`, and the KKT matrix stays well
+    /// conditioned as `c4` grows (no `c4 JᵀJ` term). The line search is Armijo's on the barrier
+    /// penalty function `f + c4 Σ w c² − μ Σ ln s`.
+    Penalty { c4: f64 },
+}
+
 /// Observer of the iterations (logging, plotting): the solver itself never prints.
 pub trait Observer {
     /// Called once per iteration with its summary.
@@ -100,6 +113,8 @@ pub struct Ipm {
     dual_res: Vec<f64>,
     filter: Vec<(f64, f64)>,
     last_delta_w: f64,
+    weights: Vec<f64>,
+    dpen: Vec<f64>,
 }
 
 impl Ipm {
@@ -144,6 +159,8 @@ impl Ipm {
             dual_res: v(n),
             filter: Vec::with_capacity(256),
             last_delta_w: 0.0,
+            weights: v(m),
+            dpen: v(m),
         })
     }
 
@@ -233,7 +250,7 @@ impl Ipm {
             }
         }
         for i in 0..self.m {
-            ky[i] = -delta_c * vy[i];
+            ky[i] = -(delta_c + self.dpen[i]) * vy[i];
         }
         for (k, &(r, c)) in self.jac_pattern.iter().enumerate() {
             let a = self.jac[k];
@@ -247,6 +264,17 @@ impl Ipm {
         &mut self,
         nlp: &mut P,
         settings: &Settings,
+        observer: &mut dyn Observer,
+    ) -> Result<SolveInfo, SolverError> {
+        self.solve_with(nlp, settings, ConstraintMode::Hard, observer)
+    }
+
+    /// Solves with the constraints hard or as a quadratic penalty ([`ConstraintMode`]).
+    pub fn solve_with<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        settings: &Settings,
+        mode: ConstraintMode,
         observer: &mut dyn Observer,
     ) -> Result<SolveInfo, SolverError> {
         settings.validate()?;
@@ -264,6 +292,26 @@ impl Ipm {
             if l.is_nan() || u.is_nan() || l >= u {
                 return Err(SolverError::EmptyBounds { index: i, lower: l, upper: u });
             }
+        }
+        let penalty = match mode {
+            ConstraintMode::Hard => None,
+            ConstraintMode::Penalty { c4 } => {
+                if !(c4.is_finite() && c4 > 0.0) {
+                    return Err(SolverError::Settings(SettingsError {
+                        field: "c4",
+                        value: c4,
+                        reason: "the penalty weight must be positive and finite",
+                    }));
+                }
+                Some(c4)
+            }
+        };
+        nlp.constraint_weights(&mut self.weights);
+        for i in 0..m {
+            self.dpen[i] = match penalty {
+                Some(c4) if self.weights[i] > 0.0 => 1.0 / (2.0 * c4 * self.weights[i]),
+                _ => 0.0,
+            };
         }
         let mut mu = settings.mu_init;
         let mu_floor = settings.mu_min.max(settings.tol.min(settings.complementarity_tol) / 10.0);
@@ -339,7 +387,7 @@ impl Ipm {
                 self.dual_res[c] += self.jac[k] * self.lambda[r];
             }
             let dual_inf = self.dual_res.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            let primal_inf = self.c.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            let primal_inf = (0..m).fold(0.0_f64, |a, i| a.max((self.c[i] - self.dpen[i] * self.lambda[i]).abs()));
             let z_sum: f64 = self.zl.iter().chain(&self.zu).map(|v| v.abs()).sum();
             let l_sum: f64 = self.lambda.iter().map(|v| v.abs()).sum();
             let s_d = (s_max.max((l_sum + z_sum) / ((m + n_bounds).max(1) as f64))) / s_max;
@@ -413,7 +461,7 @@ impl Ipm {
                 let inertia = self.kkt.factorize(
                     &self.hess,
                     &self.jac,
-                    KktDiagonal { sigma: &self.sigma, delta_w, delta_c },
+                    KktDiagonal { sigma: &self.sigma, delta_w, delta_c, dual: &self.dpen },
                 );
                 if inertia.positive == n && inertia.negative == m && inertia.zero == 0 {
                     break;
@@ -460,7 +508,7 @@ impl Ipm {
                 self.rx[c] -= self.jac[k] * self.lambda[r];
             }
             for i in 0..m {
-                self.ry[i] = -self.c[i];
+                self.ry[i] = -(self.c[i] - self.dpen[i] * self.lambda[i]);
             }
             self.dx.copy_from_slice(&self.rx);
             self.dl.copy_from_slice(&self.ry);
@@ -527,8 +575,14 @@ impl Ipm {
                 }
             }
             // Filter line search.
-            let theta: f64 = self.c.iter().map(|v| v.abs()).sum();
-            let phi = self.barrier(f, &self.x, mu);
+            let pen_of = |c: &[f64], w: &[f64]| -> f64 {
+                match penalty {
+                    Some(c4) => c4 * c.iter().zip(w).map(|(c, w)| w * c * c).sum::<f64>(),
+                    None => 0.0,
+                }
+            };
+            let theta: f64 = if penalty.is_some() { 0.0 } else { self.c.iter().map(|v| v.abs()).sum() };
+            let phi = self.barrier(f, &self.x, mu) + pen_of(&self.c, &self.weights);
             let mut gphi_dx = 0.0;
             for i in 0..n {
                 let mut g = self.grad[i];
@@ -539,6 +593,12 @@ impl Ipm {
                     g += mu / (self.upper[i] - self.x[i]);
                 }
                 gphi_dx += g * self.dx[i];
+            }
+            if let Some(c4) = penalty {
+                // + 2 c4 (Jᵀ W c)·dx
+                for (k, &(r, col)) in self.jac_pattern.iter().enumerate() {
+                    gphi_dx += 2.0 * c4 * self.weights[r] * self.c[r] * self.jac[k] * self.dx[col];
+                }
             }
             let tiny_step = (0..n).all(|i| self.dx[i].abs() <= 1e-15 * (1.0 + self.x[i].abs()));
             let alpha_min = if gphi_dx < 0.0 {
@@ -559,8 +619,9 @@ impl Ipm {
                     break true;
                 }
                 if f_t.is_finite() && finite(&self.ct) {
-                    let theta_t: f64 = self.ct.iter().map(|v| v.abs()).sum();
-                    let phi_t = self.barrier(f_t, &self.xt, mu);
+                    let theta_t: f64 =
+                        if penalty.is_some() { 0.0 } else { self.ct.iter().map(|v| v.abs()).sum() };
+                    let phi_t = self.barrier(f_t, &self.xt, mu) + pen_of(&self.ct, &self.weights);
                     let in_filter = self.filter.iter().any(|&(th, ph)| theta_t >= th && phi_t >= ph);
                     if phi_t.is_finite() && theta_t <= theta_max && !in_filter {
                         let switching =
@@ -644,6 +705,9 @@ impl Ipm {
                 info.status = SolverStatus::NumericalFailure;
                 break;
             }
+        }
+        if let Some(c4) = penalty {
+            info.objective = f + c4 * self.c.iter().zip(&self.weights).map(|(c, w)| w * c * c).sum::<f64>();
         }
         info.time = start.elapsed();
         Ok(info)

@@ -96,6 +96,9 @@ pub struct KktDiagonal<'a> {
     pub delta_w: f64,
     /// Dual regularisation `δc`.
     pub delta_c: f64,
+    /// Further per-constraint dual diagonal `D` (subtracted like `δc`), e.g. `1/(2 c4 w_i)` of a
+    /// primal-dual penalty stage; empty for none.
+    pub dual: &'a [f64],
 }
 
 /// Block-tridiagonal KKT matrix with its factorisation, allocated once per pattern.
@@ -292,10 +295,10 @@ impl StageKkt {
             let s = blk.size();
             blk.s[l + l * s] += diag.sigma[i] + diag.delta_w;
         }
-        for &(b, l) in &self.con_pos {
+        for (i, &(b, l)) in self.con_pos.iter().enumerate() {
             let blk = &mut self.blocks[b];
             let s = blk.size();
-            blk.s[l + l * s] -= diag.delta_c;
+            blk.s[l + l * s] -= diag.delta_c + diag.dual.get(i).copied().unwrap_or(0.0);
         }
         let link = self.link;
         let mut inertia = Inertia::default();

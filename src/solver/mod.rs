@@ -15,9 +15,9 @@ pub mod penalty;
 pub mod problem;
 pub mod settings;
 
-pub use continuation::{Continuation, ContinuationResult, ContinuationSettings, StageLabel, StageReport};
+pub use continuation::{Continuation, ContinuationResult, ContinuationSettings, PenaltyForm, StageLabel, StageReport};
 pub use info::{SolveInfo, SolverStatus};
-pub use ipm::{Ipm, IterationRecord, Observer, Silent, SolverError};
+pub use ipm::{ConstraintMode, Ipm, IterationRecord, Observer, Silent, SolverError};
 pub use penalty::{PenaltyAdapter, PenaltyNlp};
 pub use problem::{Nlp, StageLayout};
 pub use settings::{PenaltyHessian, Settings, SettingsError};
