@@ -15,7 +15,7 @@ use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::{self, Phase, Plant, SimError};
-use crate::solver::{Silent, SolverStatus};
+use crate::solver::{ContinuationSettings, PenaltyForm, Silent, SolverStatus};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -204,17 +204,33 @@ pub fn run(
             cold = true;
         }
         if cold {
-            let plan = planner.solve_cold(&settings.planner, &mut Silent)?;
-            iterations += plan.result.iterations;
-            last_status = plan.status();
-            if plan.status() == SolverStatus::Converged
-                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
-            {
-                chosen = Some(plan);
-            } else if chosen.is_none() && k == 0 {
-                // Nothing to fall back on at the first step: keep the attempt if it is finite.
-                if plan.x.iter().all(|v| v.is_finite()) {
-                    first_plan = Some(plan.clone());
+            // The paper's scheme; when its plan is still above the guard (a worse local optimum of
+            // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
+            let alternative = ContinuationSettings {
+                form: match settings.planner.scheme.form {
+                    PenaltyForm::PrimalDual => PenaltyForm::Primal,
+                    PenaltyForm::Primal => PenaltyForm::PrimalDual,
+                },
+                ..settings.planner.scheme.clone()
+            };
+            for (attempt, scheme) in [&settings.planner.scheme, &alternative].into_iter().enumerate() {
+                let plan = planner.solve_scheme(scheme, &mut Silent)?;
+                iterations += plan.result.iterations;
+                last_status = plan.status();
+                let converged = plan.status() == SolverStatus::Converged;
+                if converged && chosen.as_ref().is_none_or(|c| plan.objective < c.objective) {
+                    chosen = Some(plan);
+                } else if chosen.is_none() && k == 0 && first_plan.is_none() && plan.x.iter().all(|v| v.is_finite()) {
+                    // Nothing to fall back on at the first step: keep the attempt.
+                    first_plan = Some(plan);
+                }
+                let good_enough = match (&chosen, prev.as_ref()) {
+                    (Some(c), Some((_, _, pobj))) => c.objective <= settings.guard_ratio * pobj,
+                    (Some(_), None) => true,
+                    (None, _) => false,
+                };
+                if good_enough || attempt == 1 {
+                    break;
                 }
             }
         }

@@ -109,8 +109,17 @@ impl Planner {
 
     /// The paper's cold scheme from the zero guess.
     pub fn solve_cold(&mut self, settings: &PlannerSettings, observer: &mut dyn Observer) -> Result<Plan, PlanError> {
+        self.solve_scheme(&settings.scheme, observer)
+    }
+
+    /// The cold scheme from the zero guess with explicit scheme settings.
+    pub fn solve_scheme(
+        &mut self,
+        scheme: &ContinuationSettings,
+        observer: &mut dyn Observer,
+    ) -> Result<Plan, PlanError> {
         let x0 = self.transcription.zero_guess();
-        let result = self.scheme.solve(&mut self.transcription, &x0, &settings.scheme, observer)?;
+        let result = self.scheme.solve(&mut self.transcription, &x0, scheme, observer)?;
         Ok(self.finish(result))
     }
 

@@ -438,9 +438,9 @@ impl StageKkt {
 fn block_inertia(l: &[f64], subdiag: &[f64], s: usize) -> Inertia {
     let mut out = Inertia::default();
     let mut i = 0;
-    // A pivot this small relative to the largest is treated as zero.
-    let scale = (0..s).map(|i| l[i + i * s].abs()).fold(0.0_f64, f64::max).max(1e-300);
-    let tiny = scale * 1e-14;
+    // Only an exactly zero (or subnormal) pivot is a zero eigenvalue: the blocks mix barrier terms of
+    // 1e10 with multiplier pivots of 1e-8, so a relative threshold would misclassify legitimate pivots.
+    let tiny = f64::MIN_POSITIVE;
     while i < s {
         let d = l[i + i * s];
         if i + 1 < s && subdiag[i] != 0.0 {
