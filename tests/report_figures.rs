@@ -125,8 +125,8 @@ fn synthetic(
 /// about 0.2 s.
 fn point_task() -> FigureData {
     let p0 = (0.0, 4.0);
-    let p1 = (p0.0 + 1.8 * 1f64.cos(), p0.1 + 1.8 * 1f64.sin());
-    let p2 = (-1.6, 0.0);
+    let p1 = (p0.0 + 1.5 * 1f64.cos(), p0.1 + 1.5 * 1f64.sin());
+    let p2 = (3.0, -1.0);
     let p3 = (0.0, 0.0);
     let bez = move |t: f64| {
         let s = (t / 8.0).clamp(0.0, 1.0);

@@ -96,7 +96,9 @@ fn draw<DB: DrawingBackend>(
     d: &CompareData,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let root = root.titled(&d.title, bold(TITLE_SIZE - 4))?;
+    let root = root
+        .margin(10, 0, 0, 0)
+        .titled(&d.title, bold(TITLE_SIZE - 4))?;
     let (left, right) = root.split_horizontally(COMPARE_SIZE.0 / 2);
 
     let mut ns: Vec<usize> = d.methods.iter().flat_map(|m| m.n.iter().copied()).collect();
@@ -145,6 +147,8 @@ fn draw<DB: DrawingBackend>(
     for (i, m) in d.methods.iter().enumerate() {
         let color = pal::CYCLE[i % pal::CYCLE.len()];
         let shape = Shape::nth(i);
+        // Later methods get smaller markers, so that coinciding points stay visible.
+        let size = (14 - 2 * i as i32).max(7);
         let pts = sorted(m, &m.wall_ms, TIME_FLOOR_MS);
         crowd.extend(pts.iter().map(|&(n, w)| {
             (
@@ -154,12 +158,12 @@ fn draw<DB: DrawingBackend>(
         }));
         chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
         chart
-            .draw_series(pts.iter().map(|&c| marker(shape, c, 11, color)))?
+            .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
             .label(&m.name)
             .legend(move |(x, y)| {
                 EmptyElement::at((x, y))
                     + PathElement::new(vec![(0, 0), (24, 0)], color.stroke_width(2))
-                    + marker(shape, (12, 0), 11, color)
+                    + marker(shape, (12, 0), size, color)
             });
     }
     chart
@@ -208,16 +212,18 @@ fn draw<DB: DrawingBackend>(
     for (i, m) in d.methods.iter().enumerate() {
         let color = pal::CYCLE[i % pal::CYCLE.len()];
         let shape = Shape::nth(i);
+        // Later methods get smaller markers, so that coinciding points stay visible.
+        let size = (14 - 2 * i as i32).max(7);
         let pts = sorted(m, &m.gap, f64::NEG_INFINITY);
         crowd.extend(pts.iter().map(|&(n, g)| (f64::from(n), g)));
         chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
         chart
-            .draw_series(pts.iter().map(|&c| marker(shape, c, 11, color)))?
+            .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
             .label(&m.name)
             .legend(move |(x, y)| {
                 EmptyElement::at((x, y))
                     + PathElement::new(vec![(0, 0), (24, 0)], color.stroke_width(2))
-                    + marker(shape, (12, 0), 11, color)
+                    + marker(shape, (12, 0), size, color)
             });
     }
     chart

@@ -15,6 +15,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::coord::combinators::BindKeyPoints;
+use plotters::coord::ranged1d::AsRangedCoord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -487,31 +488,24 @@ fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &FigureData) 
     // Stretches where a wheel slides, under the path.
     let sliding = runs(|i| !(d.rolling1[i] && d.rolling2[i]), n);
     let slide_style = pal::ORANGE.mix(0.55).stroke_width(9);
-    for (k, &(a, b)) in sliding.iter().enumerate() {
-        let seg: Vec<(f64, f64)> = pts[a..(b + 1).min(n)].to_vec();
-        let series = chart.draw_series(LineSeries::new(seg, slide_style))?;
-        if k == 0 {
-            series
-                .label("a wheel sliding")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], slide_style));
-        }
+    for &(a, b) in &sliding {
+        draw_line(&mut chart, &pts[a..(b + 1).min(n)], slide_style)?;
+    }
+    if !sliding.is_empty() {
+        legend_entry(&mut chart, "a wheel sliding", legend_line(slide_style))?;
     }
 
     if let Some(l) = d.target_line {
         if let Some([p, q]) = clip_line(&l, xr, yr) {
             let style = pal::RED.stroke_width(2);
-            chart
-                .draw_series(DashedLineSeries::new(vec![p, q], 12, 7, style))?
-                .label(l.label())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            chart.draw_series(DashedLineSeries::new(vec![p, q], 12, 7, style))?;
+            legend_entry(&mut chart, l.label(), legend_line(style))?;
         }
     }
 
     let path_style = pal::BLUE.stroke_width(3);
-    chart
-        .draw_series(LineSeries::new(pts.clone(), path_style))?
-        .label("path")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], path_style));
+    draw_line(&mut chart, &pts, path_style)?;
+    legend_entry(&mut chart, "path", legend_line(path_style))?;
 
     // Heading arrows, about 30 px long.
     let dt = arrow_interval(d.t[n - 1] - d.t[0]);
@@ -521,10 +515,11 @@ fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &FigureData) 
         .into_iter()
         .map(|i| arrow((d.x[i], d.y[i]), d.theta[i], len, arrow_style))
         .collect();
-    chart
-        .draw_series(arrows)?
-        .label(format!("heading, every {} s", tick(&dt)))
-        .legend(move |(x, y)| {
+    chart.draw_series(arrows)?;
+    legend_entry(
+        &mut chart,
+        format!("heading, every {} s", tick(&dt)),
+        move |(x, y)| {
             PathElement::new(
                 vec![
                     (x, y),
@@ -535,23 +530,24 @@ fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &FigureData) 
                 ],
                 arrow_style,
             )
-        });
+        },
+    )?;
 
     let start = (d.start[0], d.start[1]);
-    chart
-        .draw_series([Circle::new(start, 8, pal::GREEN.filled())])?
-        .label("start")
-        .legend(|(x, y)| Circle::new((x + 12, y), 7, pal::GREEN.filled()));
+    chart.draw_series([Circle::new(start, 8, pal::GREEN.filled())])?;
+    legend_entry(&mut chart, "start", |(x, y)| {
+        Circle::new((x + 12, y), 7, pal::GREEN.filled())
+    })?;
     let end = pts[n - 1];
-    chart
-        .draw_series([Circle::new(end, 7, BLACK.stroke_width(2))])?
-        .label("end")
-        .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.stroke_width(2)));
+    chart.draw_series([Circle::new(end, 7, BLACK.stroke_width(2))])?;
+    legend_entry(&mut chart, "end", |(x, y)| {
+        Circle::new((x + 12, y), 6, BLACK.stroke_width(2))
+    })?;
     if let Some(p) = d.target {
-        chart
-            .draw_series([Cross::new(p, 9, pal::RED.stroke_width(3))])?
-            .label("target")
-            .legend(|(x, y)| Cross::new((x + 12, y), 7, pal::RED.stroke_width(3)));
+        chart.draw_series([Cross::new(p, 9, pal::RED.stroke_width(3))])?;
+        legend_entry(&mut chart, "target", |(x, y)| {
+            Cross::new((x + 12, y), 7, pal::RED.stroke_width(3))
+        })?;
     }
 
     let mut crowd = pts.clone();
@@ -590,31 +586,111 @@ fn y_range(series: &[Line<'_>]) -> (f64, f64) {
     padded(lo, hi, 0.08)
 }
 
-/// Builds a time chart on `area` with the shared time axis and styling.
-fn time_chart<'a, DB: DrawingBackend>(
+/// Width kept free to the right of every time panel for its legend.
+const LEGEND_W: u32 = 172;
+
+/// Builds a chart on `area` with the shared time axis, the space for the legend on the right and
+/// the common styling.
+fn time_chart<'a, DB: DrawingBackend, Y: AsRangedCoord>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     t: (f64, f64),
-    y: (f64, f64),
+    y: Y,
 ) -> Result<
-    ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y::CoordDescType>>,
     DrawingAreaErrorKind<DB::ErrorType>,
 > {
     ChartBuilder::on(area)
         .caption(caption, bold(CAPTION_SIZE))
         .margin(MARGIN)
-        .margin_right(24)
+        .margin_right(LEGEND_W)
         .x_label_area_size(X_LABELS)
         .y_label_area_size(TIME_Y_LABELS)
-        .build_cartesian_2d(t.0..t.1, y.0..y.1)
+        .build_cartesian_2d(t.0..t.1, y)
+}
+
+/// A legend symbol of a time panel.
+enum Symbol {
+    /// A solid line.
+    Line(ShapeStyle),
+    /// A dashed line.
+    Dashed(ShapeStyle),
+    /// A filled box.
+    Box(ShapeStyle),
+}
+
+/// One entry of a time panel's legend.
+struct Item {
+    label: String,
+    symbol: Symbol,
+}
+
+impl Item {
+    fn new(label: impl Into<String>, symbol: Symbol) -> Self {
+        Self {
+            label: label.into(),
+            symbol,
+        }
+    }
+}
+
+/// Draws the legend of a time panel in the space kept free to the right of its plotting area, so
+/// that it never hides data. (The chart's own legend is clipped to the plotting area.)
+fn time_legend<'a, DB: DrawingBackend + 'a, Y: Ranged>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    items: &[Item],
+) -> DrawResult<DB> {
+    if items.is_empty() {
+        return Ok(());
+    }
+    let plot = chart.plotting_area();
+    let (px, py) = plot.get_base_pixel();
+    let (ax, ay) = area.get_base_pixel();
+    let x0 = px - ax + plot.dim_in_pixel().0 as i32 + 14;
+    let y0 = py - ay;
+    let style = text(LEGEND_SIZE);
+    let row = 22;
+    let pad = 7;
+    let mut text_w = 0;
+    for it in items {
+        text_w = text_w.max(area.estimate_text_size(&it.label, &style)?.0 as i32);
+    }
+    let w = (pad + 24 + 8 + text_w + pad).min(LEGEND_W as i32 - 18);
+    let h = 2 * pad + row * items.len() as i32 - 4;
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x0 + w, y0 + h)],
+        WHITE.filled(),
+    ))?;
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x0 + w, y0 + h)],
+        RGBColor(190, 190, 190).stroke_width(1),
+    ))?;
+    for (k, it) in items.iter().enumerate() {
+        let y = y0 + pad + row * k as i32 + 9;
+        let x = x0 + pad;
+        match it.symbol {
+            Symbol::Line(s) => area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], s))?,
+            Symbol::Dashed(s) => {
+                area.draw(&PathElement::new(vec![(x, y), (x + 9, y)], s))?;
+                area.draw(&PathElement::new(vec![(x + 15, y), (x + 24, y)], s))?;
+            }
+            Symbol::Box(s) => area.draw(&Rectangle::new([(x, y - 7), (x + 24, y + 7)], s))?,
+        }
+        area.draw(&Text::new(
+            it.label.clone(),
+            (x + 32, y),
+            style.pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            )),
+        ))?;
+    }
+    Ok(())
 }
 
 fn x_label_count<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> usize {
-    (area.dim_in_pixel().0 / 75).max(4) as usize
+    (area.dim_in_pixel().0.saturating_sub(LEGEND_W) / 75).max(4) as usize
 }
 
 fn draw_lines<DB: DrawingBackend>(
@@ -627,7 +703,7 @@ fn draw_lines<DB: DrawingBackend>(
     brake: Option<&[bool]>,
 ) -> DrawResult<DB> {
     let yr = y_range(lines);
-    let mut chart = time_chart(area, caption, t_range, yr)?;
+    let mut chart = time_chart(area, caption, t_range, yr.0..yr.1)?;
     chart
         .configure_mesh()
         .x_desc("t [s]")
@@ -641,6 +717,7 @@ fn draw_lines<DB: DrawingBackend>(
         .bold_line_style(RGBColor(225, 225, 225))
         .light_line_style(RGBColor(244, 244, 244))
         .draw()?;
+    let mut items = Vec::new();
     if let Some(on) = brake {
         let n = t.len();
         let fill = pal::GREY.mix(0.18).filled();
@@ -650,34 +727,23 @@ fn draw_lines<DB: DrawingBackend>(
             .map(|&(a, b)| Rectangle::new([(t[a], yr.0), (t[b.min(n - 1)], yr.1)], fill))
             .collect();
         if !rects.is_empty() {
-            chart
-                .draw_series(rects)?
-                .label("brake on")
-                .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], fill));
+            chart.draw_series(rects)?;
+            items.push(Item::new("brake on", Symbol::Box(fill)));
         }
+    }
+    if yr.0 < 0.0 && yr.1 > 0.0 {
+        chart.draw_series(LineSeries::new(
+            [(t_range.0, 0.0), (t_range.1, 0.0)],
+            BLACK.mix(0.35).stroke_width(1),
+        ))?;
     }
     for l in lines {
         let style = l.color.stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(
-                t.iter().copied().zip(l.values.iter().copied()),
-                style,
-            ))?
-            .label(l.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        let pts: Vec<(f64, f64)> = t.iter().copied().zip(l.values.iter().copied()).collect();
+        draw_line(&mut chart, &pts, style)?;
+        items.push(Item::new(l.label, Symbol::Line(style)));
     }
-    let crowd = lines
-        .iter()
-        .flat_map(|l| t.iter().copied().zip(l.values.iter().copied()));
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, t_range, yr))
-        .margin(8)
-        .label_font(text(LEGEND_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
-    Ok(())
+    time_legend(area, &chart, &items)
 }
 
 fn draw_velocities<DB: DrawingBackend>(
@@ -710,7 +776,7 @@ fn draw_velocities<DB: DrawingBackend>(
     draw_lines(
         area,
         "(b) velocities and wheel slip",
-        "[m/s], ω [rad/s]",
+        "vx, |v_r| [m/s]; ω [rad/s]",
         &d.t,
         t,
         &lines,
@@ -772,13 +838,12 @@ fn draw_modes<DB: DrawingBackend>(
         ("brake", &d.brake_on, 0, pal::GREY),
     ];
     let keys = vec![0, HIGH, 10, 10 + HIGH, 20, 20 + HIGH];
-    let mut chart = ChartBuilder::on(area)
-        .caption("(c) contact modes and brake", bold(CAPTION_SIZE))
-        .margin(MARGIN)
-        .margin_right(24)
-        .x_label_area_size(X_LABELS)
-        .y_label_area_size(TIME_Y_LABELS)
-        .build_cartesian_2d(t.0..t.1, (-3..30).with_key_points(keys))?;
+    let mut chart = time_chart(
+        area,
+        "(c) contact modes and brake",
+        t,
+        (-3..30).with_key_points(keys),
+    )?;
     chart
         .configure_mesh()
         .x_desc("t [s]")
@@ -802,24 +867,17 @@ fn draw_modes<DB: DrawingBackend>(
         .light_line_style(RGBColor(244, 244, 244))
         .disable_y_mesh()
         .draw()?;
+    let mut items = Vec::new();
     for (name, flags, base, color) in lanes {
         let pts = step_points(&d.t, |i| base + if flags[i] { HIGH } else { 0 });
         let style = color.stroke_width(2);
-        chart.draw_series(AreaSeries::new(pts.clone(), base, color.mix(0.2)))?;
-        chart
-            .draw_series(LineSeries::new(pts, style))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        chart.draw_series(
+            AreaSeries::new(pts.clone(), base, color.mix(0.2)).border_style(TRANSPARENT),
+        )?;
+        draw_line(&mut chart, &pts, style)?;
+        items.push(Item::new(name, Symbol::Line(style)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::MiddleRight)
-        .margin(8)
-        .label_font(text(LEGEND_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
-    Ok(())
+    time_legend(area, &chart, &items)
 }
 
 fn draw_friction<DB: DrawingBackend>(
@@ -844,7 +902,14 @@ fn draw_friction<DB: DrawingBackend>(
     let (lo, hi) = min_max(&finite).unwrap_or((0.0, 1.0));
     let yr = padded(lo.min(0.0), hi, 0.1);
     let clip = |v: f64| v.clamp(yr.0, yr.1);
-    let mut chart = time_chart(area, "(e) friction estimate", t, yr)?;
+    // The estimate is held from its last sample to the end of the run.
+    let mut ft = f.t.clone();
+    let held = t.1 > ft[ft.len() - 1];
+    if held {
+        ft.push(t.1);
+    }
+    let at = |v: &[f64], i: usize| v[i.min(v.len() - 1)];
+    let mut chart = time_chart(area, "(e) friction estimate", t, yr.0..yr.1)?;
     chart
         .configure_mesh()
         .x_desc("t [s]")
@@ -860,73 +925,52 @@ fn draw_friction<DB: DrawingBackend>(
         .draw()?;
 
     let band = |low: &dyn Fn(usize) -> f64, high: &dyn Fn(usize) -> f64| {
-        let mut poly = step_points(&f.t, |i| clip(high(i)));
-        let mut lower = step_points(&f.t, |i| clip(low(i)));
+        let mut poly = step_points(&ft, |i| clip(high(i)));
+        let mut lower = step_points(&ft, |i| clip(low(i)));
         lower.reverse();
         poly.extend(lower);
         poly
     };
-    let s_fill = pal::ORANGE.mix(0.25).filled();
-    chart
-        .draw_series([Polygon::new(
-            band(&|i| f.mu_static_low[i], &|i| f.mu_static_high[i]),
-            s_fill,
-        )])?
-        .label("μ_s bounds")
-        .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], s_fill));
+    let s_fill = pal::ORANGE.mix(0.28).filled();
+    chart.draw_series([Polygon::new(
+        band(&|i| at(&f.mu_static_low, i), &|i| at(&f.mu_static_high, i)),
+        s_fill,
+    )])?;
+    let mut items = vec![Item::new("μ_s bounds", Symbol::Box(s_fill))];
     if f.mu_dynamic_sigma.is_some() {
-        let d_fill = pal::BLUE.mix(0.2).filled();
-        chart
-            .draw_series([Polygon::new(
-                band(&|i| f.mu_dynamic[i] - sigma(i), &|i| {
-                    f.mu_dynamic[i] + sigma(i)
-                }),
-                d_fill,
-            )])?
-            .label("μ_d ± σ")
-            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], d_fill));
+        let d_fill = pal::BLUE.mix(0.22).filled();
+        let s = |i: usize| sigma(i.min(f.t.len() - 1));
+        chart.draw_series([Polygon::new(
+            band(&|i| at(&f.mu_dynamic, i) - s(i), &|i| {
+                at(&f.mu_dynamic, i) + s(i)
+            }),
+            d_fill,
+        )])?;
+        items.push(Item::new("μ_d ± σ", Symbol::Box(d_fill)));
     }
     let d_style = pal::BLUE.stroke_width(2);
-    chart
-        .draw_series(LineSeries::new(
-            step_points(&f.t, |i| f.mu_dynamic[i]),
-            d_style,
-        ))?
-        .label("μ_d estimate")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], d_style));
+    draw_line(
+        &mut chart,
+        &step_points(&ft, |i| at(&f.mu_dynamic, i)),
+        d_style,
+    )?;
+    items.push(Item::new("μ_d estimate", Symbol::Line(d_style)));
     for (value, label, color) in [
         (f.plant_mu_dynamic, "plant μ_d", pal::BLUE),
         (f.plant_mu_static, "plant μ_s", pal::ORANGE),
     ] {
         if let Some(v) = value {
             let style = color.stroke_width(2);
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(t.0, v), (t.1, v)],
-                    10,
-                    6,
-                    style,
-                ))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y)], style));
+            chart.draw_series(DashedLineSeries::new(
+                vec![(t.0, v), (t.1, v)],
+                10,
+                6,
+                style,
+            ))?;
+            items.push(Item::new(label, Symbol::Dashed(style)));
         }
     }
-    let crowd = (0..f.t.len()).flat_map(|i| {
-        [
-            (f.t[i], f.mu_dynamic[i]),
-            (f.t[i], clip(f.mu_static_low[i])),
-            (f.t[i], clip(f.mu_static_high[i])),
-        ]
-    });
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, t, yr))
-        .margin(8)
-        .label_font(text(LEGEND_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
-    Ok(())
+    time_legend(area, &chart, &items)
 }
 
 /// The default file names [`write_figure`] writes inside its folder.

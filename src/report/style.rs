@@ -265,6 +265,90 @@ pub(crate) fn log_tick(v: &f64) -> String {
     format!("{v:.1e}")
 }
 
+/// Splits a polyline so that a thick stroke of it renders cleanly.
+///
+/// The bitmap backend turns a thick polyline into one polygon; consecutive points on the same pixel
+/// and sharp reversals (a brake pulse shorter than a pixel, a cusp of the path) then produce spikes
+/// that shoot across the chart. This drops points that land on the pixel of their predecessor and
+/// starts a new piece (sharing the turning point) wherever the direction turns by more than about
+/// 100°. `px` maps a point to its pixel.
+pub(crate) fn stroke_pieces<P: Clone>(pts: &[P], px: impl Fn(&P) -> (i32, i32)) -> Vec<Vec<P>> {
+    let mut pieces: Vec<Vec<P>> = Vec::new();
+    let mut cur: Vec<P> = Vec::new();
+    let mut cur_px: Vec<(i32, i32)> = Vec::new();
+    for p in pts {
+        let q = px(p);
+        if cur_px.last() == Some(&q) {
+            continue;
+        }
+        if cur_px.len() >= 2 {
+            let (a, b) = (cur_px[cur_px.len() - 2], cur_px[cur_px.len() - 1]);
+            let u = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+            let v = (f64::from(q.0 - b.0), f64::from(q.1 - b.1));
+            let cos = (u.0 * v.0 + u.1 * v.1) / ((u.0.hypot(u.1)) * (v.0.hypot(v.1)));
+            if cos < -0.17 {
+                let last = cur.last().cloned();
+                pieces.push(std::mem::take(&mut cur));
+                cur_px = vec![b];
+                cur.extend(last);
+            }
+        }
+        cur.push(p.clone());
+        cur_px.push(q);
+    }
+    if cur.len() >= 2 {
+        pieces.push(cur);
+    }
+    pieces
+}
+
+/// Draws `pts` as a thick line that renders cleanly (see [`stroke_pieces`]); no legend entry.
+pub(crate) fn draw_line<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    pts: &[(X::ValueType, Y::ValueType)],
+    style: ShapeStyle,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    X: Ranged,
+    Y: Ranged,
+    X::ValueType: Clone + 'static,
+    Y::ValueType: Clone + 'static,
+{
+    let pieces = stroke_pieces(pts, |p| chart.backend_coord(p));
+    for piece in pieces {
+        chart.draw_series(LineSeries::new(piece, style))?;
+    }
+    Ok(())
+}
+
+/// Adds a legend entry drawn by `legend` without drawing anything in the chart.
+pub(crate) fn legend_entry<'a, DB, X, Y, E, F>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    label: impl Into<String>,
+    legend: F,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged,
+    Y: Ranged,
+    X::ValueType: Clone + 'static,
+    Y::ValueType: Clone + 'static,
+    E: plotters::element::IntoDynElement<'a, DB, (i32, i32)>,
+    F: Fn((i32, i32)) -> E + 'a,
+{
+    chart
+        .draw_series(std::iter::empty::<PathElement<(X::ValueType, Y::ValueType)>>())?
+        .label(label)
+        .legend(legend);
+    Ok(())
+}
+
+/// A line legend symbol.
+pub(crate) fn legend_line(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style)
+}
+
 /// Marker shapes, cycled per series.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Shape {
@@ -293,13 +377,16 @@ impl Shape {
     }
 }
 
-/// A marker element: a filled polygon and an outline, placed at a data (or pixel) coordinate.
-pub(crate) type Marker<C, DB> =
-    ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>;
+/// A marker element: a circle, a filled polygon and an outline, placed at a data (or pixel)
+/// coordinate. Unused parts are transparent, so every shape has this one type.
+pub(crate) type Marker<C, DB> = ComposedElement<
+    C,
+    DB,
+    Circle<(i32, i32), i32>,
+    ComposedElement<(i32, i32), DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>,
+>;
 
 /// A marker of `shape` at `at` (data or pixel coordinates), `size` pixels across.
-///
-/// Every shape has the same element type, so one series can be drawn whatever its shape.
 pub(crate) fn marker<DB: DrawingBackend, C>(
     shape: Shape,
     at: C,
@@ -308,43 +395,42 @@ pub(crate) fn marker<DB: DrawingBackend, C>(
 ) -> Marker<C, DB> {
     let r = f64::from(size) / 2.0;
     let px = |x: f64, y: f64| (x.round() as i32, y.round() as i32);
-    let circle: Vec<(i32, i32)> = (0..=20)
-        .map(|k| {
-            let a = f64::from(k) * std::f64::consts::TAU / 20.0;
-            px(r * a.cos(), r * a.sin())
-        })
-        .collect();
     let none = TRANSPARENT.filled();
     let fill = color.filled();
     let line = color.stroke_width(2);
-    let (poly, poly_style, path, path_style) = match shape {
-        Shape::Circle => (circle.clone(), fill, circle, line),
-        Shape::Ring => (vec![], none, circle, line),
+    let ri = (r.round() as i32).max(1);
+    let (circle, poly, poly_style, path, path_style) = match shape {
+        Shape::Circle => (Circle::new((0, 0), ri, fill), vec![], none, vec![], none),
+        Shape::Ring => (Circle::new((0, 0), ri, line), vec![], none, vec![], none),
         Shape::Triangle => {
             let v = vec![
-                px(0.0, -1.15 * r),
+                px(0.0, -1.2 * r),
                 px(1.1 * r, 0.8 * r),
                 px(-1.1 * r, 0.8 * r),
             ];
             let mut outline = v.clone();
             outline.push(v[0]);
-            (v, fill, outline, line)
+            (Circle::new((0, 0), 0, none), v, fill, outline, line)
         }
         Shape::Square => {
             let q = 0.85 * r;
             let v = vec![px(-q, -q), px(q, -q), px(q, q), px(-q, q)];
             let mut outline = v.clone();
             outline.push(v[0]);
-            (v, fill, outline, line)
+            (Circle::new((0, 0), 0, none), v, fill, outline, line)
         }
         Shape::Cross => (
+            Circle::new((0, 0), 0, none),
             vec![],
             none,
             vec![px(-r, -r), px(r, r), px(0.0, 0.0), px(-r, r), px(r, -r)],
             color.stroke_width(3),
         ),
     };
-    EmptyElement::at(at) + Polygon::new(poly, poly_style) + PathElement::new(path, path_style)
+    EmptyElement::at(at)
+        + circle
+        + Polygon::new(poly, poly_style)
+        + PathElement::new(path, path_style)
 }
 
 #[cfg(test)]
@@ -377,6 +463,24 @@ mod tests {
         let pts = (0..50).map(|i| (0.9 + 0.001 * i as f64, 0.9));
         let pos = legend_corner(pts, (0.0, 1.0), (0.0, 1.0));
         assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+    }
+
+    #[test]
+    fn stroke_pieces_split_reversals_and_drop_duplicates() {
+        // A pulse up and straight back down within one pixel column, then on.
+        let pts = [(0, 0), (1, 0), (1, 0), (2, 0), (2, 10), (2, 0), (3, 0)];
+        let pieces = stroke_pieces(&pts, |p| *p);
+        assert_eq!(
+            pieces,
+            vec![
+                vec![(0, 0), (1, 0), (2, 0), (2, 10)],
+                vec![(2, 10), (2, 0), (3, 0)]
+            ]
+        );
+        // Right angles stay in one piece.
+        let steps = [(0, 0), (5, 0), (5, 5), (10, 5)];
+        assert_eq!(stroke_pieces(&steps, |p| *p).len(), 1);
+        assert!(stroke_pieces(&[(1, 1), (1, 1)], |p| *p).is_empty());
     }
 
     #[test]

@@ -17,7 +17,8 @@ use super::ReportError;
 pub struct SweepPoint {
     /// Friction mismatch `μ_d(plant) − μ_d(model)`.
     pub mismatch: f64,
-    /// Final error `|z(T) − z_f|` over the non-free components (≥ 0).
+    /// Final error `|z(T) − z_f|` over the non-free components (≥ 0; errors too small for the
+    /// log axis, such as 0, are drawn a decade below the smallest positive one).
     pub final_error: f64,
     /// Whether the run met the tolerance (and finished).
     pub success: bool,
@@ -34,8 +35,22 @@ pub struct SweepPlotData {
     pub tolerance: Option<f64>,
 }
 
-/// Final errors below this are drawn at this value (a log axis cannot show 0).
-const ERROR_FLOOR: f64 = 1e-12;
+/// The level at which final errors too small for the log axis (0, say) are drawn: a tenth of the
+/// smallest positive error (or of the tolerance), at most.
+fn error_floor(d: &SweepPlotData) -> f64 {
+    let smallest = d
+        .points
+        .iter()
+        .map(|p| p.final_error)
+        .chain(d.tolerance)
+        .filter(|&e| e > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if smallest.is_finite() {
+        smallest / 10.0
+    } else {
+        1e-6
+    }
+}
 
 impl SweepPlotData {
     /// Checks the data: at least one point, finite values, non-negative errors. `path` only names
@@ -88,7 +103,8 @@ fn draw<DB: DrawingBackend>(
     d: &SweepPlotData,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let err = |p: &SweepPoint| p.final_error.max(ERROR_FLOOR);
+    let floor = error_floor(d);
+    let err = |p: &SweepPoint| p.final_error.max(floor);
     let (xlo, xhi) = min_max(d.points.iter().map(|p| &p.mismatch)).unwrap_or((-1.0, 1.0));
     let xr = padded(xlo, xhi, 0.06);
     let errs: Vec<f64> = d.points.iter().map(err).chain(d.tolerance).collect();
