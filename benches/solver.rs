@@ -1,0 +1,86 @@
+//! Criterion benchmarks of the solver's building blocks on the paper's tasks (release build).
+//!
+//! * `derivatives/N=80`: objective, gradient, constraints, Jacobian and Lagrangian Hessian of the whole
+//!   task-1 NLP at its solution (one interior-point iteration's evaluations);
+//! * `kkt/N=80`: one block-tridiagonal KKT factorisation plus one solve;
+//! * `cold/task1`, `cold/task2`: the paper's full scheme (five penalty stages and the hard stage).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use slipmpc::mpc::{Planner, PlannerSettings};
+use slipmpc::ocp::{OcpConfig, SmoothTranscription};
+use slipmpc::solver::kkt::{KktDiagonal, StageKkt};
+use slipmpc::solver::{Nlp, Silent};
+use std::hint::black_box;
+
+fn task2() -> OcpConfig {
+    let mut cfg = OcpConfig { intervals: 50, ..OcpConfig::default() };
+    cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
+    cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
+    cfg.free[0] = true;
+    cfg
+}
+
+fn solution(cfg: OcpConfig) -> (SmoothTranscription, Vec<f64>, Vec<f64>) {
+    let settings = PlannerSettings::default();
+    let mut planner = Planner::new(cfg, &settings).expect("valid problem");
+    let plan = planner.solve_cold(&settings, &mut Silent).expect("solve");
+    let t = SmoothTranscription::new(cfg).expect("valid problem");
+    let m = t.num_constraints();
+    (t, plan.x, vec![0.1; m])
+}
+
+fn derivatives(c: &mut Criterion) {
+    let (mut t, x, lambda) = solution(OcpConfig::default());
+    let (n, m) = (t.num_variables(), t.num_constraints());
+    let (mut g, mut cv) = (vec![0.0; n], vec![0.0; m]);
+    let mut jv = vec![0.0; t.jacobian_pattern().len()];
+    let mut hv = vec![0.0; t.hessian_pattern().len()];
+    c.bench_function("derivatives/N=80", |b| {
+        b.iter(|| {
+            let f = t.objective(black_box(&x));
+            t.gradient(&x, &mut g);
+            t.constraints(&x, &mut cv);
+            t.jacobian_values(&x, &mut jv);
+            t.hessian_values(&x, 1.0, &lambda, &mut hv);
+            black_box((f, &g, &cv, &jv, &hv));
+        })
+    });
+}
+
+fn kkt(c: &mut Criterion) {
+    let (mut t, x, lambda) = solution(OcpConfig::default());
+    let (n, m) = (t.num_variables(), t.num_constraints());
+    let (hp, jp) = (t.hessian_pattern(), t.jacobian_pattern());
+    let mut jv = vec![0.0; jp.len()];
+    let mut hv = vec![0.0; hp.len()];
+    t.jacobian_values(&x, &mut jv);
+    t.hessian_values(&x, 1.0, &lambda, &mut hv);
+    let mut kkt = StageKkt::new(&t.stage_layout(), n, m, &hp, &jp).expect("structure");
+    let sigma = vec![1e-2; n];
+    let (mut rx, mut ry) = (vec![1.0; n], vec![1.0; m]);
+    c.bench_function("kkt/N=80", |b| {
+        b.iter(|| {
+            kkt.factorize(&hv, &jv, KktDiagonal { sigma: &sigma, delta_w: 1e-4, delta_c: 0.0, dual: &[] });
+            rx.fill(1.0);
+            ry.fill(1.0);
+            kkt.solve(&mut rx, &mut ry);
+            black_box((&rx, &ry));
+        })
+    });
+}
+
+fn cold(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cold");
+    group.sample_size(10);
+    for (name, cfg) in [("task1", OcpConfig::default()), ("task2", task2())] {
+        let settings = PlannerSettings::default();
+        let mut planner = Planner::new(cfg, &settings).expect("valid problem");
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(planner.solve_cold(&settings, &mut Silent).expect("solve").objective))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, derivatives, kkt, cold);
+criterion_main!(benches);
