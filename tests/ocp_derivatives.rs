@@ -84,13 +84,20 @@ fn fd<F: FnMut(&[f64]) -> Vec<f64>>(x: &[f64], i: usize, mut g: F) -> Vec<f64> {
         .collect()
 }
 
-fn close(exact: f64, approx: f64, what: &str) -> Result<(), TestCaseError> {
-    let tol = 1e-6 * exact.abs().max(approx.abs()).max(1.0);
+/// `|exact − approx| ≤ 1e-6 max(|exact|, |approx|, 1) + noise`, where `noise` bounds the rounding error
+/// of the stencil (about `3e-12 |g|` for values of size `|g|`).
+fn close(exact: f64, approx: f64, noise: f64, what: &str) -> Result<(), TestCaseError> {
+    let tol = 1e-6 * exact.abs().max(approx.abs()).max(1.0) + noise;
     prop_assert!(
         (exact - approx).abs() <= tol,
         "{what}: exact {exact} vs finite difference {approx}"
     );
     Ok(())
+}
+
+/// The rounding noise of a finite difference of values of size `scale`.
+fn noise(values: &[f64]) -> f64 {
+    1e-11 * values.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
 }
 
 fn dense_jacobian(nlp: &mut dyn Nlp, x: &[f64]) -> Vec<Vec<f64>> {
@@ -157,16 +164,21 @@ fn check_derivatives(
         hess[r][c] += v;
     }
 
+    let f_noise = noise(&[nlp.objective(x)]);
+    let mut c0 = vec![0.0; m];
+    nlp.constraints(x, &mut c0);
+    let c_noise = noise(&c0);
+    let g_noise = noise(&lagrangian_gradient(nlp, x, sigma, lambda));
     for i in 0..n {
         let df = fd(x, i, |y| vec![nlp.objective(y)]);
-        close(grad[i], df[0], &format!("∂f/∂x{i}"))?;
+        close(grad[i], df[0], f_noise, &format!("∂f/∂x{i}"))?;
         let dc = fd(x, i, |y| {
             let mut c = vec![0.0; m];
             nlp.constraints(y, &mut c);
             c
         });
         for r in 0..m {
-            close(jac[r][i], dc[r], &format!("∂c{r}/∂x{i}"))?;
+            close(jac[r][i], dc[r], c_noise, &format!("∂c{r}/∂x{i}"))?;
             if dc[r].abs() > 1e-9 {
                 prop_assert!(
                     jset.contains(&(r, i)),
@@ -178,7 +190,7 @@ fn check_derivatives(
         let dg = fd(x, i, |y| lagrangian_gradient(nlp, y, sigma, lambda));
         // Column i of the Hessian; compare the lower triangle (r ≥ i) with the stored entries.
         for r in i..n {
-            close(hess[r][i], dg[r], &format!("∂²L/∂x{r}∂x{i}"))?;
+            close(hess[r][i], dg[r], g_noise, &format!("∂²L/∂x{r}∂x{i}"))?;
             if dg[r].abs() > 1e-7 {
                 prop_assert!(
                     hset.contains(&(r, i)),

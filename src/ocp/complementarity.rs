@@ -28,17 +28,14 @@
 
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
+use super::curvature::{torques, vector_field_hessian, Friction};
 use super::dual::{
-    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second,
-    state_with_active, ACTIVE,
+    first_derivative, is_active, midpoint_inputs, seed_first, state_with_active, ACTIVE,
 };
 use super::layout::Layout;
 use super::stages::{CostTerms, Stages};
-use crate::model::{
-    embedded_torque, idx, slip_velocities, state_derivative, Params, Scalar, NU, NX,
-};
+use crate::model::{slip_velocities, state_derivative, Params, NU, NX};
 use crate::solver::Nlp;
-use num_dual::Dual2SVec64;
 
 /// Algebraic variables per wheel: `[F_x, F_y, s, q, p]`.
 const PER_WHEEL: usize = 5;
@@ -122,14 +119,6 @@ impl Interval {
     }
 }
 
-/// The wheel torques of Eq. 20 at `z`.
-fn torques<T: Scalar>(p: &Params, z: &[T; NX], u: [T; NU]) -> [T; 2] {
-    [
-        embedded_torque(p, u[0], u[1], z[idx::W1]),
-        embedded_torque(p, u[0], u[2], z[idx::W2]),
-    ]
-}
-
 impl ComplementarityTranscription {
     /// Builds the transcription with relaxation `τ ≥ 0` and its sparsity patterns.
     pub fn new(config: OcpConfig, tau: f64) -> Result<Self, ConfigError> {
@@ -142,7 +131,7 @@ impl ComplementarityTranscription {
         }
         let layout = Layout::new(config.intervals, ALGEBRAIC);
         Ok(Self {
-            stages: Stages { config, layout },
+            stages: Stages::new(config, layout),
             tau,
             jacobian: Scatter::jacobian(&layout, ROWS, &jacobian_pairs()),
             hessian: Scatter::hessian(&layout, &hessian_pairs()),
@@ -179,7 +168,7 @@ impl ComplementarityTranscription {
 
     /// Sets the robot parameters (e.g. an adapted friction coefficient).
     pub fn set_params(&mut self, params: Params) {
-        self.stages.config.params = params;
+        self.stages.set_params(params);
     }
 
     /// Nodes `z_0..z_N` (including the measured `z_0`) and controls `(α, u1, u2)` of each interval.
@@ -486,31 +475,18 @@ impl Nlp for ComplementarityTranscription {
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
         values.fill(0.0);
         let cfg = self.stages.config;
-        let p = &cfg.params;
         let map = midpoint_inputs(NEXT);
         for j in 0..self.layout().intervals() {
             let iv = self.interval(x, j);
             let lam = &lambda[ROWS * j..ROWS * (j + 1)];
-            let d = seed_second(Self::smooth_inputs(&iv));
-            let z = state_with_active(&iv.zmid, &d[..6]);
-            let forces = [0, 1].map(|i| iv.force(i).map(Dual2SVec64::<9>::from_re));
-            let f = state_derivative(p, &z, torques(p, &z, [d[6], d[7], d[8]]), forces);
-            let v = slip_velocities(p, &z);
-            // The curved part of λ_jᵀ c_j in the smooth inputs: −λ_dynᵀ f + Σ_i λ_slip,iᵀ v_ri.
-            let mut l = Dual2SVec64::<9>::from_re(0.0);
-            for (fr, &lr) in f.iter().zip(&lam[..NX]) {
-                l -= *fr * lr;
-            }
-            for i in 0..2 {
-                for k in [FX, FY] {
-                    l += v[i][k] * lam[wheel_row(i, k)];
-                }
-            }
+            // The dynamics rows contribute −λ_dynᵀ f; the slip rows v_ri(z_mid) are linear in z.
+            let friction = Friction::Given([iv.force(0), iv.force(1)]);
+            let hf = vector_field_hessian(&cfg.params, &iv.zmid, &iv.u, friction, &lam[..NX]);
             let block = &mut self.hessian_block;
             block.clear();
             for (ia, &(a, ka, da)) in map.iter().enumerate() {
                 for &(b, kb, db) in &map[..=ia] {
-                    block.add(a, b, da * db * hessian_entry(&l, ka, kb));
+                    block.add(a, b, -da * db * hf[ka][kb]);
                 }
             }
             for i in 0..2 {

@@ -54,6 +54,7 @@
 mod assembly;
 pub mod complementarity;
 pub mod config;
+mod curvature;
 mod dual;
 pub mod layout;
 pub mod smooth;

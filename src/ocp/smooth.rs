@@ -10,15 +10,14 @@
 
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
+use super::curvature::{vector_field_hessian, Friction};
 use super::dual::{
-    first_derivative, hessian_entry, is_active, midpoint_inputs, seed_first, seed_second,
-    state_with_active, ACTIVE,
+    first_derivative, is_active, midpoint_inputs, seed_first, state_with_active, ACTIVE,
 };
 use super::layout::Layout;
 use super::stages::{CostTerms, Stages};
 use crate::model::{self, Params, NU, NX};
 use crate::solver::Nlp;
-use num_dual::Dual2SVec64;
 
 /// Local index of `z_{j+1}` in an interval's local variables `[z_j, u_j, z_{j+1}]`.
 const NEXT: usize = NX + NU;
@@ -45,7 +44,7 @@ impl SmoothTranscription {
         config.validate()?;
         let layout = Layout::new(config.intervals, 0);
         Ok(Self {
-            stages: Stages { config, layout },
+            stages: Stages::new(config, layout),
             jacobian: Scatter::jacobian(&layout, NX, &jacobian_pairs()),
             hessian: Scatter::hessian(&layout, &hessian_pairs()),
             jacobian_block: LocalBlock::new(NX, LOCALS),
@@ -70,7 +69,7 @@ impl SmoothTranscription {
 
     /// Sets the robot parameters (e.g. an adapted friction coefficient).
     pub fn set_params(&mut self, params: Params) {
-        self.stages.config.params = params;
+        self.stages.set_params(params);
     }
 
     /// Nodes `z_0..z_N` (including the measured `z_0`) and controls `(α, u1, u2)` of each interval.
@@ -265,28 +264,24 @@ impl Nlp for SmoothTranscription {
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
         values.fill(0.0);
         let cfg = self.stages.config;
+        let friction = Friction::Smooth(cfg.friction_smoothing);
         let map = midpoint_inputs(NEXT);
         for j in 0..self.layout().intervals() {
-            let (w, zmid) = self.inputs(x, j);
-            let d = seed_second(w);
-            let z = state_with_active(&zmid, &d[..6]);
-            let f = model::smooth_dynamics(
-                &cfg.params,
-                &z,
-                &[d[6], d[7], d[8]],
-                cfg.friction_smoothing,
-            );
+            let (_, zmid) = self.inputs(x, j);
+            let u = self.stages.control(x, j);
             // λ_jᵀ c_j = λ_jᵀ (difference quotient) − λ_jᵀ f: only −λ_jᵀ f is curved.
-            let lam = &lambda[NX * j..NX * (j + 1)];
-            let mut l = Dual2SVec64::<9>::from_re(0.0);
-            for (fr, &lr) in f.iter().zip(lam) {
-                l -= *fr * lr;
-            }
+            let hf = vector_field_hessian(
+                &cfg.params,
+                &zmid,
+                &u,
+                friction,
+                &lambda[NX * j..NX * (j + 1)],
+            );
             let block = &mut self.hessian_block;
             block.clear();
             for (ia, &(a, ka, da)) in map.iter().enumerate() {
                 for &(b, kb, db) in &map[..=ia] {
-                    block.add(a, b, da * db * hessian_entry(&l, ka, kb));
+                    block.add(a, b, -da * db * hf[ka][kb]);
                 }
             }
             self.stages.add_cost_hessian(x, j, sigma, NEXT, block);

@@ -32,9 +32,38 @@ impl CostTerms {
 pub(crate) struct Stages {
     pub(crate) config: OcpConfig,
     pub(crate) layout: Layout,
+    /// `∇²S` over the [`ACTIVE`] states. `S = |J_1 ν|² + |J_2 ν|²` is a quadratic form (the slip
+    /// velocities are linear, Eq. 2–3), so its Hessian is constant; it is evaluated from
+    /// [`slip_cost`] whenever the parameters change.
+    slip_hessian: [[f64; ACTIVE.len()]; ACTIVE.len()],
+}
+
+/// `∇²S` over the [`ACTIVE`] states, from the model's slip cost with second-order duals.
+fn slip_hessian(config: &OcpConfig) -> [[f64; ACTIVE.len()]; ACTIVE.len()] {
+    let z = config.initial_state;
+    let s = slip_cost(
+        &config.params,
+        &state_with_active(&z, &seed_second(ACTIVE.map(|i| z[i]))),
+    );
+    std::array::from_fn(|k| std::array::from_fn(|l| hessian_entry(&s, k, l)))
 }
 
 impl Stages {
+    /// The shared data of a transcription.
+    pub(crate) fn new(config: OcpConfig, layout: Layout) -> Self {
+        Self {
+            slip_hessian: slip_hessian(&config),
+            config,
+            layout,
+        }
+    }
+
+    /// Sets the robot parameters.
+    pub(crate) fn set_params(&mut self, params: crate::model::Params) {
+        self.config.params = params;
+        self.slip_hessian = slip_hessian(&self.config);
+    }
+
     /// Node `z_j` (the measured state for `j = 0`).
     #[inline]
     pub(crate) fn node(&self, x: &[f64], j: usize) -> [f64; NX] {
@@ -148,13 +177,10 @@ impl Stages {
         block.add(i2, ia, sigma * 2.0 * h * cfg.motor[1] * u2);
         block.add(i2, i2, sigma * 2.0 * h * cfg.motor[1] * a);
 
-        let z = self.node(x, j + 1);
         let w = sigma * cfg.slip * self.node_weight(j + 1);
-        let duals = seed_second(ACTIVE.map(|i| z[i]));
-        let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
         for (k, &r) in ACTIVE.iter().enumerate() {
             for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
-                block.add(next + r, next + c, w * hessian_entry(&s, k, l));
+                block.add(next + r, next + c, w * self.slip_hessian[k][l]);
             }
         }
 
