@@ -195,13 +195,12 @@ mod tests {
                 .fold(Dual2SVec64::<9>::from_re(0.0), |acc, (fr, &l)| {
                     acc + *fr * l
                 });
-            for k in 0..INPUTS {
-                for m in 0..INPUTS {
+            for (k, row) in h.iter().enumerate() {
+                for (m, &e) in row.iter().enumerate() {
                     let full = hessian_entry(&l, k, m);
                     assert!(
-                        (h[k][m] - full).abs() <= 1e-12 * full.abs().max(1.0),
-                        "({k}, {m}): {} vs {full}",
-                        h[k][m]
+                        (e - full).abs() <= 1e-12 * full.abs().max(1.0),
+                        "({k}, {m}): {e} vs {full}"
                     );
                 }
             }
