@@ -407,12 +407,10 @@ fn clip_line(l: &LineTarget, x: (f64, f64), y: (f64, f64)) -> Option<[(f64, f64)
             hi = hi.min(t0.max(t1));
         }
     }
-    (lo < hi).then(|| {
-        [
-            (l.point.0 + lo * c, l.point.1 + lo * s),
-            (l.point.0 + hi * c, l.point.1 + hi * s),
-        ]
-    })
+    (lo < hi).then_some([
+        (l.point.0 + lo * c, l.point.1 + lo * s),
+        (l.point.0 + hi * c, l.point.1 + hi * s),
+    ])
 }
 
 /// Indices of the samples closest after `t0 + k·dt`, k = 0, 1, ...
@@ -589,6 +587,10 @@ fn y_range(series: &[Line<'_>]) -> (f64, f64) {
 /// Width kept free to the right of every time panel for its legend.
 const LEGEND_W: u32 = 172;
 
+/// A time panel's chart: time on x, `Y` on y.
+type TimeChart<'a, DB, Y> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>;
+
 /// Builds a chart on `area` with the shared time axis, the space for the legend on the right and
 /// the common styling.
 fn time_chart<'a, DB: DrawingBackend, Y: AsRangedCoord>(
@@ -596,10 +598,7 @@ fn time_chart<'a, DB: DrawingBackend, Y: AsRangedCoord>(
     caption: &str,
     t: (f64, f64),
     y: Y,
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y::CoordDescType>>,
-    DrawingAreaErrorKind<DB::ErrorType>,
-> {
+) -> Result<TimeChart<'a, DB, Y::CoordDescType>, DrawingAreaErrorKind<DB::ErrorType>> {
     ChartBuilder::on(area)
         .caption(caption, bold(CAPTION_SIZE))
         .margin(MARGIN)
@@ -638,7 +637,7 @@ impl Item {
 /// that it never hides data. (The chart's own legend is clipped to the plotting area.)
 fn time_legend<'a, DB: DrawingBackend + 'a, Y: Ranged>(
     area: &DrawingArea<DB, Shift>,
-    chart: &ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    chart: &TimeChart<'a, DB, Y>,
     items: &[Item],
 ) -> DrawResult<DB> {
     if items.is_empty() {
@@ -776,7 +775,7 @@ fn draw_velocities<DB: DrawingBackend>(
     draw_lines(
         area,
         "(b) velocities and wheel slip",
-        "vx, |v_r| [m/s]; ω [rad/s]",
+        "[m/s]; ω [rad/s]",
         &d.t,
         t,
         &lines,

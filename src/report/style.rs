@@ -251,7 +251,7 @@ pub(crate) fn tick(v: &f64) -> String {
 /// Tick label for a log axis: `1e-3`, `0.01`, `1`, `100`, `1e4`.
 pub(crate) fn log_tick(v: &f64) -> String {
     let v = *v;
-    if !(v > 0.0) {
+    if v.is_nan() || v <= 0.0 {
         return String::new();
     }
     let e = v.log10();
