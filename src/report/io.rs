@@ -8,6 +8,9 @@
 //!
 //! Values are serialised in memory before anything touches the disk, so a serialisation error writes
 //! nothing at all.
+//!
+//! One exception to the naming: PNGs are encoded by a library that picks the format from the file's
+//! extension, so `figure.png` is written as `figure.tmp.png` first (then renamed the same way).
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};

@@ -75,12 +75,10 @@ pub(crate) fn text(size: u32) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK)
 }
 
-/// Bold text style helper.
+/// Bold text style helper. (`FontDesc::style` would keep the regular glyphs: the font data is
+/// chosen when the description is created.)
 pub(crate) fn bold(size: u32) -> TextStyle<'static> {
-    (FONT, size)
-        .into_font()
-        .style(FontStyle::Bold)
-        .color(&BLACK)
+    FontDesc::new(FontFamily::Name(FONT), f64::from(size), FontStyle::Bold).color(&BLACK)
 }
 
 /// Turns a drawing error into a [`ReportError::Plot`] for `path`.
