@@ -6,4 +6,4 @@ pub mod planner;
 pub use closed_loop::{
     realize, run, ClosedLoop, ClosedLoopProblem, MpcError, MpcSettings, Realization, StepObserver, StepRecord,
 };
-pub use planner::{Plan, PlanError, Planner, PlannerSettings};
+pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor};

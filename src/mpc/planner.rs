@@ -3,7 +3,7 @@
 //! A cold plan is the paper's scheme from the zero guess (penalty stages `c4 = 1 … 1e4`, then the hard
 //! stage); a warm plan is the hard stage alone from a given guess (the shifted previous solution).
 
-use crate::ocp::{ConfigError, CostTerms, OcpConfig, SmoothTranscription};
+use crate::ocp::{ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, SmoothTranscription, Transcription};
 use crate::solver::{
     Continuation, ContinuationResult, ContinuationSettings, Nlp, Observer, Settings, SolverError, SolverStatus,
 };
@@ -17,9 +17,31 @@ pub enum PlanError {
     Solver(#[from] SolverError),
 }
 
+/// The friction law inside the predictor (MODEL.md §3).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Predictor {
+    /// Smooth Coulomb friction with the transcription's `ε` (default).
+    Smooth,
+    /// Contact forces as variables with relaxed complementarity; the cold plan runs the scheme at
+    /// the first `τ`, then re-solves the hard stage at each further `τ` from the previous solution.
+    Complementarity {
+        /// Relaxations `τ`, decreasing. Default `[1e-2, 1e-4, 1e-6]`.
+        tau_schedule: Vec<f64>,
+    },
+}
+
+impl Predictor {
+    /// The complementarity predictor with its default `τ` schedule.
+    pub fn complementarity() -> Self {
+        Predictor::Complementarity { tau_schedule: vec![1e-2, 1e-4, 1e-6] }
+    }
+}
+
 /// Settings of the planner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerSettings {
+    /// Friction law of the predictor. Default smooth.
+    pub predictor: Predictor,
     /// The cold scheme (penalty schedule, stage tolerances).
     pub scheme: ContinuationSettings,
     /// The hard solve of a warm-started plan. Default: [`Settings::default`] with `μ_0 = 1e-4` and a
@@ -30,6 +52,7 @@ pub struct PlannerSettings {
 impl Default for PlannerSettings {
     fn default() -> Self {
         Self {
+            predictor: Predictor::Smooth,
             scheme: ContinuationSettings::default(),
             warm: Settings { mu_init: 1e-4, bound_push: 1e-6, max_iterations: 100, ..Settings::default() },
         }
@@ -65,26 +88,40 @@ impl Plan {
 /// One OCP and the solver memory for it, reused across solves of the same horizon length.
 #[derive(Debug)]
 pub struct Planner {
-    transcription: SmoothTranscription,
+    transcription: Box<dyn Transcription>,
     scheme: Continuation,
+    taus: Vec<f64>,
 }
 
 impl Planner {
     /// Builds the transcription and allocates the solver for it.
     pub fn new(config: OcpConfig, settings: &PlannerSettings) -> Result<Self, PlanError> {
-        let mut transcription = SmoothTranscription::new(config)?;
-        let scheme = Continuation::new(&mut transcription, settings.scheme.hessian)?;
-        Ok(Self { transcription, scheme })
+        let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) = match &settings.predictor {
+            Predictor::Smooth => (Box::new(SmoothTranscription::new(config)?), Vec::new()),
+            Predictor::Complementarity { tau_schedule } => {
+                let bad = tau_schedule.iter().find(|t| !(t.is_finite() && **t > 0.0));
+                if tau_schedule.is_empty() || bad.is_some() {
+                    return Err(PlanError::Solver(SolverError::Settings(crate::solver::SettingsError {
+                        field: "tau_schedule",
+                        value: bad.copied().unwrap_or(f64::NAN),
+                        reason: "needs at least one positive finite relaxation",
+                    })));
+                }
+                (Box::new(ComplementarityTranscription::new(config, tau_schedule[0])?), tau_schedule.clone())
+            }
+        };
+        let scheme = Continuation::new(transcription.as_mut(), settings.scheme.hessian)?;
+        Ok(Self { transcription, scheme, taus })
     }
 
     /// The transcription (to change the initial state or the model's parameters in place).
-    pub fn transcription_mut(&mut self) -> &mut SmoothTranscription {
-        &mut self.transcription
+    pub fn transcription_mut(&mut self) -> &mut dyn Transcription {
+        self.transcription.as_mut()
     }
 
     /// The transcription.
-    pub fn transcription(&self) -> &SmoothTranscription {
-        &self.transcription
+    pub fn transcription(&self) -> &dyn Transcription {
+        self.transcription.as_ref()
     }
 
     /// Number of intervals.
@@ -94,7 +131,7 @@ impl Planner {
 
     fn finish(&mut self, result: ContinuationResult) -> Plan {
         let x = self.scheme.x().to_vec();
-        let t = &mut self.transcription;
+        let t = self.transcription.as_mut();
         let terms = t.cost_terms(&x);
         Plan {
             intervals: t.config().intervals,
@@ -119,7 +156,28 @@ impl Planner {
         observer: &mut dyn Observer,
     ) -> Result<Plan, PlanError> {
         let x0 = self.transcription.zero_guess();
-        let result = self.scheme.solve(&mut self.transcription, &x0, scheme, observer)?;
+        if let Some(&tau) = self.taus.first() {
+            self.transcription.set_relaxation(tau);
+        }
+        let mut result = self.scheme.solve(self.transcription.as_mut(), &x0, scheme, observer)?;
+        for k in 1..self.taus.len() {
+            self.transcription.set_relaxation(self.taus[k]);
+            let x = self.scheme.x().to_vec();
+            let (lambda, (zl, zu)) = (self.scheme.lambda().to_vec(), self.scheme.bound_duals());
+            let (zl, zu) = (zl.to_vec(), zu.to_vec());
+            let warm = Settings { mu_init: 1e-4, bound_push: 1e-8, ..scheme.hard.clone() };
+            let more = self.scheme.solve_hard(
+                self.transcription.as_mut(),
+                &x,
+                Some((&lambda, &zl, &zu)),
+                &warm,
+                observer,
+            )?;
+            result.status = more.status;
+            result.iterations += more.iterations;
+            result.time += more.time;
+            result.stages.extend(more.stages);
+        }
         Ok(self.finish(result))
     }
 
@@ -130,7 +188,10 @@ impl Planner {
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Plan, PlanError> {
-        let result = self.scheme.solve_hard(&mut self.transcription, guess, None, &settings.warm, observer)?;
+        if let Some(&tau) = self.taus.last() {
+            self.transcription.set_relaxation(tau);
+        }
+        let result = self.scheme.solve_hard(self.transcription.as_mut(), guess, None, &settings.warm, observer)?;
         Ok(self.finish(result))
     }
 }

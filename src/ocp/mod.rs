@@ -59,9 +59,11 @@ mod dual;
 pub mod layout;
 pub mod smooth;
 mod stages;
+pub mod transcription;
 
 pub use complementarity::{ComplementarityTranscription, WheelContact};
 pub use config::{ConfigError, OcpConfig};
 pub use layout::Layout;
 pub use smooth::SmoothTranscription;
 pub use stages::CostTerms;
+pub use transcription::Transcription;

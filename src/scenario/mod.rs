@@ -313,6 +313,38 @@ impl Cost {
     }
 }
 
+/// `[mpc]`: the closed loop (issue 4). Every key optional.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcTable {
+    /// How α becomes an on/off brake on the plant: `"pwm"` (default: motor for α h, then brake) or
+    /// `"round"` (motor if α ≥ 0.5, else brake).
+    pub realization: crate::mpc::Realization,
+    /// Warm-start each step from the shifted previous solution (default `true`); `false` runs the
+    /// paper's cold scheme at every step.
+    pub warm_start: bool,
+    /// Re-run the cold scheme when a warm plan's predicted cost exceeds the previous step's by this
+    /// factor (default `1.05`, MODEL.md §3). Must be ≥ 1.
+    pub guard_ratio: f64,
+}
+
+impl Default for MpcTable {
+    fn default() -> Self {
+        Self { realization: crate::mpc::Realization::Pwm, warm_start: true, guard_ratio: 1.05 }
+    }
+}
+
+impl MpcTable {
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        finite("mpc.guard_ratio", self.guard_ratio)?;
+        if self.guard_ratio < 1.0 {
+            return Err(Invalid::new("mpc.guard_ratio", self.guard_ratio, "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
 /// A scenario file as written (before validation).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -326,6 +358,8 @@ pub struct RawScenario {
     /// Overrides of `[robot]` for the plant, kept as a table so that only the given keys override.
     #[serde(default)]
     plant: toml::Table,
+    #[serde(default)]
+    mpc: MpcTable,
 }
 
 /// A validated scenario.
@@ -343,6 +377,8 @@ pub struct Scenario {
     pub cost: Cost,
     /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
     pub plant: Params,
+    /// The closed loop's settings.
+    pub mpc: MpcTable,
 }
 
 fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
@@ -382,6 +418,7 @@ impl Scenario {
         let plant =
             plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
         ok(plant.validate().map_err(|e| param_error("plant", e)))?;
+        ok(raw.mpc.validate())?;
         Ok(Self {
             name,
             source: path.to_owned(),
@@ -389,6 +426,7 @@ impl Scenario {
             task,
             cost: raw.cost,
             plant,
+            mpc: raw.mpc,
         })
     }
 }
