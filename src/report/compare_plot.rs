@@ -23,7 +23,7 @@ pub struct MethodSeries {
     pub name: String,
     /// Numbers of intervals N.
     pub n: Vec<usize>,
-    /// Wall time per N [ms] (> 0; zeros are drawn at 1 µs).
+    /// Wall time per N \[ms\] (> 0; zeros are drawn at 1 µs).
     pub wall_ms: Vec<f64>,
     /// Objective minus the enumerated optimum, per N (negative for a lower bound such as the
     /// relaxed problem).

@@ -30,9 +30,9 @@ use crate::model::{Mode, Modes};
 /// Task 2 of the paper (reach the x axis, x free) is `LineTarget::horizontal(0.0)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LineTarget {
-    /// A point on the line `(x, y)` [m].
+    /// A point on the line `(x, y)` \[m\].
     pub point: (f64, f64),
-    /// Direction of the line [rad]; 0 is parallel to the x axis.
+    /// Direction of the line \[rad\]; 0 is parallel to the x axis.
     pub heading: f64,
 }
 
@@ -72,7 +72,7 @@ impl LineTarget {
 /// step would be.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrictionSeries {
-    /// Times of the estimates [s].
+    /// Times of the estimates \[s\].
     pub t: Vec<f64>,
     /// Estimate of the dynamic friction coefficient `μ_d`.
     pub mu_dynamic: Vec<f64>,
@@ -98,21 +98,21 @@ pub struct FigureData {
     pub title: String,
     /// An optional second line under the title (e.g. `final error 0.0037, PWM brake`).
     pub subtitle: Option<String>,
-    /// Sample times [s], non-decreasing.
+    /// Sample times \[s\], non-decreasing.
     pub t: Vec<f64>,
-    /// Position x [m].
+    /// Position x \[m\].
     pub x: Vec<f64>,
-    /// Position y [m].
+    /// Position y \[m\].
     pub y: Vec<f64>,
-    /// Heading θ [rad].
+    /// Heading θ \[rad\].
     pub theta: Vec<f64>,
-    /// Forward velocity vx (body frame) [m/s].
+    /// Forward velocity vx (body frame) \[m/s\].
     pub vx: Vec<f64>,
-    /// Yaw rate ω [rad/s].
+    /// Yaw rate ω \[rad/s\].
     pub omega: Vec<f64>,
-    /// Slip speed of wheel 1, |v_r1| [m/s].
+    /// Slip speed of wheel 1, |v_r1| \[m/s\].
     pub slip1: Vec<f64>,
-    /// Slip speed of wheel 2, |v_r2| [m/s].
+    /// Slip speed of wheel 2, |v_r2| \[m/s\].
     pub slip2: Vec<f64>,
     /// Whether wheel 1 rolls at each sample (else it slides).
     pub rolling1: Vec<bool>,
@@ -120,13 +120,13 @@ pub struct FigureData {
     pub rolling2: Vec<bool>,
     /// Whether the regenerative brake is on at each sample.
     pub brake_on: Vec<bool>,
-    /// Torque applied to wheel 1 [N·m] (the motor's, or the brake's while it is on).
+    /// Torque applied to wheel 1 \[N·m\] (the motor's, or the brake's while it is on).
     pub torque1: Vec<f64>,
-    /// Torque applied to wheel 2 [N·m].
+    /// Torque applied to wheel 2 \[N·m\].
     pub torque2: Vec<f64>,
-    /// Initial pose `[x, y, θ]` [m, m, rad].
+    /// Initial pose `[x, y, θ]` \[m, m, rad\].
     pub start: [f64; 3],
-    /// Target point `(x, y)` [m], if the task ends at a point.
+    /// Target point `(x, y)` \[m\], if the task ends at a point.
     pub target: Option<(f64, f64)>,
     /// Target line, if the task ends on a line.
     pub target_line: Option<LineTarget>,

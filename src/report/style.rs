@@ -38,7 +38,7 @@ pub(crate) const TITLE_SIZE: u32 = 34;
 pub(crate) const SUBTITLE_SIZE: u32 = 20;
 /// Panel captions, e.g. "(a) path".
 pub(crate) const CAPTION_SIZE: u32 = 23;
-/// Axis descriptions, e.g. "t [s]".
+/// Axis descriptions, e.g. "t \[s\]".
 pub(crate) const AXIS_DESC_SIZE: u32 = 19;
 /// Tick labels.
 pub(crate) const TICK_SIZE: u32 = 16;
