@@ -118,9 +118,9 @@ pub fn constraint_forces<T: Scalar>(
     let zero = T::from(0.0);
     let any_rolling = modes.contains(&Mode::Rolling);
     let mut forces = [[zero; 2]; 2];
-    for i in 0..2 {
-        if modes[i] == Mode::Sliding {
-            forces[i] = sliding[i];
+    for ((f, s), m) in forces.iter_mut().zip(sliding).zip(modes) {
+        if m == Mode::Sliding {
+            *f = s;
         }
     }
     if !any_rolling {

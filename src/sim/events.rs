@@ -16,6 +16,7 @@
 //! exactly zero at a restart and positive at the end of the first step fires at the step start.
 
 use super::field::{robot_state, Field, NA};
+use super::modes::pair_margin;
 use crate::model::contact::{cone_margin, ZERO_SLIP};
 use crate::model::{slip_velocities, Mode, Params, Vec2, NX};
 
@@ -34,7 +35,8 @@ pub fn slip_directions(p: &Params, z: &[f64; NX]) -> [Vec2<f64>; 2] {
 /// What a witness watches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Witness {
-    /// Rolling wheel `i` (0-based): friction-cone margin, rising.
+    /// Rolling wheel `i` (0-based): friction-cone margin, rising. With both wheels rolling a single
+    /// witness `Cone(0)` watches the pair ([`pair_margin`]: the best split of the lateral force).
     Cone(usize),
     /// Sliding wheel `i`: slip speed minus δ, falling.
     Stick(usize),
@@ -51,15 +53,28 @@ impl Witness {
     }
 
     /// Value of the witness on the augmented state `y`; `dirs` are the slip directions at the step
-    /// start (used by [`Witness::Stick`]).
-    pub fn value(self, field: &Field<'_>, y: &[f64; NA], delta: f64, dirs: &[Vec2<f64>; 2]) -> f64 {
+    /// start and `offs` the slip offsets δ of the wheels (used by [`Witness::Stick`]).
+    pub fn value(
+        self,
+        field: &Field<'_>,
+        y: &[f64; NA],
+        offs: &[f64; 2],
+        dirs: &[Vec2<f64>; 2],
+    ) -> f64 {
         let z = robot_state(y);
         let p: &Params = field.params;
         match self {
-            Witness::Cone(i) => cone_margin(p, field.forces(&z).forces[i]),
+            Witness::Cone(i) => {
+                let f = field.forces(&z).forces;
+                if field.modes == [Mode::Rolling; 2] {
+                    pair_margin(p, &f)
+                } else {
+                    cone_margin(p, f[i])
+                }
+            }
             Witness::Stick(i) => {
                 let v = slip_velocities(p, &z)[i];
-                v[0] * dirs[i][0] + v[1] * dirs[i][1] - delta
+                v[0] * dirs[i][0] + v[1] * dirs[i][1] - offs[i]
             }
             Witness::BrakeKink(i) => z[6 + i].abs() - p.brake_saturation_speed(),
         }
@@ -93,6 +108,33 @@ pub struct WitnessSet {
     pub prev: [f64; 4],
     /// Slip directions at the start of the current step.
     pub dirs: [Vec2<f64>; 2],
+    /// Offsets δ of the stick witnesses in the current step.
+    pub offs: [f64; 2],
+    /// The offsets for a 1-D and a 2-D slip.
+    deltas: Deltas,
+}
+
+/// Offsets δ of the stick witness: for a slip that stays on a line (beside a rolling wheel, or with
+/// exactly zero lateral slip) and for a genuinely 2-D slip, whose direction turns ever faster as it
+/// shrinks, so that below about `rtol·|ν|/margin` the integration error swamps its decay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deltas {
+    /// δ of a 1-D slip.
+    pub one_d: f64,
+    /// δ of a 2-D slip.
+    pub two_d: f64,
+}
+
+impl Deltas {
+    /// Offsets of both wheels at state `z` under `field`'s modes.
+    fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; 2] {
+        let lateral_free = !field.modes.contains(&Mode::Rolling);
+        if lateral_free && z[crate::model::idx::VY] != 0.0 {
+            [self.two_d; 2]
+        } else {
+            [self.one_d; 2]
+        }
+    }
 }
 
 /// A witness that crossed during a step, with its localised time.
@@ -110,40 +152,49 @@ impl WitnessSet {
     pub fn new(
         field: &Field<'_>,
         y: &[f64; NA],
-        delta: f64,
+        deltas: Deltas,
         brake_kinks: bool,
         disarm: &[Witness],
     ) -> Self {
         let mut list = [None; 4];
         for i in 0..2 {
-            list[i] = Some(match field.modes[i] {
-                Mode::Rolling => Witness::Cone(i),
-                Mode::Sliding => Witness::Stick(i),
-            });
+            list[i] = match field.modes[i] {
+                Mode::Rolling if i == 1 && field.modes[0] == Mode::Rolling => None,
+                Mode::Rolling => Some(Witness::Cone(i)),
+                Mode::Sliding => Some(Witness::Stick(i)),
+            };
             if brake_kinks && field.brake_on {
                 list[2 + i] = Some(Witness::BrakeKink(i));
             }
         }
-        let dirs = slip_directions(field.params, &robot_state(y));
+        let z = robot_state(y);
+        let dirs = slip_directions(field.params, &z);
+        let offs = deltas.at(field, &z);
         let mut prev = [0.0; 4];
         for k in 0..4 {
             if let Some(w) = list[k] {
                 prev[k] = if disarm.contains(&w) {
                     0.0
                 } else {
-                    w.value(field, y, delta, &dirs)
+                    w.value(field, y, &offs, &dirs)
                 };
             }
         }
-        Self { list, prev, dirs }
+        Self {
+            list,
+            prev,
+            dirs,
+            offs,
+            deltas,
+        }
     }
 
     /// Values of all witnesses at `y` (0 for absent ones), with the current step's slip directions.
-    pub fn values(&self, field: &Field<'_>, y: &[f64; NA], delta: f64) -> [f64; 4] {
+    pub fn values(&self, field: &Field<'_>, y: &[f64; NA]) -> [f64; 4] {
         let mut out = [0.0; 4];
         for k in 0..4 {
             if let Some(w) = self.list[k] {
-                out[k] = w.value(field, y, delta, &self.dirs);
+                out[k] = w.value(field, y, &self.offs, &self.dirs);
             }
         }
         out
@@ -151,11 +202,13 @@ impl WitnessSet {
 
     /// Moves on to the next step, which starts at `y`, where the witnesses took the values `cur`
     /// (with the old slip directions). The slip witnesses are re-based on the new slip directions.
-    pub fn rebase(&mut self, field: &Field<'_>, y: &[f64; NA], cur: &[f64; 4], delta: f64) {
-        self.dirs = slip_directions(field.params, &robot_state(y));
+    pub fn rebase(&mut self, field: &Field<'_>, y: &[f64; NA], cur: &[f64; 4]) {
+        let z = robot_state(y);
+        self.dirs = slip_directions(field.params, &z);
+        self.offs = self.deltas.at(field, &z);
         for k in 0..4 {
             self.prev[k] = match self.list[k] {
-                Some(w @ Witness::Stick(_)) => w.value(field, y, delta, &self.dirs),
+                Some(w @ Witness::Stick(_)) => w.value(field, y, &self.offs, &self.dirs),
                 _ => cur[k],
             };
         }
@@ -169,7 +222,6 @@ impl WitnessSet {
         cur: &[f64; 4],
         a: f64,
         b: f64,
-        delta: f64,
         tol: f64,
         interp: impl Fn(f64, &mut [f64; NA]),
     ) -> [Option<Crossing>; 4] {
@@ -196,7 +248,7 @@ impl WitnessSet {
             let g = |t: f64| {
                 let mut y = [0.0; NA];
                 interp(t, &mut y);
-                sign * w.value(field, &y, delta, &self.dirs)
+                sign * w.value(field, &y, &self.offs, &self.dirs)
             };
             out[k] = Some(Crossing {
                 witness: w,

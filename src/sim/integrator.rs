@@ -95,6 +95,8 @@ pub struct IntegratorStats {
 #[derive(Debug, Clone)]
 pub struct Dopri5<const N: usize> {
     tol: Tolerances,
+    /// Per-component absolute tolerances (default: all `tol.atol`).
+    atol: [f64; N],
     /// Stage derivatives of the current step; `k[0]` is `f(t0, y0)`, `k[6]` is `f(t1, y1)`.
     k: [[f64; N]; 7],
     /// Dense-output coefficients of the last accepted step.
@@ -116,6 +118,7 @@ impl<const N: usize> Dopri5<N> {
     pub fn new(tol: Tolerances) -> Self {
         Self {
             tol,
+            atol: [tol.atol; N],
             k: [[0.0; N]; 7],
             cont: [[0.0; N]; 5],
             ytmp: [0.0; N],
@@ -134,6 +137,12 @@ impl<const N: usize> Dopri5<N> {
         if h_limit > 0.0 && self.h_next > h_limit {
             self.h_next = h_limit;
         }
+    }
+
+    /// Sets per-component absolute tolerances (e.g. to measure a component that starts at zero against
+    /// the size of the group it belongs to).
+    pub fn set_atol(&mut self, atol: &[f64; N]) {
+        self.atol = *atol;
     }
 
     /// Work counters.
@@ -170,7 +179,7 @@ impl<const N: usize> Dopri5<N> {
     fn norm(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
         let mut s = 0.0;
         for i in 0..N {
-            let sc = self.tol.atol + self.tol.rtol * y[i].abs();
+            let sc = self.atol[i] + self.tol.rtol * y[i].abs();
             s += (v[i] / sc).powi(2);
         }
         (s / N as f64).sqrt()

@@ -15,6 +15,9 @@
 //! preserves the linear invariant `v_r = J ν = 0`, and every accepted step is additionally projected
 //! M-orthogonally onto it so that roundoff never accumulates.
 
+// Index loops over small fixed-size arrays read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod events;
 pub mod field;
 pub mod integrator;
@@ -39,11 +42,18 @@ pub struct Settings {
     pub sample_interval: f64,
     /// Keep trajectory samples at all. Default `true`.
     pub record_samples: bool,
-    /// Slip speed `δ` at which a sliding wheel is taken to have stopped slipping [m/s]: the witness
-    /// `|v_r| − δ` falls through zero there. Default `1e-10`.
+    /// Slip speed `δ` at which a sliding wheel with a 1-D slip (beside a rolling wheel, or with exactly
+    /// zero lateral slip) is taken to have stopped slipping [m/s]: the witness `|v_r| − δ` falls
+    /// through zero there. The stick comes `δ / |d|v_r|/dt|` early (3.4e-12 s for task 1).
+    /// Default `1e-10`.
     pub stick_delta: f64,
+    /// `δ` for a genuinely 2-D slip (both wheels sliding, lateral slip nonzero) [m/s]. Its direction
+    /// turns at a rate ∝ 1/|v_r| as it shrinks, so the integration error (≈ `rtol·|ν|` per step) swamps
+    /// its decay below some level; δ must sit well above it. Default `1e-6`.
+    pub stick_delta_2d: f64,
     /// Slip speed up to which a wheel is a rolling candidate when the modes are reselected (it is then
-    /// projected onto `v_r = 0` before the cone test) [m/s]. Must exceed `stick_delta`. Default `1e-8`.
+    /// projected onto `v_r = 0` before the cone test) [m/s]. Must exceed `stick_delta`; a wheel
+    /// whose stick witness fired is a candidate anyway. Default `1e-8`.
     pub stick_tol: f64,
     /// Event localisation tolerance [s]. Default `1e-12`.
     pub event_time_tol: f64,
@@ -67,6 +77,7 @@ impl Default for Settings {
             sample_interval: 0.01,
             record_samples: true,
             stick_delta: 1e-10,
+            stick_delta_2d: 1e-6,
             stick_tol: 1e-8,
             event_time_tol: 1e-12,
             brake_breakpoints: true,
@@ -86,6 +97,7 @@ impl Settings {
             ("max_step", self.max_step),
             ("sample_interval", self.sample_interval),
             ("stick_delta", self.stick_delta),
+            ("stick_delta_2d", self.stick_delta_2d),
             ("stick_tol", self.stick_tol),
             ("event_time_tol", self.event_time_tol),
             ("zeno_window", self.zeno_window),

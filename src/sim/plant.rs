@@ -1,11 +1,11 @@
 //! The stateful plant: the robot advanced exactly over piecewise-constant input phases.
 
-use super::events::{slip_directions, Crossing, Witness, WitnessSet};
+use super::events::{slip_directions, Crossing, Deltas, Witness, WitnessSet};
 use super::field::{q, robot_state, Field, NA};
 use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
 use super::modes::{candidates, select};
 use super::{Event, Phase, Sample, Settings, SimError};
-use crate::model::contact::project_onto_rolling;
+use crate::model::contact::{cone_margin, project_onto_rolling};
 use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
 
 /// Running integrals over the whole run, integrated with the state.
@@ -364,7 +364,10 @@ impl Plant {
         self.reselect_memoryless();
         self.push_sample_now();
         let t_end = self.t + phase.duration;
-        let delta = self.settings.stick_delta;
+        let delta = Deltas {
+            one_d: self.settings.stick_delta,
+            two_d: self.settings.stick_delta_2d,
+        };
         let kinks = self.settings.brake_breakpoints;
         let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
         let mut steps = 0u64;
@@ -381,18 +384,18 @@ impl Plant {
             let mut rhs = |_t: f64, y: &[f64; NA], dy: &mut [f64; NA]| field.eval(y, dy);
             let t0 = self.t;
             let y0 = self.y;
+            self.integ.set_atol(&self.atol_for(&y0));
             let mut t1 = self
                 .integ
                 .step(&mut rhs, t0, &y0, t_end, &mut y1)
                 .map_err(|e| step_error(t0, e))?;
-            let cur = witnesses.values(&field, &y1, delta);
+            let cur = witnesses.values(&field, &y1);
             let integ = &self.integ;
             let cross = witnesses.crossings(
                 &field,
                 &cur,
                 t0,
                 t1,
-                delta,
                 self.settings.event_time_tol,
                 |t, out| integ.interpolate(t, out),
             );
@@ -430,7 +433,7 @@ impl Plant {
                 let disarm = self.handle_event(&fired)?;
                 witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &disarm);
             } else {
-                witnesses.rebase(&field, &self.y, &cur, delta);
+                witnesses.rebase(&field, &self.y, &cur);
             }
             if steps >= self.settings.max_steps && self.t < t_end {
                 return Err(SimError::TooManySteps {
@@ -444,27 +447,65 @@ impl Plant {
         Ok(())
     }
 
+    /// Absolute tolerances for a step from `y`: the velocities `[vx, vy, ω, w1, w2]` are measured against
+    /// the largest of them (a velocity that starts at zero, like `vy` at a slip onset, is judged on the
+    /// scale of the motion, not on `atol` alone), the pose and the quadratures componentwise.
+    fn atol_for(&self, y: &[f64; NA]) -> [f64; NA] {
+        let s = &self.settings;
+        let nu_max = y[3..NX].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut atol = [s.atol; NA];
+        for a in &mut atol[3..NX] {
+            *a = s.atol + s.rtol * nu_max;
+        }
+        atol
+    }
+
     /// Handles the witnesses that fired at the current time. Returns the witnesses to disarm.
     fn handle_event(&mut self, fired: &[Option<Crossing>; 4]) -> Result<Vec<Witness>, SimError> {
         self.check_zeno()?;
         let mut disarm = Vec::new();
         let mut mode_event = false;
         let mut forced: [Option<Vec2<f64>>; 2] = [None; 2];
+        let mut stuck = [false; 2];
         let z0 = self.state();
         let hold = self.field().forces(&z0).forces;
         for c in fired.iter().flatten() {
             match c.witness {
                 Witness::Cone(i) => {
+                    // RR: release the wheel whose equal-split force is further outside its cone.
+                    let i = if self.modes == [Mode::Rolling; 2] {
+                        let excess = hold.map(|f| cone_margin(&self.params, f));
+                        usize::from(excess[1] > excess[0])
+                    } else {
+                        i
+                    };
                     forced[i] = Some(hold[i]);
                     mode_event = true;
                 }
-                Witness::Stick(_) => mode_event = true,
+                Witness::Stick(i) => {
+                    stuck[i] = true;
+                    mode_event = true;
+                }
                 Witness::BrakeKink(_) => disarm.push(c.witness),
             }
         }
         if mode_event {
             let mut z = z0;
-            let cand = candidates(&self.params, &z, self.settings.stick_tol);
+            // Both sliding (2-D slips): a wheel whose slip is within 10 δ₂ of zero when the other one
+            // sticks is tried as rolling too. Otherwise the pair can end up sliding at a slip below δ₂
+            // where the coupled friction directions chatter (the first wheel released at zero slip,
+            // the second one never crossing δ₂ from above).
+            let tol = if self.modes == [Mode::Sliding; 2] {
+                self.settings
+                    .stick_tol
+                    .max(10.0 * self.settings.stick_delta_2d)
+            } else {
+                self.settings.stick_tol
+            };
+            let mut cand = candidates(&self.params, &z, tol);
+            for i in 0..2 {
+                cand[i] |= stuck[i];
+            }
             let field = self.field();
             let sel = select(&self.params, &mut z, |z| field.torques(z), cand, forced);
             self.y[..NX].copy_from_slice(&z);

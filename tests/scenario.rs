@@ -1,0 +1,213 @@
+//! Scenario files: the shipped scenarios load with the paper's values; malformed and out-of-range
+//! files are rejected with an error that names the file, the key and the value.
+
+use slipmpc::model::Params;
+use slipmpc::scenario::{Friction, Scenario, ScenarioError};
+use std::path::Path;
+
+fn shipped(name: &str) -> Scenario {
+    Scenario::load(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+const TASK: &str = "[task]\ninitial_state = [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]\n\
+                    target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nhorizon = 8.0\nintervals = 80\n";
+
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_toml(text, Path::new("some/dir/case-7.toml"))
+}
+
+/// Replaces `key = ...` in the minimal task text, or appends a table.
+fn with(table_and_lines: &str) -> String {
+    format!("{TASK}{table_and_lines}\n")
+}
+
+fn invalid_key(text: &str) -> String {
+    match parse(text) {
+        Err(e @ ScenarioError::Invalid { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("case-7.toml"), "{msg}");
+            e.key().unwrap().to_owned()
+        }
+        other => panic!("expected an Invalid error for\n{text}\ngot {other:?}"),
+    }
+}
+
+fn parse_message(text: &str) -> String {
+    match parse(text) {
+        Err(e @ ScenarioError::Parse { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("case-7.toml"), "{msg}");
+            msg
+        }
+        other => panic!("expected a Parse error for\n{text}\ngot {other:?}"),
+    }
+}
+
+#[test]
+fn paper_point_is_task_1() {
+    let s = shipped("paper-point.toml");
+    assert_eq!(s.name, "paper-point");
+    assert_eq!(
+        s.task.initial_state,
+        [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]
+    );
+    assert_eq!(s.task.target, [0.0; 8]);
+    assert_eq!(s.task.free, [false; 8]);
+    assert_eq!((s.task.horizon, s.task.intervals), (8.0, 80));
+    assert_eq!(s.task.step(), 0.1);
+    assert_eq!(s.robot, Params::default());
+    assert_eq!(s.plant, Params::default());
+    assert_eq!(s.cost.terminal, 1e4);
+    assert_eq!(s.cost.motor, [0.3, 0.3]);
+    assert_eq!(s.cost.penalty_schedule, vec![1.0, 10.0, 100.0, 1e3, 1e4]);
+    assert_eq!(s.cost.friction, Friction::Smooth);
+}
+
+#[test]
+fn paper_line_is_task_2_with_x_free() {
+    let s = shipped("paper-line.toml");
+    assert_eq!(s.name, "paper-line");
+    assert_eq!(
+        s.task.initial_state,
+        [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0]
+    );
+    assert_eq!(s.task.target, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25]);
+    assert_eq!(s.task.free_names(), vec!["x"]);
+    assert_eq!((s.task.horizon, s.task.intervals), (8.0, 50));
+    // The free component does not count in the terminal error.
+    let mut z = s.task.target;
+    z[0] = 123.0;
+    assert_eq!(s.task.terminal_error(&z), 0.0);
+    z[1] = 0.3;
+    assert!((s.task.terminal_error(&z) - 0.3).abs() < 1e-15);
+}
+
+#[test]
+fn defaults_fill_optional_tables_and_the_name_is_the_stem() {
+    let s = parse(TASK).unwrap();
+    assert_eq!(s.name, "case-7");
+    assert_eq!(s.robot, Params::default());
+    assert_eq!(s.task.tolerance, 0.05);
+    assert_eq!(s.cost.friction_smoothing, 1e-3);
+    let s = parse(&with(
+        "[cost]\nfriction = \"complementarity\"\n[plant]\nmu_static = 0.65",
+    ))
+    .unwrap();
+    assert_eq!(s.cost.friction, Friction::Complementarity);
+    assert_eq!(s.plant.mu_static, 0.65);
+    assert_eq!(s.robot.mu_static, 0.7);
+    // [plant] overrides [robot], key by key.
+    let s = parse(&with(
+        "[robot]\nbody_mass = 2.0\nmu_static = 0.8\n[plant]\nmu_static = 0.75",
+    ))
+    .unwrap();
+    assert_eq!((s.plant.body_mass, s.plant.mu_static), (2.0, 0.75));
+}
+
+#[test]
+fn out_of_range_values_are_rejected_with_the_key_named() {
+    let cases = [
+        (
+            "task.initial_state",
+            TASK.replace("1.0, 1.0]\ntarget", "1.0]\ntarget"),
+        ),
+        (
+            "task.target",
+            TASK.replace("target = [0.0, ", "target = [0.0, 0.0, "),
+        ),
+        (
+            "task.initial_state[2] (theta)",
+            TASK.replace("[0.0, 4.0, 1.0,", "[0.0, 4.0, nan,"),
+        ),
+        (
+            "task.horizon",
+            TASK.replace("horizon = 8.0", "horizon = 0.0"),
+        ),
+        (
+            "task.horizon",
+            TASK.replace("horizon = 8.0", "horizon = inf"),
+        ),
+        (
+            "task.intervals",
+            TASK.replace("intervals = 80", "intervals = 0"),
+        ),
+        (
+            "task.intervals",
+            TASK.replace("intervals = 80", "intervals = -3"),
+        ),
+        ("task.tolerance", with("tolerance = -0.1")),
+        ("task.free", with("free = [\"z\"]")),
+        ("task.free", with("free = [\"x\", \"x\"]")),
+        ("robot.wheel_mass", with("[robot]\nwheel_mass = -0.5")),
+        ("robot.mu_static", with("[robot]\nmu_static = 0.5")),
+        ("robot.gravity", with("[robot]\ngravity = nan")),
+        ("plant.mu_static", with("[plant]\nmu_static = 0.1")),
+        ("plant.torque_limit", with("[plant]\ntorque_limit = 0")),
+        ("cost.terminal", with("[cost]\nterminal = -1.0")),
+        ("cost.motor[1]", with("[cost]\nmotor = [0.3, -0.3]")),
+        ("cost.slip", with("[cost]\nslip = nan")),
+        (
+            "cost.penalty_schedule",
+            with("[cost]\npenalty_schedule = [1.0, 10.0, 10.0]"),
+        ),
+        (
+            "cost.penalty_schedule[0]",
+            with("[cost]\npenalty_schedule = [0.0, 10.0]"),
+        ),
+        (
+            "cost.friction_smoothing",
+            with("[cost]\nfriction_smoothing = 0.0"),
+        ),
+        ("name", format!("name = \"../escape\"\n{TASK}")),
+        ("name", format!("name = \"\"\n{TASK}")),
+    ];
+    for (key, text) in cases {
+        assert_eq!(invalid_key(&text), key, "for\n{text}");
+    }
+    // The message shows the value.
+    let msg = parse(&TASK.replace("horizon = 8.0", "horizon = -2.5"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("task.horizon") && msg.contains("-2.5"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn malformed_files_and_unknown_keys_are_rejected_with_the_key_named() {
+    let cases = [
+        (with("bogus = 1"), "bogus"),
+        (with("[robot]\nwheel_masss = 0.5"), "wheel_masss"),
+        (with("[cost]\nterminall = 1.0"), "terminall"),
+        (with("[plant]\nfriction = 0.5"), "friction"),
+        (with("[mystery]\nx = 1"), "mystery"),
+        (with("[cost]\nfriction = \"magic\""), "magic"),
+        (
+            TASK.replace("horizon = 8.0", "horizon = \"long\""),
+            "horizon",
+        ),
+        (
+            TASK.replace("intervals = 80", "intervals = 8.5"),
+            "intervals",
+        ),
+        (TASK.replace("horizon = 8.0\n", ""), "horizon"),
+        (with("[task"), "line"),
+    ];
+    for (text, needle) in cases {
+        let msg = parse_message(&text);
+        assert!(msg.contains(needle), "`{needle}` not in: {msg}");
+    }
+}
+
+#[test]
+fn a_missing_file_names_the_path() {
+    let e = Scenario::load("no/such/scenario.toml").unwrap_err();
+    assert!(matches!(e, ScenarioError::Io { .. }));
+    assert!(e.to_string().contains("no/such/scenario.toml"));
+}
