@@ -14,7 +14,9 @@
 //! * [`scenario`]: TOML scenario files, validated;
 //! * [`report`]: CSV, JSON and figures from records.
 
+pub mod compare;
 pub mod model;
+pub mod jobs;
 pub mod mpc;
 pub mod ocp;
 pub mod report;

@@ -30,6 +30,46 @@ enum Command {
     /// torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t, wheel, from,
     /// to) and `summary.json` (final state, events, energy residual, running integrals).
     Simulate(SimulateArgs),
+    /// Solve the open-loop embedded optimal control problem (the paper's scheme).
+    ///
+    /// From the scenario's initial state: zero initial guess, the penalty stages of
+    /// `[cost] penalty_schedule`, then the hard-constrained stage. Writes `solution.json` (status,
+    /// objective J without the penalty term, its terms, max defect, final error, per-stage
+    /// iterations and times) and `solution.csv` (per node t and the 8 states; per interval α, u1, u2
+    /// and the embedded torques).
+    Solve(SolveArgs),
+    /// Run the shrinking-horizon hybrid MPC on the exact plant: the main job.
+    ///
+    /// Each of the N steps solves the embedded problem on the remaining horizon from the plant's
+    /// state (predictor: `[robot]`, plant: `[robot]` overridden by `[plant]`) and applies the first
+    /// interval's control, with α realised as an on/off brake (`[mpc] realization`). Writes
+    /// `summary.json`, `trajectory.csv`, `events.csv`, `figure.png` and `figure.svg`. Exits non-zero
+    /// only on bad input or unwritable output; an unsuccessful run is reported in `summary.json`.
+    Run(RunArgs),
+}
+
+#[derive(Debug, Args)]
+struct SolveArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Output folder (created if needed) [default: out/<scenario name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Output folder (created if needed) [default: out/<scenario name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Do not draw figure.png and figure.svg.
+    #[arg(long)]
+    no_plots: bool,
+    /// No progress line per step on stderr.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -159,6 +199,72 @@ fn simulate(args: &SimulateArgs) -> CliResult {
     Ok(())
 }
 
+fn solve(args: &SolveArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name));
+    let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
+    println!(
+        "{}: {} in {} iterations, {:.1} ms; J = {:.6} (terminal {:.4}, motor {:.4}, slip {:.4}); max defect {:.2e}; final error {:.4}",
+        s.scenario, s.status, s.iterations, s.total_ms, s.objective, s.terms.terminal, s.terms.motor, s.terms.slip,
+        s.max_defect, s.final_error
+    );
+    for st in &s.stages {
+        println!("  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms", st.c4.to_string(), st.iterations, st.status, st.ms);
+    }
+    println!("wrote {}/{{solution.json, solution.csv}}", dir.display());
+    Ok(())
+}
+
+/// Prints one line per MPC step on stderr.
+struct Progress;
+
+impl slipmpc::mpc::StepObserver for Progress {
+    fn step(&mut self, r: &slipmpc::mpc::StepRecord, total: usize) {
+        eprintln!(
+            "step {:>3}/{total}  t = {:5.2} s  {:<15} {:>4} it {:8.1} ms{}{}  alpha = {:.3}  u = [{:6.2}, {:6.2}]",
+            r.k + 1,
+            r.t,
+            r.status.name(),
+            r.iterations,
+            r.solve_ms,
+            if r.cold { "  cold" } else { "" },
+            if r.fallback { "  FALLBACK" } else { "" },
+            r.alpha,
+            r.torque[0],
+            r.torque[1]
+        );
+    }
+}
+
+fn run(args: &RunArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name));
+    let options = slipmpc::jobs::run::RunOptions { plots: !args.no_plots };
+    let s = if args.quiet {
+        slipmpc::jobs::run::run(&scenario, &dir, options, &mut slipmpc::solver::Silent)?
+    } else {
+        slipmpc::jobs::run::run(&scenario, &dir, options, &mut Progress)?
+    };
+    let roll = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
+    println!(
+        "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
+        s.scenario,
+        if s.success { "success" } else { "FAILED to reach the target" },
+        s.final_error,
+        s.tolerance,
+        roll(s.first_rolling_time[0]),
+        roll(s.first_rolling_time[1]),
+        s.motor_energy,
+        s.closed_loop_cost
+    );
+    println!(
+        "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
+        s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms
+    );
+    println!("wrote {}/{{summary.json, trajectory.csv, events.csv{}}}", dir.display(), if args.no_plots { "" } else { ", figure.png, figure.svg" });
+    Ok(())
+}
+
 fn modes_text(m: [Mode; 2]) -> String {
     format!("wheel 1 {}, wheel 2 {}", m[0].name(), m[1].name())
 }
@@ -167,6 +273,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate(args) => simulate(args),
+        Command::Solve(args) => solve(args),
+        Command::Run(args) => run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

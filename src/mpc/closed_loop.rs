@@ -127,9 +127,26 @@ fn control_of(x: &[f64]) -> [f64; 3] {
     [x[0], x[1], x[2]]
 }
 
+/// Distance from a bound within which α counts as on the bound: an interior-point solution reaches
+/// an active bound only up to its barrier tolerance (α = 1 − 1e-9, say), which would otherwise become a
+/// brake pulse of a fraction of a nanosecond.
+pub const ALPHA_SNAP: f64 = 1e-6;
+
+/// α clipped to [0, 1] and snapped to a bound within [`ALPHA_SNAP`].
+pub fn snap_alpha(alpha: f64) -> f64 {
+    let a = alpha.clamp(0.0, 1.0);
+    if a < ALPHA_SNAP {
+        0.0
+    } else if a > 1.0 - ALPHA_SNAP {
+        1.0
+    } else {
+        a
+    }
+}
+
 /// Input phases that realise `(α, u1, u2)` on the plant for one interval of length `h`.
 pub fn realize(control: [f64; 3], h: f64, realization: Realization) -> Vec<Phase> {
-    let alpha = control[0].clamp(0.0, 1.0);
+    let alpha = snap_alpha(control[0]);
     let torque = [control[1], control[2]];
     match realization {
         Realization::Pwm => {
@@ -273,7 +290,7 @@ pub fn run(
             fallback,
             cold,
             objective,
-            alpha: control[0].clamp(0.0, 1.0),
+            alpha: snap_alpha(control[0]),
             torque: [control[1], control[2]],
         };
         for phase in realize(control, h, settings.realization) {

@@ -36,6 +36,33 @@ pub struct SmoothTranscription {
     hessian: Scatter,
     jacobian_block: LocalBlock,
     hessian_block: LocalBlock,
+    /// Per-interval bounds `[lower, upper]` of `α_j`, `[0, 1]` unless overridden with
+    /// [`set_alpha_bounds`](Self::set_alpha_bounds).
+    alpha_bounds: Vec<(f64, f64)>,
+}
+
+/// Bounds of `α_j` that [`SmoothTranscription::set_alpha_bounds`] rejects.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AlphaBoundsError {
+    /// The interval does not exist.
+    #[error("interval {interval} does not exist: the horizon has {intervals} intervals")]
+    NoSuchInterval {
+        /// The requested interval.
+        interval: usize,
+        /// Number of intervals `N`.
+        intervals: usize,
+    },
+    /// This transcription keeps `α ∈ [0, 1]` (only the smooth one supports overrides).
+    #[error("this transcription does not support fixing α")]
+    Unsupported,
+    /// The bounds are not an interval `0 ≤ lower < upper ≤ 1` of finite numbers.
+    #[error("bounds [{lower}, {upper}] of α: need 0 ≤ lower < upper ≤ 1")]
+    Invalid {
+        /// The rejected lower bound.
+        lower: f64,
+        /// The rejected upper bound.
+        upper: f64,
+    },
 }
 
 impl SmoothTranscription {
@@ -49,7 +76,48 @@ impl SmoothTranscription {
             hessian: Scatter::hessian(&layout, &hessian_pairs()),
             jacobian_block: LocalBlock::new(NX, LOCALS),
             hessian_block: LocalBlock::new(LOCALS, LOCALS),
+            alpha_bounds: vec![(0.0, 1.0); config.intervals],
         })
+    }
+
+    /// Overrides the bounds of `α_j` (default `[0, 1]`), e.g. to fix the brake schedule of interval
+    /// `j` for a combinatorial search or a rounded re-solve.
+    ///
+    /// The solver needs `lower < upper` strictly. To fix `α_j` to a binary value `a`, give it the
+    /// bounds `[a − δ, a + δ]` clipped to `[0, 1]` with a tiny `δ` (e.g. `[0, 1e-7]` or
+    /// `[1 − 1e-7, 1]`): an interior-point method handles such a sliver well (IPOPT relaxes fixed
+    /// bounds the same way, `bound_relax_factor`), and the objective moves by `O(δ)` only.
+    /// Does not allocate.
+    pub fn set_alpha_bounds(
+        &mut self,
+        j: usize,
+        lower: f64,
+        upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
+        let intervals = self.alpha_bounds.len();
+        let slot = self
+            .alpha_bounds
+            .get_mut(j)
+            .ok_or(AlphaBoundsError::NoSuchInterval {
+                interval: j,
+                intervals,
+            })?;
+        // `!(a <= b)` also rejects NaN.
+        if !(0.0 <= lower && lower < upper && upper <= 1.0) {
+            return Err(AlphaBoundsError::Invalid { lower, upper });
+        }
+        *slot = (lower, upper);
+        Ok(())
+    }
+
+    /// Restores the default bounds `[0, 1]` of every `α_j`.
+    pub fn reset_alpha_bounds(&mut self) {
+        self.alpha_bounds.fill((0.0, 1.0));
+    }
+
+    /// The current bounds `(lower, upper)` of `α_j`, per interval.
+    pub fn alpha_bounds(&self) -> &[(f64, f64)] {
+        &self.alpha_bounds
     }
 
     /// The problem data.
@@ -195,6 +263,11 @@ impl Nlp for SmoothTranscription {
         lower.fill(f64::NEG_INFINITY);
         upper.fill(f64::INFINITY);
         self.stages.control_bounds(lower, upper);
+        for (j, &(lo, hi)) in self.alpha_bounds.iter().enumerate() {
+            let o = self.layout().control(j);
+            lower[o] = lo;
+            upper[o] = hi;
+        }
     }
 
     fn stage_layout(&self) -> crate::solver::StageLayout {

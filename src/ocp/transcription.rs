@@ -1,6 +1,7 @@
 //! What the planner needs from a transcription, whichever friction law it uses.
 
-use super::{ComplementarityTranscription, CostTerms, OcpConfig, SmoothTranscription};
+use super::smooth::AlphaBoundsError;
+use super::{ComplementarityTranscription, CostTerms, Layout, OcpConfig, SmoothTranscription};
 use crate::model::{Params, NU, NX};
 use crate::solver::Nlp;
 
@@ -8,6 +9,13 @@ use crate::solver::Nlp;
 pub trait Transcription: Nlp + std::fmt::Debug + Send {
     /// The problem data.
     fn config(&self) -> &OcpConfig;
+    /// Where each stage's variables sit in `x`.
+    fn layout(&self) -> &Layout;
+    /// Overrides the bounds of `α_j` (e.g. to fix the brake schedule). Transcriptions that do not
+    /// support it keep `[0, 1]` and answer [`AlphaBoundsError::Unsupported`].
+    fn set_alpha_bounds(&mut self, _j: usize, _lower: f64, _upper: f64) -> Result<(), AlphaBoundsError> {
+        Err(AlphaBoundsError::Unsupported)
+    }
     /// Changes the measured state `z_0` (patterns unchanged).
     fn set_initial_state(&mut self, z0: &[f64; NX]);
     /// Changes the predictor's parameters (patterns unchanged).
@@ -31,6 +39,12 @@ pub trait Transcription: Nlp + std::fmt::Debug + Send {
 impl Transcription for SmoothTranscription {
     fn config(&self) -> &OcpConfig {
         SmoothTranscription::config(self)
+    }
+    fn layout(&self) -> &Layout {
+        SmoothTranscription::layout(self)
+    }
+    fn set_alpha_bounds(&mut self, j: usize, lower: f64, upper: f64) -> Result<(), AlphaBoundsError> {
+        SmoothTranscription::set_alpha_bounds(self, j, lower, upper)
     }
     fn set_initial_state(&mut self, z0: &[f64; NX]) {
         SmoothTranscription::set_initial_state(self, z0)
@@ -61,6 +75,9 @@ impl Transcription for SmoothTranscription {
 impl Transcription for ComplementarityTranscription {
     fn config(&self) -> &OcpConfig {
         ComplementarityTranscription::config(self)
+    }
+    fn layout(&self) -> &Layout {
+        ComplementarityTranscription::layout(self)
     }
     fn set_initial_state(&mut self, z0: &[f64; NX]) {
         ComplementarityTranscription::set_initial_state(self, z0)

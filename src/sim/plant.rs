@@ -296,6 +296,11 @@ impl Plant {
                     return;
                 }
             }
+            // A grid row can land a rounding error past a phase boundary (k·dt against a sum of
+            // durations); the boundary row is exact, so such rows give way and times never decrease.
+            while self.samples.last().is_some_and(|l| l.t > s.t) {
+                self.samples.pop();
+            }
             self.samples.push(s);
         }
     }

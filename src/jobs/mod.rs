@@ -1,0 +1,90 @@
+//! The library side of each command-line job: scenario in, records and files out.
+//!
+//! * [`solve`]: the open-loop problem by the paper's scheme (`slipmpc solve`);
+//! * [`run`]: the closed-loop MPC on the plant, the main job (`slipmpc run`).
+//!
+//! The binary only parses arguments and prints; everything it writes is written here, atomically.
+
+pub mod run;
+pub mod solve;
+
+use crate::mpc::{MpcError, MpcSettings, PlanError, PlannerSettings, Predictor};
+use crate::ocp::OcpConfig;
+use crate::report::ReportError;
+use crate::scenario::{Friction, Scenario, ScenarioError};
+use crate::sim::SimError;
+use std::path::PathBuf;
+
+/// Why a job could not complete (bad input or an unwritable output; a solve that did not converge
+/// is reported as a status in the outputs, not as an error).
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    #[error("plant: {0}")]
+    Sim(#[from] SimError),
+}
+
+/// The default output folder of a scenario: `out/<name>/`.
+pub fn default_out_dir(scenario: &Scenario) -> PathBuf {
+    PathBuf::from("out").join(&scenario.name)
+}
+
+/// The full-horizon OCP of a scenario (the predictor's model: `[robot]`).
+pub fn ocp_config(s: &Scenario) -> OcpConfig {
+    OcpConfig {
+        params: s.robot,
+        horizon: s.task.horizon,
+        intervals: s.task.intervals,
+        initial_state: s.task.initial_state,
+        target: s.task.target,
+        free: s.task.free,
+        terminal: s.cost.terminal,
+        motor: s.cost.motor,
+        slip: s.cost.slip,
+        friction_smoothing: s.cost.friction_smoothing,
+    }
+}
+
+/// Planner settings of a scenario (`[cost]` penalty schedule and friction law).
+pub fn planner_settings(s: &Scenario) -> PlannerSettings {
+    let mut p = PlannerSettings::default();
+    p.scheme.schedule = s.cost.penalty_schedule.clone();
+    p.predictor = match s.cost.friction {
+        Friction::Smooth => Predictor::Smooth,
+        Friction::Complementarity => Predictor::complementarity(),
+    };
+    p
+}
+
+/// Closed-loop settings of a scenario (`[mpc]`).
+pub fn mpc_settings(s: &Scenario) -> MpcSettings {
+    MpcSettings {
+        realization: s.mpc.realization,
+        warm_start: s.mpc.warm_start,
+        guard_ratio: s.mpc.guard_ratio,
+        planner: planner_settings(s),
+        ..MpcSettings::default()
+    }
+}
+
+/// Median of a list (NaN for none).
+pub(crate) fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}

@@ -1,0 +1,272 @@
+//! `slipmpc run`: the shrinking-horizon MPC on the exact plant (the main job), written to
+//! `summary.json`, `trajectory.csv`, `events.csv` and `figure.png` / `figure.svg`.
+
+use super::{median, mpc_settings, ocp_config, JobError};
+use crate::model::{slip_velocities, Mode, STATE_NAMES};
+use crate::mpc::{self, ClosedLoop, ClosedLoopProblem, StepObserver, StepRecord};
+use crate::report::{create_output_dir, write_bytes, write_csv, write_figure, write_json, FigureData, LineTarget};
+use crate::scenario::Scenario;
+use crate::sim::record::events_csv;
+use crate::sim::Sample;
+use serde::Serialize;
+use std::path::Path;
+
+/// Options of a run besides the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Write `figure.png` and `figure.svg`. Default true.
+    pub plots: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { plots: true }
+    }
+}
+
+/// One step in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepSummary {
+    pub k: usize,
+    pub t: f64,
+    pub solve_ms: f64,
+    pub iterations: usize,
+    pub status: &'static str,
+    pub fallback: bool,
+    /// The cold scheme ran at this step (first step, warm start off, or the guard fired).
+    pub cold: bool,
+    pub alpha: f64,
+    pub torque: [f64; 2],
+    /// Predicted cost of the plan on the remaining horizon.
+    pub objective: f64,
+}
+
+impl From<&StepRecord> for StepSummary {
+    fn from(r: &StepRecord) -> Self {
+        Self {
+            k: r.k,
+            t: r.t,
+            solve_ms: r.solve_ms,
+            iterations: r.iterations,
+            status: r.status.name(),
+            fallback: r.fallback,
+            cold: r.cold,
+            alpha: r.alpha,
+            torque: r.torque,
+            objective: r.objective,
+        }
+    }
+}
+
+/// Median and maximum of the per-step solve times [ms].
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SolveTimes {
+    pub median: f64,
+    pub max: f64,
+}
+
+/// A mode change in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventSummary {
+    pub t: f64,
+    pub wheel: usize,
+    pub from: &'static str,
+    pub to: &'static str,
+}
+
+/// The contents of `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub scenario: String,
+    pub final_state: [f64; 8],
+    /// 2-norm of `z(T) − z_f` over the non-free components.
+    pub final_error: f64,
+    /// First time each wheel rolls [s] (`null` for a wheel that never rolls).
+    pub first_rolling_time: [Option<f64>; 2],
+    /// `∫ u1² + u2² dt` over the motor phases on the plant.
+    pub motor_energy: f64,
+    /// Eq. 25 on the plant trajectory, integrals in continuous time.
+    pub closed_loop_cost: f64,
+    pub success: bool,
+    pub tolerance: f64,
+    pub steps: Vec<StepSummary>,
+    pub solve_ms: SolveTimes,
+    pub wall_ms: f64,
+    /// Steps that applied the shifted previous plan.
+    pub fallbacks: usize,
+    /// Steps that ran the cold scheme.
+    pub cold_steps: usize,
+    pub events: Vec<EventSummary>,
+    /// Kinetic-energy change minus the work of torques and friction on the plant.
+    pub energy_residual: f64,
+}
+
+/// Summarises a finished closed loop.
+pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
+    let plant = &run.plant;
+    let z = plant.state();
+    let final_error = scenario.task.terminal_error(&z);
+    let initial_modes = plant.samples().first().map(|s| s.modes).unwrap_or([Mode::Sliding; 2]);
+    let mut first_rolling_time = [None, None];
+    for w in 0..2 {
+        if initial_modes[w] == Mode::Rolling {
+            first_rolling_time[w] = Some(0.0);
+        } else {
+            first_rolling_time[w] =
+                plant.events().iter().find(|e| e.wheel == w + 1 && e.to == Mode::Rolling).map(|e| e.t);
+        }
+    }
+    let q = plant.quadratures();
+    let c = &scenario.cost;
+    let closed_loop_cost = c.terminal * final_error * final_error
+        + c.motor[0] * q.motor_effort[0]
+        + c.motor[1] * q.motor_effort[1]
+        + c.slip * q.slip;
+    let times: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
+    RunSummary {
+        scenario: scenario.name.clone(),
+        final_state: z,
+        final_error,
+        first_rolling_time,
+        motor_energy: q.motor_effort[0] + q.motor_effort[1],
+        closed_loop_cost,
+        success: final_error <= scenario.task.tolerance,
+        tolerance: scenario.task.tolerance,
+        steps: run.steps.iter().map(StepSummary::from).collect(),
+        solve_ms: SolveTimes { median: median(&times), max: times.iter().copied().fold(f64::NAN, f64::max) },
+        wall_ms: run.wall.as_secs_f64() * 1e3,
+        fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
+        cold_steps: run.steps.iter().filter(|s| s.cold).count(),
+        events: plant
+            .events()
+            .iter()
+            .map(|e| EventSummary { t: e.t, wheel: e.wheel, from: e.from.name(), to: e.to.name() })
+            .collect(),
+        energy_residual: plant.energy_residual(),
+    }
+}
+
+/// Runs the closed loop of a scenario (no files written).
+pub fn run_closed_loop(scenario: &Scenario, observer: &mut dyn StepObserver) -> Result<ClosedLoop, JobError> {
+    let problem = ClosedLoopProblem { ocp: ocp_config(scenario), plant: scenario.plant };
+    Ok(mpc::run(&problem, &mpc_settings(scenario), observer)?)
+}
+
+/// The plant's samples with non-increasing times removed (a sample on a phase boundary can repeat
+/// the previous time up to rounding).
+fn monotone_samples(run: &ClosedLoop) -> Vec<Sample> {
+    let mut out: Vec<Sample> = Vec::with_capacity(run.plant.samples().len());
+    for s in run.plant.samples() {
+        if out.last().is_none_or(|l| s.t > l.t) {
+            out.push(*s);
+        }
+    }
+    out
+}
+
+/// The figure's data from a closed loop.
+pub fn figure_data(scenario: &Scenario, run: &ClosedLoop) -> FigureData {
+    let samples = &monotone_samples(run);
+    let p = scenario.plant;
+    let col = |i: usize| samples.iter().map(|s| s.z[i]).collect::<Vec<f64>>();
+    let slip = |w: usize| {
+        samples
+            .iter()
+            .map(|s| {
+                let v = slip_velocities(&p, &s.z)[w];
+                (v[0] * v[0] + v[1] * v[1]).sqrt()
+            })
+            .collect::<Vec<f64>>()
+    };
+    let task = &scenario.task;
+    let (xf, yf) = (task.free[0], task.free[1]);
+    let (target, target_line) = match (xf, yf) {
+        (false, false) => (Some((task.target[0], task.target[1])), None),
+        (true, false) => (None, Some(LineTarget::horizontal(task.target[1]))),
+        (false, true) => (None, Some(LineTarget::vertical(task.target[0]))),
+        (true, true) => (None, None),
+    };
+    let z0 = task.initial_state;
+    let summary_line = {
+        let z = run.plant.state();
+        format!(
+            "N = {}, T = {} s, final error {:.4}",
+            task.intervals,
+            task.horizon,
+            task.terminal_error(&z)
+        )
+    };
+    FigureData {
+        title: scenario.name.clone(),
+        subtitle: Some(summary_line),
+        t: samples.iter().map(|s| s.t).collect(),
+        x: col(0),
+        y: col(1),
+        theta: col(2),
+        vx: col(3),
+        omega: col(5),
+        slip1: slip(0),
+        slip2: slip(1),
+        rolling1: samples.iter().map(|s| s.modes[0] == Mode::Rolling).collect(),
+        rolling2: samples.iter().map(|s| s.modes[1] == Mode::Rolling).collect(),
+        brake_on: samples.iter().map(|s| s.brake_on).collect(),
+        torque1: samples.iter().map(|s| s.torque[0]).collect(),
+        torque2: samples.iter().map(|s| s.torque[1]).collect(),
+        start: [z0[0], z0[1], z0[2]],
+        target,
+        target_line,
+        friction: None,
+    }
+}
+
+/// Writes a finished run's files under `out`.
+pub fn write_run(
+    scenario: &Scenario,
+    run: &ClosedLoop,
+    summary: &RunSummary,
+    out: &Path,
+    options: RunOptions,
+) -> Result<(), JobError> {
+    create_output_dir(out)?;
+    let h = scenario.task.step();
+    let steps = &run.steps;
+    let mut header: Vec<&str> = vec!["t"];
+    header.extend(STATE_NAMES);
+    header.extend(["mode1", "mode2", "u1", "u2", "alpha", "brake"]);
+    let samples = monotone_samples(run);
+    let rows = samples.iter().map(|s| {
+        // The step whose interval holds t (a sample on a boundary belongs to the step it starts).
+        let k = ((s.t / h + 1e-9).floor() as usize).min(steps.len().saturating_sub(1));
+        let alpha = steps.get(k).map(|r| r.alpha).unwrap_or(f64::NAN);
+        let mut row: Vec<String> = vec![format!("{}", s.t)];
+        row.extend(s.z.iter().map(|v| format!("{v}")));
+        row.push(s.modes[0].name().to_string());
+        row.push(s.modes[1].name().to_string());
+        row.push(format!("{}", s.torque[0]));
+        row.push(format!("{}", s.torque[1]));
+        row.push(format!("{alpha}"));
+        row.push(if s.brake_on { "1".into() } else { "0".into() });
+        row
+    });
+    write_csv(&out.join("trajectory.csv"), &header, rows)?;
+    write_bytes(&out.join("events.csv"), events_csv(run.plant.events()).as_bytes())?;
+    if options.plots {
+        write_figure(out, &figure_data(scenario, run))?;
+    }
+    // The summary last: its presence says the run's outputs are complete.
+    write_json(&out.join("summary.json"), summary)?;
+    Ok(())
+}
+
+/// Runs the closed loop and writes everything; returns the summary.
+pub fn run(
+    scenario: &Scenario,
+    out: &Path,
+    options: RunOptions,
+    observer: &mut dyn StepObserver,
+) -> Result<RunSummary, JobError> {
+    let closed = run_closed_loop(scenario, observer)?;
+    let summary = summarize(scenario, &closed);
+    write_run(scenario, &closed, &summary, out, options)?;
+    Ok(summary)
+}

@@ -1,0 +1,113 @@
+//! `slipmpc solve`: the open-loop embedded OCP from the scenario's initial state by the paper's
+//! scheme (zero guess, penalty stages, hard stage), written to `solution.json` and `solution.csv`.
+
+use super::{ocp_config, planner_settings, JobError};
+use crate::model::{embedded_torque, NX, STATE_NAMES};
+use crate::mpc::{Plan, Planner};
+use crate::ocp::CostTerms;
+use crate::report::{create_output_dir, write_csv, write_json};
+use crate::scenario::Scenario;
+use crate::solver::{Observer, StageLabel};
+use serde::Serialize;
+use std::path::Path;
+
+/// One stage of the scheme in `solution.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageSummary {
+    /// The penalty weight, or `"hard"`.
+    pub c4: serde_json::Value,
+    pub iterations: usize,
+    pub status: &'static str,
+    pub ms: f64,
+}
+
+/// The contents of `solution.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolutionSummary {
+    pub scenario: String,
+    pub status: &'static str,
+    /// `J` without the penalty term.
+    pub objective: f64,
+    pub terms: Terms,
+    pub max_defect: f64,
+    pub final_error: f64,
+    pub iterations: usize,
+    pub stages: Vec<StageSummary>,
+    pub total_ms: f64,
+}
+
+/// The cost terms of Eq. 25.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Terms {
+    pub terminal: f64,
+    pub motor: f64,
+    pub slip: f64,
+}
+
+impl From<CostTerms> for Terms {
+    fn from(t: CostTerms) -> Self {
+        Self { terminal: t.terminal, motor: t.motor, slip: t.slip }
+    }
+}
+
+/// Summary of a plan, as in `solution.json`.
+pub fn summarize(scenario: &Scenario, plan: &Plan) -> SolutionSummary {
+    SolutionSummary {
+        scenario: scenario.name.clone(),
+        status: plan.status().name(),
+        objective: plan.objective,
+        terms: plan.terms.into(),
+        max_defect: plan.max_defect,
+        final_error: plan.final_error,
+        iterations: plan.result.iterations,
+        stages: plan
+            .result
+            .stages
+            .iter()
+            .map(|s| StageSummary {
+                c4: match s.label {
+                    StageLabel::Penalty(c4) => serde_json::json!(c4),
+                    StageLabel::Hard => serde_json::json!("hard"),
+                },
+                iterations: s.info.iterations,
+                status: s.info.status.name(),
+                ms: s.info.time.as_secs_f64() * 1e3,
+            })
+            .collect(),
+        total_ms: plan.result.time.as_secs_f64() * 1e3,
+    }
+}
+
+/// Solves the scenario's open-loop problem and writes `solution.json` and `solution.csv` under `out`.
+pub fn solve(scenario: &Scenario, out: &Path, observer: &mut dyn Observer) -> Result<SolutionSummary, JobError> {
+    let config = ocp_config(scenario);
+    let settings = planner_settings(scenario);
+    let mut planner = Planner::new(config, &settings)?;
+    let plan = planner.solve_cold(&settings, observer)?;
+    let summary = summarize(scenario, &plan);
+    create_output_dir(out)?;
+    // Per node: t and the state; per interval (on the row of its first node): α, u1, u2 and the
+    // embedded torques at the interval's midpoint.
+    let (nodes, controls) = planner.transcription().unpack(&plan.x);
+    let h = config.step();
+    let mut header: Vec<&str> = vec!["t"];
+    header.extend(STATE_NAMES);
+    header.extend(["alpha", "u1", "u2", "torque1", "torque2"]);
+    let p = config.params;
+    let rows = (0..nodes.len()).map(|j| {
+        let mut row: Vec<String> = vec![format!("{}", j as f64 * h)];
+        row.extend(nodes[j].iter().map(|v| format!("{v}")));
+        if let Some(c) = controls.get(j) {
+            let mid: [f64; NX] = std::array::from_fn(|i| 0.5 * (nodes[j][i] + nodes[j + 1][i]));
+            let t1 = embedded_torque(&p, c[0], c[1], mid[6]);
+            let t2 = embedded_torque(&p, c[0], c[2], mid[7]);
+            row.extend([c[0], c[1], c[2], t1, t2].iter().map(|v| format!("{v}")));
+        } else {
+            row.extend(std::iter::repeat_n(String::new(), 5));
+        }
+        row
+    });
+    write_csv(&out.join("solution.csv"), &header, rows)?;
+    write_json(&out.join("solution.json"), &summary)?;
+    Ok(summary)
+}
