@@ -44,6 +44,15 @@ pub struct MpcSettings {
     pub planner: PlannerSettings,
     /// Plant (integrator) settings.
     pub plant: sim::Settings,
+    /// Faults injected on purpose (tests of the fallback path). Default none.
+    pub faults: Faults,
+}
+
+/// Faults to inject into the loop, to exercise its fallback path.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Faults {
+    /// Steps at which every solve is limited to one iteration (so it ends `iteration_limit`).
+    pub iteration_limit_at: Vec<usize>,
 }
 
 impl Default for MpcSettings {
@@ -54,6 +63,7 @@ impl Default for MpcSettings {
             guard_ratio: 1.05,
             planner: PlannerSettings::default(),
             plant: sim::Settings::default(),
+            faults: Faults::default(),
         }
     }
 }
@@ -198,6 +208,18 @@ pub fn run(
             ..problem.ocp
         };
         let t_solve = Instant::now();
+        let faulty;
+        let planner_settings = if settings.faults.iteration_limit_at.contains(&k) {
+            let mut p = settings.planner.clone();
+            p.warm.max_iterations = 1;
+            p.scheme.penalty.max_iterations = 1;
+            p.scheme.hard.max_iterations = 1;
+            faulty = MpcSettings { planner: p, ..settings.clone() };
+            &faulty
+        } else {
+            settings
+        };
+        let settings = planner_settings;
         let mut planner = Planner::new(config, &settings.planner)?;
         let mut iterations = 0;
         let mut cold = false;
