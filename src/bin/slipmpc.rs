@@ -46,6 +46,48 @@ enum Command {
     /// `summary.json`, `trajectory.csv`, `events.csv`, `figure.png` and `figure.svg`. Exits non-zero
     /// only on bad input or unwritable output; an unsuccessful run is reported in `summary.json`.
     Run(RunArgs),
+    /// Monte Carlo sweep of closed loops over a base scenario.
+    ///
+    /// The sweep file (TOML; see `sweeps/ci.toml` and the `sweep` module's docs) names a base
+    /// scenario and how each run departs from it: ranges of initial states, of the plant's friction
+    /// (μ_d, μ_s = μ_d + offset), noise seeds and pushes, all derived from (seed, run index), so the
+    /// outputs do not depend on --jobs. Writes `runs.csv` (one row per run), `sweep.json` (success
+    /// rate, quantiles of the final error and solve time, fallbacks, failures) and `sweep.png`
+    /// (final error against friction mismatch). A run that fails is a failed row, never an abort.
+    Sweep(SweepArgs),
+    /// Merge the output folders of the shards of one sweep (`sweep --shard K/M`).
+    ///
+    /// Writes the same `runs.csv`, `sweep.json` and `sweep.png` as an unsharded sweep (timings
+    /// aside). Every run must be present exactly once.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// Sweep file (TOML).
+    sweep: PathBuf,
+    /// Output folder (created if needed) [default: out/<sweep name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads [default: the number of CPUs].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Run only the runs with index ≡ K (mod M), 0 ≤ K < M (e.g. one Slurm array task each).
+    #[arg(long, value_name = "K/M")]
+    shard: Option<String>,
+    /// No progress bar (it is hidden anyway when stderr is not a terminal).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The shards' output folders.
+    #[arg(required = true, num_args = 1..)]
+    dirs: Vec<PathBuf>,
+    /// Output folder of the merged files (created if needed).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -201,7 +243,10 @@ fn simulate(args: &SimulateArgs) -> CliResult {
 
 fn solve(args: &SolveArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name));
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&scenario.name));
     let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
     println!(
         "{}: {} in {} iterations, {:.1} ms; J = {:.6} (terminal {:.4}, motor {:.4}, slip {:.4}); max defect {:.2e}; final error {:.4}",
@@ -209,7 +254,13 @@ fn solve(args: &SolveArgs) -> CliResult {
         s.max_defect, s.final_error
     );
     for st in &s.stages {
-        println!("  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms", st.c4.to_string(), st.iterations, st.status, st.ms);
+        println!(
+            "  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms",
+            st.c4.to_string(),
+            st.iterations,
+            st.status,
+            st.ms
+        );
     }
     println!("wrote {}/{{solution.json, solution.csv}}", dir.display());
     Ok(())
@@ -238,8 +289,13 @@ impl slipmpc::mpc::StepObserver for Progress {
 
 fn run(args: &RunArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name));
-    let options = slipmpc::jobs::run::RunOptions { plots: !args.no_plots };
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&scenario.name));
+    let options = slipmpc::jobs::run::RunOptions {
+        plots: !args.no_plots,
+    };
     let s = if args.quiet {
         slipmpc::jobs::run::run(&scenario, &dir, options, &mut slipmpc::solver::Silent)?
     } else {
@@ -261,7 +317,94 @@ fn run(args: &RunArgs) -> CliResult {
         "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
         s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms
     );
-    println!("wrote {}/{{summary.json, trajectory.csv, events.csv{}}}", dir.display(), if args.no_plots { "" } else { ", figure.png, figure.svg" });
+    println!(
+        "wrote {}/{{summary.json, trajectory.csv, events.csv{}}}",
+        dir.display(),
+        if args.no_plots {
+            ""
+        } else {
+            ", figure.png, figure.svg"
+        }
+    );
+    Ok(())
+}
+
+fn sweep(args: &SweepArgs) -> CliResult {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use slipmpc::sweep::{Shard, SweepOptions, SweepSpec};
+    use std::io::IsTerminal;
+    let spec = SweepSpec::load(&args.sweep)?;
+    let mut options = SweepOptions::default();
+    if let Some(j) = args.jobs {
+        options.jobs = j;
+    }
+    if let Some(s) = &args.shard {
+        options.shard = Shard::parse(s)?;
+    }
+    let dir = args.out.clone().unwrap_or_else(|| default_out(&spec.name));
+    let todo = options.shard.indices(spec.runs).len() as u64;
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(todo), ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {per_sec}, ETA {eta} ({msg} failed)",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message("0");
+    let failed = std::sync::atomic::AtomicUsize::new(0);
+    let s = slipmpc::sweep::sweep(&spec, &options, &dir, &|row| {
+        if !row.success {
+            let n = failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            bar.set_message(n.to_string());
+        }
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    print_sweep(&s, &dir);
+    Ok(())
+}
+
+fn print_sweep(s: &slipmpc::sweep::SweepSummary, dir: &Path) {
+    use std::io::Write;
+    let fmt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.4}"));
+    let mut out = std::io::stdout().lock();
+    // Write errors (a closed pipe) are ignored: the files are what counts.
+    let _ = writeln!(
+        out,
+        "{}: {}/{} runs succeeded ({:.1} %), {} with errors; final error median {}, max {}",
+        s.sweep.name,
+        s.successes,
+        s.runs_done,
+        100.0 * s.success_rate,
+        s.errors,
+        fmt(s.final_error.median),
+        fmt(s.final_error.max)
+    );
+    let _ = writeln!(
+        out,
+        "fallbacks: {} steps in {} runs; solve ms per step: median of run medians {}, max {}; wall {:.1} s",
+        s.fallbacks.total,
+        s.fallbacks.runs_with_fallbacks,
+        fmt(s.timing.solve_ms_median.median),
+        fmt(s.timing.solve_ms_max.max),
+        s.timing.sweep_wall_ms / 1e3
+    );
+    for f in s.failures.iter().take(20) {
+        let _ = writeln!(out, "  run {}: {}", f.index, f.reason);
+    }
+    if s.failures.len() > 20 {
+        let _ = writeln!(out, "  … {} more in sweep.json", s.failures.len() - 20);
+    }
+    let _ = writeln!(out, "wrote {}/{{runs.csv, sweep.json, sweep.png}}", dir.display());
+}
+
+fn merge(args: &MergeArgs) -> CliResult {
+    let s = slipmpc::sweep::merge(&args.dirs, &args.out)?;
+    print_sweep(&s, &args.out);
     Ok(())
 }
 
@@ -275,6 +418,8 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(args),
         Command::Solve(args) => solve(args),
         Command::Run(args) => run(args),
+        Command::Sweep(args) => sweep(args),
+        Command::Merge(args) => merge(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

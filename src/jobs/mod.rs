@@ -70,6 +70,7 @@ pub fn mpc_settings(s: &Scenario) -> MpcSettings {
         warm_start: s.mpc.warm_start,
         guard_ratio: s.mpc.guard_ratio,
         planner: planner_settings(s),
+        disturbance: s.disturbance.clone(),
         ..MpcSettings::default()
     }
 }

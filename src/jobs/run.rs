@@ -3,11 +3,15 @@
 
 use super::{median, mpc_settings, ocp_config, JobError};
 use crate::model::{slip_velocities, Mode, STATE_NAMES};
-use crate::mpc::{self, ClosedLoop, ClosedLoopProblem, StepObserver, StepRecord};
-use crate::report::{create_output_dir, write_bytes, write_csv, write_figure, write_json, FigureData, LineTarget};
+use crate::mpc::{
+    self, ClosedLoop, ClosedLoopProblem, DisturbanceLog, FaultCounts, StepObserver, StepRecord,
+};
+use crate::report::{
+    create_output_dir, write_bytes, write_csv, write_figure, write_json, FigureData, LineTarget,
+};
 use crate::scenario::Scenario;
 use crate::sim::record::events_csv;
-use crate::sim::Sample;
+use crate::sim::{PatchCrossing, Sample};
 use serde::Serialize;
 use std::path::Path;
 
@@ -96,6 +100,12 @@ pub struct RunSummary {
     pub fallbacks: usize,
     /// Steps that ran the cold scheme.
     pub cold_steps: usize,
+    /// Fallbacks and solves that did not converge, by solver status; steps with injected faults.
+    pub faults: FaultCounts,
+    /// What the `[disturbance]` table did: the push's time, the noisy measurements.
+    pub disturbance: DisturbanceLog,
+    /// Crossings of the friction patch's boundary.
+    pub patch_crossings: Vec<PatchCrossing>,
     pub events: Vec<EventSummary>,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,
@@ -106,14 +116,21 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
     let plant = &run.plant;
     let z = plant.state();
     let final_error = scenario.task.terminal_error(&z);
-    let initial_modes = plant.samples().first().map(|s| s.modes).unwrap_or([Mode::Sliding; 2]);
+    let initial_modes = plant
+        .samples()
+        .first()
+        .map(|s| s.modes)
+        .unwrap_or([Mode::Sliding; 2]);
     let mut first_rolling_time = [None, None];
     for w in 0..2 {
         if initial_modes[w] == Mode::Rolling {
             first_rolling_time[w] = Some(0.0);
         } else {
-            first_rolling_time[w] =
-                plant.events().iter().find(|e| e.wheel == w + 1 && e.to == Mode::Rolling).map(|e| e.t);
+            first_rolling_time[w] = plant
+                .events()
+                .iter()
+                .find(|e| e.wheel == w + 1 && e.to == Mode::Rolling)
+                .map(|e| e.t);
         }
     }
     let q = plant.quadratures();
@@ -133,22 +150,39 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         success: final_error <= scenario.task.tolerance,
         tolerance: scenario.task.tolerance,
         steps: run.steps.iter().map(StepSummary::from).collect(),
-        solve_ms: SolveTimes { median: median(&times), max: times.iter().copied().fold(f64::NAN, f64::max) },
+        solve_ms: SolveTimes {
+            median: median(&times),
+            max: times.iter().copied().fold(f64::NAN, f64::max),
+        },
         wall_ms: run.wall.as_secs_f64() * 1e3,
         fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
         cold_steps: run.steps.iter().filter(|s| s.cold).count(),
+        faults: run.faults,
+        disturbance: run.disturbance.clone(),
+        patch_crossings: plant.patch_crossings().to_vec(),
         events: plant
             .events()
             .iter()
-            .map(|e| EventSummary { t: e.t, wheel: e.wheel, from: e.from.name(), to: e.to.name() })
+            .map(|e| EventSummary {
+                t: e.t,
+                wheel: e.wheel,
+                from: e.from.name(),
+                to: e.to.name(),
+            })
             .collect(),
         energy_residual: plant.energy_residual(),
     }
 }
 
 /// Runs the closed loop of a scenario (no files written).
-pub fn run_closed_loop(scenario: &Scenario, observer: &mut dyn StepObserver) -> Result<ClosedLoop, JobError> {
-    let problem = ClosedLoopProblem { ocp: ocp_config(scenario), plant: scenario.plant };
+pub fn run_closed_loop(
+    scenario: &Scenario,
+    observer: &mut dyn StepObserver,
+) -> Result<ClosedLoop, JobError> {
+    let problem = ClosedLoopProblem {
+        ocp: ocp_config(scenario),
+        plant: scenario.plant,
+    };
     Ok(mpc::run(&problem, &mpc_settings(scenario), observer)?)
 }
 
@@ -207,8 +241,14 @@ pub fn figure_data(scenario: &Scenario, run: &ClosedLoop) -> FigureData {
         omega: col(5),
         slip1: slip(0),
         slip2: slip(1),
-        rolling1: samples.iter().map(|s| s.modes[0] == Mode::Rolling).collect(),
-        rolling2: samples.iter().map(|s| s.modes[1] == Mode::Rolling).collect(),
+        rolling1: samples
+            .iter()
+            .map(|s| s.modes[0] == Mode::Rolling)
+            .collect(),
+        rolling2: samples
+            .iter()
+            .map(|s| s.modes[1] == Mode::Rolling)
+            .collect(),
         brake_on: samples.iter().map(|s| s.brake_on).collect(),
         torque1: samples.iter().map(|s| s.torque[0]).collect(),
         torque2: samples.iter().map(|s| s.torque[1]).collect(),
@@ -219,7 +259,21 @@ pub fn figure_data(scenario: &Scenario, run: &ClosedLoop) -> FigureData {
     }
 }
 
-/// Writes a finished run's files under `out`.
+/// Removes `path` if it exists (a stale summary of an earlier run).
+fn remove_stale(path: &Path) -> Result<(), JobError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(JobError::Report(crate::report::ReportError::Io {
+                path: path.to_path_buf(),
+                source: e,
+            }))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Writes a finished run's files under `out` (`summary.json` last, after removing any earlier one,
+/// so that it is present only when every other file of this run is).
 pub fn write_run(
     scenario: &Scenario,
     run: &ClosedLoop,
@@ -228,6 +282,7 @@ pub fn write_run(
     options: RunOptions,
 ) -> Result<(), JobError> {
     create_output_dir(out)?;
+    remove_stale(&out.join("summary.json"))?;
     let h = scenario.task.step();
     let steps = &run.steps;
     let mut header: Vec<&str> = vec!["t"];
@@ -249,7 +304,10 @@ pub fn write_run(
         row
     });
     write_csv(&out.join("trajectory.csv"), &header, rows)?;
-    write_bytes(&out.join("events.csv"), events_csv(run.plant.events()).as_bytes())?;
+    write_bytes(
+        &out.join("events.csv"),
+        events_csv(run.plant.events()).as_bytes(),
+    )?;
     if options.plots {
         write_figure(out, &figure_data(scenario, run))?;
     }
@@ -259,12 +317,19 @@ pub fn write_run(
 }
 
 /// Runs the closed loop and writes everything; returns the summary.
+///
+/// The output folder is checked (created, probed for writing) before the loop runs, and a
+/// `summary.json` left there by an earlier run is removed first: `summary.json` is written last, so
+/// its presence always means that this run's outputs are complete, and a run that fails (bad
+/// input, plant error, unwritable file) leaves none.
 pub fn run(
     scenario: &Scenario,
     out: &Path,
     options: RunOptions,
     observer: &mut dyn StepObserver,
 ) -> Result<RunSummary, JobError> {
+    create_output_dir(out)?;
+    remove_stale(&out.join("summary.json"))?;
     let closed = run_closed_loop(scenario, observer)?;
     let summary = summarize(scenario, &closed);
     write_run(scenario, &closed, &summary, out, options)?;

@@ -10,7 +10,16 @@
 //! ratio (5 %), the full cold scheme runs as well and the better converged plan is used (MODEL.md §3).
 //! A plan that does not converge never stops the loop: the shifted previous plan is applied and the
 //! step is recorded as a fallback.
+//!
+//! Reliability hooks (issue 6), kept apart from the loop's logic:
+//! * disturbances ([`super::disturbance`], `MpcSettings::disturbance`): the controller is fed
+//!   `Disturber::measure(plant state)` (measurement noise), and each input phase goes through
+//!   `Disturber::advance` (the lateral push); the friction patch lives in the plant;
+//! * fault injection ([`Faults`]): iteration limits, time limits, a NaN in the predictor's model;
+//! * fault counters ([`FaultCounts`]): every solve that did not converge and every fallback, by
+//!   solver status.
 
+use super::disturbance::{Disturbance, DisturbanceLog, Disturber};
 use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
@@ -46,6 +55,9 @@ pub struct MpcSettings {
     pub plant: sim::Settings,
     /// Faults injected on purpose (tests of the fallback path). Default none.
     pub faults: Faults,
+    /// Disturbances of the plant (noise on the measured state, a push, a friction patch). Default
+    /// none.
+    pub disturbance: Disturbance,
 }
 
 /// Faults to inject into the loop, to exercise its fallback path.
@@ -53,6 +65,64 @@ pub struct MpcSettings {
 pub struct Faults {
     /// Steps at which every solve is limited to one iteration (so it ends `iteration_limit`).
     pub iteration_limit_at: Vec<usize>,
+    /// Steps at which every solve gets a zero time limit (so it ends `time_limit` after its first
+    /// iteration).
+    pub time_limit_at: Vec<usize>,
+    /// Steps at which the predictor's model returns NaN: its `μ_d` is set to NaN, so every model
+    /// evaluation is NaN and the solve ends `numerical_failure`.
+    pub nan_model_at: Vec<usize>,
+}
+
+impl Faults {
+    /// Whether any fault is injected at step `k`.
+    pub fn any_at(&self, k: usize) -> bool {
+        self.iteration_limit_at.contains(&k)
+            || self.time_limit_at.contains(&k)
+            || self.nan_model_at.contains(&k)
+    }
+}
+
+/// Counts per solver status other than `converged`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct StatusCounts {
+    /// `iteration_limit`.
+    pub iteration_limit: usize,
+    /// `time_limit`.
+    pub time_limit: usize,
+    /// `stalled`.
+    pub stalled: usize,
+    /// `numerical_failure`.
+    pub numerical_failure: usize,
+}
+
+impl StatusCounts {
+    /// Counts one `status` (`converged` is not counted).
+    pub fn add(&mut self, status: SolverStatus) {
+        match status {
+            SolverStatus::Converged => {}
+            SolverStatus::IterationLimit => self.iteration_limit += 1,
+            SolverStatus::TimeLimit => self.time_limit += 1,
+            SolverStatus::Stalled => self.stalled += 1,
+            SolverStatus::NumericalFailure => self.numerical_failure += 1,
+        }
+    }
+
+    /// The sum over all statuses.
+    pub fn total(&self) -> usize {
+        self.iteration_limit + self.time_limit + self.stalled + self.numerical_failure
+    }
+}
+
+/// The faults of one closed-loop run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct FaultCounts {
+    /// Steps that applied the fallback plan, by the status of the step's last attempt.
+    pub fallbacks: StatusCounts,
+    /// Every solve (warm or cold) that did not converge, by status, including those rescued by
+    /// another attempt within the same step.
+    pub failed_solves: StatusCounts,
+    /// Steps with an injected fault ([`Faults`]).
+    pub injected_steps: usize,
 }
 
 impl Default for MpcSettings {
@@ -64,6 +134,7 @@ impl Default for MpcSettings {
             planner: PlannerSettings::default(),
             plant: sim::Settings::default(),
             faults: Faults::default(),
+            disturbance: Disturbance::none(),
         }
     }
 }
@@ -116,6 +187,9 @@ pub enum MpcError {
     Plan(#[from] PlanError),
     #[error("plant: {0}")]
     Plant(#[from] SimError),
+    /// The disturbances are invalid.
+    #[error("{0}")]
+    Disturbance(String),
     #[error("mpc setting `{field}` = {value}: {reason}")]
     Settings { field: &'static str, value: f64, reason: &'static str },
 }
@@ -131,6 +205,10 @@ pub struct ClosedLoop {
     pub wall: Duration,
     /// The open-loop plan of step 0 (the paper's open-loop solution).
     pub first_plan: Option<Plan>,
+    /// Solves that did not converge and fallbacks, by status.
+    pub faults: FaultCounts,
+    /// What the disturbances did.
+    pub disturbance: DisturbanceLog,
 }
 
 fn control_of(x: &[f64]) -> [f64; 3] {
@@ -194,13 +272,21 @@ pub fn run(
     let n = problem.ocp.intervals;
     let h = problem.ocp.step();
     let mut plant = Plant::new(problem.plant, problem.ocp.initial_state, settings.plant)?;
+    // Disturbance hook: checks the disturbances and installs the friction patch on the plant.
+    settings
+        .disturbance
+        .validate(problem.ocp.horizon)
+        .map_err(|e| MpcError::Disturbance(e.to_string()))?;
+    let mut disturber = Disturber::new(&settings.disturbance, &mut plant)?;
+    let mut faults = FaultCounts::default();
     let mut steps = Vec::with_capacity(n);
     // The plan in use: its solution and number of intervals.
     let mut prev: Option<(Vec<f64>, usize, f64)> = None;
     let mut first_plan = None;
     for k in 0..n {
         let remaining = n - k;
-        let z0: [f64; NX] = plant.state();
+        // Disturbance hook: the controller sees the measured (possibly noisy) state.
+        let z0: [f64; NX] = disturber.measure(&plant.state());
         let config = OcpConfig {
             intervals: remaining,
             horizon: h * remaining as f64,
@@ -209,11 +295,19 @@ pub fn run(
         };
         let t_solve = Instant::now();
         let faulty;
-        let planner_settings = if settings.faults.iteration_limit_at.contains(&k) {
+        let planner_settings = if settings.faults.any_at(k) {
+            faults.injected_steps += 1;
             let mut p = settings.planner.clone();
-            p.warm.max_iterations = 1;
-            p.scheme.penalty.max_iterations = 1;
-            p.scheme.hard.max_iterations = 1;
+            if settings.faults.iteration_limit_at.contains(&k) {
+                p.warm.max_iterations = 1;
+                p.scheme.penalty.max_iterations = 1;
+                p.scheme.hard.max_iterations = 1;
+            }
+            if settings.faults.time_limit_at.contains(&k) {
+                p.warm.time_limit = Some(Duration::ZERO);
+                p.scheme.penalty.time_limit = Some(Duration::ZERO);
+                p.scheme.hard.time_limit = Some(Duration::ZERO);
+            }
             faulty = MpcSettings { planner: p, ..settings.clone() };
             &faulty
         } else {
@@ -221,6 +315,14 @@ pub fn run(
         };
         let settings = planner_settings;
         let mut planner = Planner::new(config, &settings.planner)?;
+        if settings.faults.nan_model_at.contains(&k) {
+            // Fault injection: the predictor's model evaluates to NaN everywhere.
+            let params = Params {
+                mu_dynamic: f64::NAN,
+                ..config.params
+            };
+            planner.transcription_mut().set_params(params);
+        }
         let mut iterations = 0;
         let mut cold = false;
         let mut chosen: Option<Plan> = None;
@@ -230,6 +332,7 @@ pub fn run(
             let plan = planner.solve_warm(&guess, &settings.planner, &mut Silent)?;
             iterations += plan.result.iterations;
             last_status = plan.status();
+            faults.failed_solves.add(last_status);
             let ok = plan.status() == SolverStatus::Converged && plan.objective <= settings.guard_ratio * pobj;
             if ok {
                 chosen = Some(plan);
@@ -256,6 +359,7 @@ pub fn run(
                 let plan = planner.solve_scheme(scheme, &mut Silent)?;
                 iterations += plan.result.iterations;
                 last_status = plan.status();
+                faults.failed_solves.add(last_status);
                 let converged = plan.status() == SolverStatus::Converged;
                 if converged && chosen.as_ref().is_none_or(|c| plan.objective < c.objective) {
                     chosen = Some(plan);
@@ -274,6 +378,12 @@ pub fn run(
             }
         }
         let solve_ms = t_solve.elapsed().as_secs_f64() * 1e3;
+        if non_finite_control(&chosen) {
+            // A "converged" plan with a non-finite control is no plan.
+            faults.failed_solves.add(SolverStatus::NumericalFailure);
+            last_status = SolverStatus::NumericalFailure;
+            chosen = None;
+        }
         let (control, status, fallback, objective) = match chosen {
             Some(plan) => {
                 let c = control_of(&plan.x);
@@ -303,6 +413,9 @@ pub fn run(
                 }
             }
         };
+        if fallback {
+            faults.fallbacks.add(status);
+        }
         let record = StepRecord {
             k,
             t: plant.time(),
@@ -316,10 +429,25 @@ pub fn run(
             torque: [control[1], control[2]],
         };
         for phase in realize(control, h, settings.realization) {
-            plant.advance(&phase)?;
+            // Disturbance hook: the push is applied inside the phase that contains its time.
+            disturber.advance(&mut plant, &phase)?;
         }
         observer.step(&record, n);
         steps.push(record);
     }
-    Ok(ClosedLoop { steps, plant, wall: start.elapsed(), first_plan })
+    Ok(ClosedLoop {
+        steps,
+        plant,
+        wall: start.elapsed(),
+        first_plan,
+        faults,
+        disturbance: disturber.log().clone(),
+    })
+}
+
+/// Whether a chosen plan must be discarded: its first control is not finite.
+fn non_finite_control(chosen: &Option<Plan>) -> bool {
+    chosen
+        .as_ref()
+        .is_some_and(|p| !control_of(&p.x).iter().all(|v| v.is_finite()))
 }

@@ -20,6 +20,8 @@
 //! friction = "smooth"             # or "complementarity"
 //! [plant]                         # optional: any [robot] key; the real robot differs from the model
 //! mu_static = 0.5
+//! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
+//! seed = 7
 //! ```
 //!
 //! Unknown keys are rejected everywhere; a value out of range gives a [`ScenarioError::Invalid`] that
@@ -29,7 +31,10 @@
 //! `validate(&self) -> Result<(), Invalid>` method, add it as a field of [`RawScenario`] and of
 //! [`Scenario`], and call its `validate` in [`Scenario::from_toml`].
 
+pub mod disturbance;
+
 use crate::model::{Params, NX, STATE_NAMES};
+use crate::mpc::disturbance::Disturbance;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -89,7 +94,7 @@ pub struct Invalid {
 }
 
 impl Invalid {
-    fn new(key: impl Into<String>, value: impl fmt::Debug, reason: impl Into<String>) -> Self {
+    pub(crate) fn new(key: impl Into<String>, value: impl fmt::Debug, reason: impl Into<String>) -> Self {
         Self {
             key: key.into(),
             value: format!("{value:?}"),
@@ -178,6 +183,10 @@ fn default_tolerance() -> f64 {
     0.05
 }
 
+/// Largest accepted `task.intervals` (the NLP grows linearly with it; far beyond this it would not
+/// fit in memory).
+pub const MAX_INTERVALS: i64 = 100_000;
+
 /// The control task: from `initial_state` to `target` in `horizon` seconds over `intervals`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Task {
@@ -245,6 +254,13 @@ impl RawTask {
                 "task.intervals",
                 self.intervals,
                 "must be at least 1",
+            ));
+        }
+        if self.intervals > MAX_INTERVALS {
+            return Err(Invalid::new(
+                "task.intervals",
+                self.intervals,
+                format!("must be at most {MAX_INTERVALS}"),
             ));
         }
         positive("task.tolerance", self.tolerance)?;
@@ -330,7 +346,11 @@ pub struct MpcTable {
 
 impl Default for MpcTable {
     fn default() -> Self {
-        Self { realization: crate::mpc::Realization::Pwm, warm_start: true, guard_ratio: 1.05 }
+        Self {
+            realization: crate::mpc::Realization::Pwm,
+            warm_start: true,
+            guard_ratio: 1.05,
+        }
     }
 }
 
@@ -339,7 +359,11 @@ impl MpcTable {
     pub fn validate(&self) -> Result<(), Invalid> {
         finite("mpc.guard_ratio", self.guard_ratio)?;
         if self.guard_ratio < 1.0 {
-            return Err(Invalid::new("mpc.guard_ratio", self.guard_ratio, "must be at least 1"));
+            return Err(Invalid::new(
+                "mpc.guard_ratio",
+                self.guard_ratio,
+                "must be at least 1",
+            ));
         }
         Ok(())
     }
@@ -360,6 +384,8 @@ pub struct RawScenario {
     plant: toml::Table,
     #[serde(default)]
     mpc: MpcTable,
+    #[serde(default)]
+    disturbance: disturbance::RawDisturbance,
 }
 
 /// A validated scenario.
@@ -379,6 +405,8 @@ pub struct Scenario {
     pub plant: Params,
     /// The closed loop's settings.
     pub mpc: MpcTable,
+    /// Disturbances of the plant (`[disturbance]`; default none).
+    pub disturbance: Disturbance,
 }
 
 fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
@@ -419,6 +447,10 @@ impl Scenario {
             plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
         ok(plant.validate().map_err(|e| param_error("plant", e)))?;
         ok(raw.mpc.validate())?;
+        let disturbance = raw
+            .disturbance
+            .validate(task.horizon)
+            .map_err(|e| e.into_error(path))?;
         Ok(Self {
             name,
             source: path.to_owned(),
@@ -427,6 +459,7 @@ impl Scenario {
             cost: raw.cost,
             plant,
             mpc: raw.mpc,
+            disturbance,
         })
     }
 }

@@ -25,7 +25,7 @@ pub mod modes;
 pub mod plant;
 pub mod record;
 
-pub use plant::{Plant, Quadratures};
+pub use plant::{PatchCrossing, Plant, Quadratures};
 
 use crate::model::{Mode, ParamError, NX};
 
@@ -133,6 +133,67 @@ impl Settings {
             });
         }
         Ok(())
+    }
+}
+
+/// A friction patch: inside the axis-aligned rectangle `x ∈ [x_min, x_max]`, `y ∈ [y_min, y_max]`
+/// of the plane, both friction coefficients of the plant are multiplied by `scale` (a wet or icy
+/// patch for `scale < 1`, a rough one for `scale > 1`).
+///
+/// "Inside" is decided by the robot's reference point `(x, y)` (the centre of the axle), not by
+/// each wheel's contact point: both wheels switch together. The plant treats the boundary exactly,
+/// as a witness `g(x, y) = max(|x − x_c| − h_x, |y − y_c| − h_y)` (negative inside, continuous,
+/// piecewise smooth) that is localised like the mode witnesses; at the crossing the parameters
+/// switch and the contact modes are reselected (a rolling wheel whose force leaves the smaller
+/// cone starts to slide there).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrictionPatch {
+    /// `[x_min, x_max]` [m].
+    pub x: [f64; 2],
+    /// `[y_min, y_max]` [m].
+    pub y: [f64; 2],
+    /// Factor on `μ_s` and `μ_d` inside (positive, so `μ_s ≥ μ_d` still holds).
+    pub scale: f64,
+}
+
+impl FrictionPatch {
+    /// Checks the rectangle (finite, `min < max`) and the factor (finite, positive).
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (field, [lo, hi]) in [("patch.x", self.x), ("patch.y", self.y)] {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(SimError::InvalidInput(format!(
+                    "friction {field} = [{lo}, {hi}] must be finite with min < max"
+                )));
+            }
+        }
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return Err(SimError::InvalidInput(format!(
+                "friction patch scale {} must be a positive finite number",
+                self.scale
+            )));
+        }
+        Ok(())
+    }
+
+    /// The boundary witness at `(x, y)`: negative strictly inside, zero on the boundary.
+    pub fn witness(&self, x: f64, y: f64) -> f64 {
+        let (cx, hx) = (0.5 * (self.x[0] + self.x[1]), 0.5 * (self.x[1] - self.x[0]));
+        let (cy, hy) = (0.5 * (self.y[0] + self.y[1]), 0.5 * (self.y[1] - self.y[0]));
+        ((x - cx).abs() - hx).max((y - cy).abs() - hy)
+    }
+
+    /// Whether `(x, y)` is on the patch (boundary included).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.witness(x, y) <= 0.0
+    }
+
+    /// `params` with both friction coefficients scaled.
+    pub fn apply(&self, params: &crate::model::Params) -> crate::model::Params {
+        crate::model::Params {
+            mu_static: params.mu_static * self.scale,
+            mu_dynamic: params.mu_dynamic * self.scale,
+            ..*params
+        }
     }
 }
 

@@ -1,10 +1,10 @@
 //! The stateful plant: the robot advanced exactly over piecewise-constant input phases.
 
-use super::events::{slip_directions, Crossing, Deltas, Witness, WitnessSet};
+use super::events::{illinois, slip_directions, Crossing, Deltas, Witness, WitnessSet};
 use super::field::{q, robot_state, Field, NA};
 use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
 use super::modes::{candidates, select};
-use super::{Event, Phase, Sample, Settings, SimError};
+use super::{Event, FrictionPatch, Phase, Sample, Settings, SimError};
 use crate::model::contact::{cone_margin, project_onto_rolling};
 use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
 
@@ -23,6 +23,15 @@ pub struct Quadratures {
     pub motor_work: f64,
 }
 
+/// The robot's reference point crossed the boundary of the friction patch.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PatchCrossing {
+    /// Time of the crossing [s].
+    pub t: f64,
+    /// `true` on entering the patch, `false` on leaving it.
+    pub entered: bool,
+}
+
 /// The event-driven plant.
 ///
 /// ```
@@ -36,7 +45,14 @@ pub struct Quadratures {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Plant {
+    /// The parameters in force now (`base` scaled by the friction patch while on it).
     params: Params,
+    /// The parameters off the patch.
+    base: Params,
+    /// The friction patch, if any, and whether the robot is on it.
+    patch: Option<FrictionPatch>,
+    on_patch: bool,
+    patch_crossings: Vec<PatchCrossing>,
     settings: Settings,
     t: f64,
     /// Augmented state `[z, quadratures]`.
@@ -82,6 +98,10 @@ impl Plant {
         let zeno_len = settings.zeno_max_events + 1;
         let mut plant = Self {
             params,
+            base: params,
+            patch: None,
+            on_patch: false,
+            patch_crossings: Vec::new(),
             settings,
             t: 0.0,
             y,
@@ -120,9 +140,80 @@ impl Plant {
         self.modes
     }
 
-    /// Current physical parameters.
+    /// Current physical parameters (with the friction patch's scaling while on it).
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// The friction patch, if any.
+    pub fn friction_patch(&self) -> Option<&FrictionPatch> {
+        self.patch.as_ref()
+    }
+
+    /// Whether the robot is on the friction patch now.
+    pub fn on_patch(&self) -> bool {
+        self.on_patch
+    }
+
+    /// The crossings of the friction patch's boundary so far, in time order.
+    pub fn patch_crossings(&self) -> &[PatchCrossing] {
+        &self.patch_crossings
+    }
+
+    /// Installs (or with `None` removes) a friction patch ([`FrictionPatch`]): from now on the
+    /// friction coefficients depend on the robot's position, and every crossing of the patch's
+    /// boundary is an event (localised exactly like a mode change; the parameters switch there and
+    /// the modes are reselected). The modes are reselected for the current position at once.
+    pub fn set_friction_patch(&mut self, patch: Option<FrictionPatch>) -> Result<(), SimError> {
+        if let Some(p) = &patch {
+            p.validate()?;
+            p.apply(&self.base).validate()?;
+        }
+        self.patch = patch;
+        let z = self.state();
+        self.on_patch = patch.is_some_and(|p| p.contains(z[0], z[1]));
+        self.params = self.effective_params();
+        self.reselect_memoryless();
+        Ok(())
+    }
+
+    /// The base parameters scaled by the patch while on it.
+    fn effective_params(&self) -> Params {
+        match (&self.patch, self.on_patch) {
+            (Some(p), true) => p.apply(&self.base),
+            _ => self.base,
+        }
+    }
+
+    /// The patch witness, signed so that the next crossing makes it rise through zero: negative
+    /// while the robot is on the side it is recorded on (`−∞`, never firing, without a patch).
+    fn patch_value(&self, y: &[f64; NA]) -> f64 {
+        match &self.patch {
+            Some(p) => {
+                let g = p.witness(y[0], y[1]);
+                if self.on_patch {
+                    g
+                } else {
+                    -g
+                }
+            }
+            None => f64::NEG_INFINITY,
+        }
+    }
+
+    /// Crosses the patch boundary at the current time: switches the parameters, reselects the
+    /// modes and logs the crossing.
+    fn cross_patch(&mut self) -> Result<(), SimError> {
+        self.check_zeno()?;
+        self.on_patch = !self.on_patch;
+        self.params = self.effective_params();
+        self.patch_crossings.push(PatchCrossing {
+            t: self.t,
+            entered: self.on_patch,
+        });
+        self.reselect_memoryless();
+        self.push_sample_now();
+        Ok(())
     }
 
     /// The settings.
@@ -196,12 +287,17 @@ impl Plant {
         (self.integ.stats(), self.restarts)
     }
 
-    /// Replaces the physical parameters (model mismatch, a friction patch) and reselects the modes.
+    /// Replaces the physical parameters (model mismatch) and reselects the modes. With a friction
+    /// patch installed these are the parameters off the patch (on it, its scale applies to them).
     /// The kinetic-energy change this causes is booked as external energy.
     pub fn set_params(&mut self, params: Params) -> Result<(), SimError> {
         params.validate()?;
+        if let Some(p) = &self.patch {
+            p.apply(&params).validate()?;
+        }
         let before = self.kinetic_energy();
-        self.params = params;
+        self.base = params;
+        self.params = self.effective_params();
         self.reselect_memoryless();
         self.external_energy += self.kinetic_energy() - before;
         Ok(())
@@ -376,6 +472,8 @@ impl Plant {
         let kinks = self.settings.brake_breakpoints;
         let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
         let mut steps = 0u64;
+        // The patch witness at the step start (0: disarmed, just after a crossing).
+        let mut patch_prev = self.patch_value(&self.y);
         let mut y1 = [0.0; NA];
         let mut ytmp = [0.0; NA];
         while self.t < t_end {
@@ -409,8 +507,36 @@ impl Plant {
                 .flatten()
                 .map(|c| c.t)
                 .fold(f64::INFINITY, f64::min);
+            // The friction patch's boundary, localised on the same dense output. A crossing in the
+            // first step after the previous one (witness disarmed) is taken at the step end: the
+            // robot grazed the boundary within one step.
+            let patch_cur = self.patch_value(&y1);
+            let mut patch_t = None;
+            if patch_prev < 0.0 && patch_cur >= 0.0 {
+                let (patch, sign) = (self.patch, if self.on_patch { 1.0 } else { -1.0 });
+                let g = |t: f64| {
+                    let mut y = [0.0; NA];
+                    integ.interpolate(t, &mut y);
+                    patch.map_or(-1.0, |p| sign * p.witness(y[0], y[1]))
+                };
+                let tol = self.settings.event_time_tol;
+                patch_t = Some(illinois(g, t0, t1, patch_prev, patch_cur, tol));
+            } else if patch_prev == 0.0 && patch_cur > 0.0 {
+                patch_t = Some(t1);
+            }
+            // A patch crossing strictly before every mode event is handled alone; otherwise the
+            // mode events come first and the patch witness is looked at again from there.
+            let patch_first = patch_t.filter(|&tp| tp < first);
             let mut fired: [Option<Crossing>; 4] = [None; 4];
-            if first.is_finite() {
+            if let Some(tp) = patch_first {
+                if tp < t1 {
+                    self.integ
+                        .step_to(&mut rhs, t0, &y0, tp - t0, &mut ytmp)
+                        .map_err(|e| step_error(t0, e))?;
+                    y1 = ytmp;
+                    t1 = tp;
+                }
+            } else if first.is_finite() {
                 let window = 2.0 * self.settings.event_time_tol;
                 for k in 0..4 {
                     fired[k] = cross[k].filter(|c| c.t <= first + window);
@@ -434,11 +560,23 @@ impl Plant {
             self.push_grid_samples(t1);
             self.t = t1;
             self.y = y1;
-            if fired.iter().any(Option::is_some) {
+            if patch_first.is_some() {
+                self.cross_patch()?;
+                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+                patch_prev = 0.0;
+            } else if fired.iter().any(Option::is_some) {
                 let disarm = self.handle_event(&fired)?;
                 witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &disarm);
+                patch_prev = self.patch_value(&self.y);
             } else {
                 witnesses.rebase(&field, &self.y, &cur);
+                patch_prev = self.patch_value(&self.y);
+            }
+            if patch_prev > 0.0 {
+                // Past the boundary already (a crossing that tied with a mode event): cross here.
+                self.cross_patch()?;
+                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+                patch_prev = 0.0;
             }
             if steps >= self.settings.max_steps && self.t < t_end {
                 return Err(SimError::TooManySteps {

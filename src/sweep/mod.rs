@@ -1,0 +1,690 @@
+//! Monte Carlo sweeps (`slipmpc sweep`, `slipmpc merge`): many closed loops of one base scenario
+//! with drawn initial states, plant friction, noise seeds and pushes.
+//!
+//! A sweep file (TOML):
+//!
+//! ```toml
+//! name = "mu-200"                               # optional; default: the file's stem
+//! scenario = "../scenarios/paper-point.toml"    # the base scenario, relative to this file
+//! runs = 200
+//! seed = 1                                      # every draw derives from (seed, run index)
+//! [initial]                                     # optional
+//! position_radius = 1.0                         # (x, y) uniform in this disc around the base's [m]
+//! around = { theta = 0.5 }                      # uniform in base ± half-width, by state name
+//! range = { w1 = [-2.0, 2.0], w2 = [-2.0, 2.0] } # uniform in [lo, hi], replacing the base value
+//! [friction]                                    # optional: the plant's (the model keeps [robot])
+//! mu_dynamic = [0.4, 0.8]                       # plant μ_d uniform in [lo, hi]
+//! mu_static_offset = 0.1                        # μ_s = μ_d + offset (a number or [lo, hi])
+//! [disturbance]                                 # optional
+//! noise_seeds = true                            # a noise seed per run (default true)
+//! push_time = [1.0, 3.0]                        # a push per run, time and Δvy uniform
+//! push_lateral = [-0.5, 0.5]
+//! ```
+//!
+//! Unknown keys are rejected; errors name the file, the key and the value.
+//!
+//! **Determinism.** Run `i`'s parameters come from `(seed, i)` alone ([`SweepSpec::run_params`],
+//! a splitmix64/xoshiro256** stream per run), each run is sequential, and rows are kept in index
+//! order, so the outputs do not depend on `--jobs` or on sharding (timings aside).
+//!
+//! **Shards.** `--shard K/M` (`0 ≤ K < M`) runs the indices `i ≡ K (mod M)` (round robin, so
+//! every shard gets a similar mix of runs); `K` is 0-based like a Slurm array `--array=0-(M-1)`'s
+//! `SLURM_ARRAY_TASK_ID`. [`merge`] combines the shards' folders into the files an unsharded run
+//! writes.
+//!
+//! **Outputs** (all atomic; `sweep.json` last, so its presence means the folder is complete):
+//! `runs.csv` (one [`RunRow`] per run, in index order; timing columns last), `sweep.json`
+//! ([`SweepSummary`]: success rate, quantiles of the final error, fallbacks, failures; all
+//! timings under `timing`), `sweep.png` (final error against friction mismatch).
+//!
+//! A run that fails (an error of the plant or the planner, or even a panic) becomes a failed row
+//! with its message; it never stops the sweep.
+
+pub mod spec;
+
+pub use spec::{RunParams, SweepSpec};
+
+use crate::jobs::run::{run_closed_loop, summarize};
+use crate::mpc::StatusCounts;
+use crate::report::{
+    create_output_dir, write_csv_records, write_json, write_sweep_plot, ReportError,
+    SweepPlotData, SweepPoint,
+};
+use crate::scenario::ScenarioError;
+use crate::solver::Silent;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why a sweep (or a merge) could not run or be written. A run that fails is a row, not an error.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not valid TOML, an unknown key, or a value of the wrong type.
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{}: `{key}` = {value}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Dotted key.
+        key: String,
+        /// The value, formatted.
+        value: String,
+        /// Why it was rejected.
+        reason: String,
+    },
+    /// The base scenario is unusable.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// `--shard` or `--jobs` is invalid.
+    #[error("{0}")]
+    Options(String),
+    /// Shard folders that do not belong together, or that leave runs out.
+    #[error("merge: {0}")]
+    Merge(String),
+}
+
+/// A slice of a sweep: the runs `i` with `i % count == index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// `K`, 0-based.
+    pub index: usize,
+    /// `M ≥ 1`.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `K/M` with `0 ≤ K < M`.
+    pub fn parse(s: &str) -> Result<Self, SweepError> {
+        let bad = || SweepError::Options(format!("--shard `{s}`: expected K/M with 0 ≤ K < M"));
+        let (k, m) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = k.trim().parse().map_err(|_| bad())?;
+        let count: usize = m.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+
+    /// The run indices of this shard among `runs`.
+    pub fn indices(&self, runs: usize) -> Vec<usize> {
+        (self.index..runs).step_by(self.count).collect()
+    }
+
+    fn is_all(&self) -> bool {
+        self.count == 1
+    }
+}
+
+/// How to run a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepOptions {
+    /// Worker threads (a local rayon pool). Default: the available parallelism.
+    pub jobs: usize,
+    /// The slice to run. Default: all runs.
+    pub shard: Shard,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        Self {
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            shard: Shard::ALL,
+        }
+    }
+}
+
+/// One row of `runs.csv`: a run's parameters and outcome. Outcome fields are empty for a run that
+/// failed with an error (then `error` says why). Timing columns come last.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    /// Run index.
+    pub index: usize,
+    /// Initial state.
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub vx: f64,
+    pub vy: f64,
+    pub omega: f64,
+    pub w1: f64,
+    pub w2: f64,
+    /// The plant's friction.
+    pub mu_dynamic: f64,
+    pub mu_static: f64,
+    /// `μ_d(plant) − μ_d(model)`.
+    pub mismatch: f64,
+    /// The run's noise seed.
+    pub noise_seed: u64,
+    /// The push, if any.
+    pub push_time: Option<f64>,
+    pub push_lateral: Option<f64>,
+    /// Final error within the tolerance (and no error).
+    pub success: bool,
+    /// `|z(T) − z_f|` over the non-free components.
+    pub final_error: Option<f64>,
+    /// First time each wheel rolls [s] (empty: never, or the run failed).
+    pub first_rolling_1: Option<f64>,
+    pub first_rolling_2: Option<f64>,
+    /// `∫ u1² + u2² dt` on the plant.
+    pub motor_energy: Option<f64>,
+    /// Steps that applied the fallback plan, in all and by status.
+    pub fallbacks: Option<usize>,
+    pub fallbacks_iteration_limit: Option<usize>,
+    pub fallbacks_time_limit: Option<usize>,
+    pub fallbacks_stalled: Option<usize>,
+    pub fallbacks_numerical_failure: Option<usize>,
+    /// Solves that did not converge (including those rescued within their step).
+    pub failed_solves: Option<usize>,
+    /// Steps that ran the cold scheme.
+    pub cold_steps: Option<usize>,
+    /// Why the run failed with an error (empty otherwise).
+    pub error: String,
+    /// Median and maximum solve time per step [ms] (timing).
+    pub solve_ms_median: Option<f64>,
+    pub solve_ms_max: Option<f64>,
+    /// Wall time of the run [ms] (timing).
+    pub wall_ms: f64,
+}
+
+/// The columns of `runs.csv` that are timings (excluded when comparing outputs).
+pub const TIMING_COLUMNS: [&str; 3] = ["solve_ms_median", "solve_ms_max", "wall_ms"];
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_owned()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_owned()
+    }
+}
+
+/// Runs one closed loop of the sweep (never fails: an error becomes a failed row).
+pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
+    let p = spec.run_params(index);
+    let scenario = spec.scenario(&p);
+    let z = p.initial_state;
+    let mut row = RunRow {
+        index,
+        x: z[0],
+        y: z[1],
+        theta: z[2],
+        vx: z[3],
+        vy: z[4],
+        omega: z[5],
+        w1: z[6],
+        w2: z[7],
+        mu_dynamic: p.mu_dynamic,
+        mu_static: p.mu_static,
+        mismatch: p.mu_dynamic - spec.base.robot.mu_dynamic,
+        noise_seed: p.noise_seed,
+        push_time: p.push.map(|q| q.time),
+        push_lateral: p.push.map(|q| q.lateral),
+        success: false,
+        final_error: None,
+        first_rolling_1: None,
+        first_rolling_2: None,
+        motor_energy: None,
+        fallbacks: None,
+        fallbacks_iteration_limit: None,
+        fallbacks_time_limit: None,
+        fallbacks_stalled: None,
+        fallbacks_numerical_failure: None,
+        failed_solves: None,
+        cold_steps: None,
+        error: String::new(),
+        solve_ms_median: None,
+        solve_ms_max: None,
+        wall_ms: 0.0,
+    };
+    let start = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_closed_loop(&scenario, &mut Silent).map(|run| summarize(&scenario, &run))
+    }));
+    row.wall_ms = start.elapsed().as_secs_f64() * 1e3;
+    match outcome {
+        Ok(Ok(s)) => {
+            let finite = |v: f64| v.is_finite().then_some(v);
+            let fb = s.faults.fallbacks;
+            row.final_error = finite(s.final_error);
+            row.success = s.success && row.final_error.is_some();
+            if row.final_error.is_none() {
+                row.error = format!("non-finite final error ({})", s.final_error);
+            }
+            row.first_rolling_1 = s.first_rolling_time[0];
+            row.first_rolling_2 = s.first_rolling_time[1];
+            row.motor_energy = finite(s.motor_energy);
+            row.fallbacks = Some(s.fallbacks);
+            row.fallbacks_iteration_limit = Some(fb.iteration_limit);
+            row.fallbacks_time_limit = Some(fb.time_limit);
+            row.fallbacks_stalled = Some(fb.stalled);
+            row.fallbacks_numerical_failure = Some(fb.numerical_failure);
+            row.failed_solves = Some(s.faults.failed_solves.total());
+            row.cold_steps = Some(s.cold_steps);
+            row.solve_ms_median = finite(s.solve_ms.median);
+            row.solve_ms_max = finite(s.solve_ms.max);
+        }
+        Ok(Err(e)) => row.error = e.to_string(),
+        Err(panic) => row.error = format!("panic: {}", panic_message(panic.as_ref())),
+    }
+    row
+}
+
+/// The rows of a finished sweep (or shard), in index order, and its wall time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRun {
+    /// One row per run of the shard, by index.
+    pub rows: Vec<RunRow>,
+    /// Wall time of the whole sweep [ms].
+    pub wall_ms: f64,
+    /// Worker threads used.
+    pub jobs: usize,
+}
+
+/// Runs the shard's runs on a local pool of `options.jobs` threads; `on_done` is called (from the
+/// workers) after each run, e.g. to advance a progress bar.
+pub fn run_sweep(
+    spec: &SweepSpec,
+    options: &SweepOptions,
+    on_done: &(dyn Fn(&RunRow) + Sync),
+) -> Result<SweepRun, SweepError> {
+    use rayon::prelude::*;
+    if options.jobs == 0 {
+        return Err(SweepError::Options("--jobs must be at least 1".into()));
+    }
+    let indices = options.shard.indices(spec.runs);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .build()
+        .map_err(|e| SweepError::Options(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let start = Instant::now();
+    let rows = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let row = run_one(spec, i);
+                on_done(&row);
+                row
+            })
+            .collect::<Vec<_>>()
+    });
+    Ok(SweepRun {
+        rows,
+        wall_ms: start.elapsed().as_secs_f64() * 1e3,
+        jobs: options.jobs,
+    })
+}
+
+/// What the sweep was: enough for [`merge`] to check that shards belong together.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepHeader {
+    /// The sweep's name.
+    pub name: String,
+    /// The sweep file, as given.
+    pub sweep_file: String,
+    /// The base scenario's name.
+    pub scenario: String,
+    /// Runs of the whole sweep.
+    pub runs: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The success tolerance of the final error.
+    pub tolerance: f64,
+    /// The model's `μ_d` (the mismatch is relative to it).
+    pub model_mu_dynamic: f64,
+}
+
+impl SweepHeader {
+    /// The header of `spec`.
+    pub fn of(spec: &SweepSpec) -> Self {
+        Self {
+            name: spec.name.clone(),
+            sweep_file: spec.source.display().to_string(),
+            scenario: spec.base.name.clone(),
+            runs: spec.runs,
+            seed: spec.seed,
+            tolerance: spec.base.task.tolerance,
+            model_mu_dynamic: spec.base.robot.mu_dynamic,
+        }
+    }
+}
+
+/// Quantiles of a sample (linear interpolation between order statistics; `null` for none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    pub min: Option<f64>,
+    pub p05: Option<f64>,
+    pub median: Option<f64>,
+    pub p90: Option<f64>,
+    pub p95: Option<f64>,
+    pub p99: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Quantiles {
+    /// Quantiles of `values` (non-finite values are ignored).
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Self {
+        let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| -> Option<f64> {
+            if v.is_empty() {
+                return None;
+            }
+            let pos = p * (v.len() - 1) as f64;
+            let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+            Some(v[lo] + (v[hi] - v[lo]) * (pos - lo as f64))
+        };
+        Self {
+            min: q(0.0),
+            p05: q(0.05),
+            median: q(0.5),
+            p90: q(0.9),
+            p95: q(0.95),
+            p99: q(0.99),
+            max: q(1.0),
+        }
+    }
+}
+
+/// A run that did not succeed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// Run index.
+    pub index: usize,
+    /// The error, or `final error … above tolerance …`.
+    pub reason: String,
+}
+
+/// Fallbacks over the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FallbackTotals {
+    /// Fallback steps in all runs.
+    pub total: usize,
+    /// Runs with at least one fallback.
+    pub runs_with_fallbacks: usize,
+    /// Fallback steps by status.
+    pub iteration_limit: usize,
+    pub time_limit: usize,
+    pub stalled: usize,
+    pub numerical_failure: usize,
+    /// Solves that did not converge, in all runs.
+    pub failed_solves: usize,
+}
+
+/// Timings (everything in `sweep.json` that changes from one execution to the next).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Quantiles over the runs of their median solve time per step [ms].
+    pub solve_ms_median: Quantiles,
+    /// Quantiles over the runs of their largest solve time per step [ms].
+    pub solve_ms_max: Quantiles,
+    /// Sum of the runs' wall times [ms].
+    pub run_wall_ms_total: f64,
+    /// Wall time of the sweep [ms] (merged: the sum over the shards).
+    pub sweep_wall_ms: f64,
+    /// Worker threads (merged: `null`).
+    pub jobs: Option<usize>,
+}
+
+/// The contents of `sweep.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSummary {
+    /// What the sweep was.
+    pub sweep: SweepHeader,
+    /// The slice these outputs hold (`null`: all runs).
+    pub shard: Option<Shard>,
+    /// Runs in these outputs.
+    pub runs_done: usize,
+    /// Runs that met the tolerance.
+    pub successes: usize,
+    /// `successes / runs_done`.
+    pub success_rate: f64,
+    /// Runs that ended with an error (no final error).
+    pub errors: usize,
+    /// Quantiles of the final error over the runs that finished.
+    pub final_error: Quantiles,
+    /// Fallbacks.
+    pub fallbacks: FallbackTotals,
+    /// Every run that did not succeed, by index.
+    pub failures: Vec<Failure>,
+    /// Timings.
+    pub timing: Timing,
+}
+
+/// Summarises the rows of a sweep (or shard).
+pub fn summarize_rows(
+    header: &SweepHeader,
+    shard: Option<Shard>,
+    rows: &[RunRow],
+    sweep_wall_ms: f64,
+    jobs: Option<usize>,
+) -> SweepSummary {
+    let successes = rows.iter().filter(|r| r.success).count();
+    let failures = rows
+        .iter()
+        .filter(|r| !r.success)
+        .map(|r| Failure {
+            index: r.index,
+            reason: if !r.error.is_empty() {
+                r.error.clone()
+            } else {
+                format!(
+                    "final error {} above tolerance {}",
+                    r.final_error.unwrap_or(f64::NAN),
+                    header.tolerance
+                )
+            },
+        })
+        .collect();
+    let mut by = StatusCounts::default();
+    for r in rows {
+        by.iteration_limit += r.fallbacks_iteration_limit.unwrap_or(0);
+        by.time_limit += r.fallbacks_time_limit.unwrap_or(0);
+        by.stalled += r.fallbacks_stalled.unwrap_or(0);
+        by.numerical_failure += r.fallbacks_numerical_failure.unwrap_or(0);
+    }
+    SweepSummary {
+        sweep: header.clone(),
+        shard,
+        runs_done: rows.len(),
+        successes,
+        success_rate: if rows.is_empty() {
+            0.0
+        } else {
+            successes as f64 / rows.len() as f64
+        },
+        errors: rows.iter().filter(|r| r.final_error.is_none()).count(),
+        final_error: Quantiles::of(rows.iter().filter_map(|r| r.final_error)),
+        fallbacks: FallbackTotals {
+            total: rows.iter().filter_map(|r| r.fallbacks).sum(),
+            runs_with_fallbacks: rows.iter().filter(|r| r.fallbacks.unwrap_or(0) > 0).count(),
+            iteration_limit: by.iteration_limit,
+            time_limit: by.time_limit,
+            stalled: by.stalled,
+            numerical_failure: by.numerical_failure,
+            failed_solves: rows.iter().filter_map(|r| r.failed_solves).sum(),
+        },
+        failures,
+        timing: Timing {
+            solve_ms_median: Quantiles::of(rows.iter().filter_map(|r| r.solve_ms_median)),
+            solve_ms_max: Quantiles::of(rows.iter().filter_map(|r| r.solve_ms_max)),
+            run_wall_ms_total: rows.iter().map(|r| r.wall_ms).sum(),
+            sweep_wall_ms,
+            jobs,
+        },
+    }
+}
+
+/// Writes `runs.csv`, `sweep.png` (when at least one run finished) and `sweep.json` (last) under
+/// `out`. Returns the summary.
+pub fn write_outputs(
+    out: &Path,
+    header: &SweepHeader,
+    shard: Option<Shard>,
+    run: &SweepRun,
+    jobs: Option<usize>,
+) -> Result<SweepSummary, SweepError> {
+    create_output_dir(out)?;
+    // A stale sweep.json would make a half-written folder look complete.
+    let json = out.join("sweep.json");
+    if json.exists() {
+        std::fs::remove_file(&json).map_err(|source| ReportError::Io {
+            path: json.clone(),
+            source,
+        })?;
+    }
+    let summary = summarize_rows(header, shard, &run.rows, run.wall_ms, jobs);
+    write_csv_records(&out.join("runs.csv"), &run.rows)?;
+    let points: Vec<SweepPoint> = run
+        .rows
+        .iter()
+        .filter_map(|r| {
+            r.final_error.map(|e| SweepPoint {
+                mismatch: r.mismatch,
+                final_error: e,
+                success: r.success,
+            })
+        })
+        .collect();
+    if !points.is_empty() {
+        let errors = summary.errors;
+        let title = if errors > 0 {
+            format!("{} ({errors} runs ended with an error, not shown)", header.name)
+        } else {
+            header.name.clone()
+        };
+        let data = SweepPlotData {
+            title,
+            points,
+            tolerance: Some(header.tolerance),
+        };
+        write_sweep_plot(&out.join("sweep.png"), &data)?;
+    }
+    write_json(&json, &summary)?;
+    Ok(summary)
+}
+
+/// Runs a sweep (or a shard of it) and writes its outputs under `out`.
+pub fn sweep(
+    spec: &SweepSpec,
+    options: &SweepOptions,
+    out: &Path,
+    on_done: &(dyn Fn(&RunRow) + Sync),
+) -> Result<SweepSummary, SweepError> {
+    // Fail on an unwritable folder before the runs, not after.
+    create_output_dir(out)?;
+    let run = run_sweep(spec, options, on_done)?;
+    let shard = (!options.shard.is_all()).then_some(options.shard);
+    write_outputs(out, &SweepHeader::of(spec), shard, &run, Some(run.jobs))
+}
+
+/// `sweep.json` of a folder, only what [`merge`] needs.
+#[derive(Debug, Deserialize)]
+struct ShardHead {
+    sweep: SweepHeader,
+    timing: ShardTiming,
+}
+
+#[derive(Debug, Deserialize)]
+struct ShardTiming {
+    sweep_wall_ms: f64,
+}
+
+/// Reads a folder's `runs.csv`.
+pub fn read_rows(path: &Path) -> Result<Vec<RunRow>, SweepError> {
+    let merge_err = |e: csv::Error| SweepError::Merge(format!("{}: {e}", path.display()));
+    let mut r = csv::Reader::from_path(path).map_err(merge_err)?;
+    r.deserialize().collect::<Result<Vec<RunRow>, _>>().map_err(merge_err)
+}
+
+/// Combines shard folders (each written by `slipmpc sweep --shard K/M`) into the files an
+/// unsharded sweep writes, under `out`. The shards must come from the same sweep (same header)
+/// and hold every run exactly once.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, SweepError> {
+    if dirs.is_empty() {
+        return Err(SweepError::Merge("no folders given".into()));
+    }
+    let mut header: Option<SweepHeader> = None;
+    let mut rows = Vec::new();
+    let mut wall = 0.0;
+    for dir in dirs {
+        let json = dir.join("sweep.json");
+        let text = std::fs::read_to_string(&json).map_err(|source| SweepError::Io {
+            path: json.clone(),
+            source,
+        })?;
+        let head: ShardHead = serde_json::from_str(&text)
+            .map_err(|e| SweepError::Merge(format!("{}: {e}", json.display())))?;
+        match &header {
+            None => header = Some(head.sweep.clone()),
+            Some(h) if *h != head.sweep => {
+                return Err(SweepError::Merge(format!(
+                    "{} is from another sweep ({:?}, expected {:?})",
+                    dir.display(),
+                    head.sweep,
+                    h
+                )));
+            }
+            Some(_) => {}
+        }
+        wall += head.timing.sweep_wall_ms;
+        rows.extend(read_rows(&dir.join("runs.csv"))?);
+    }
+    let header = header.expect("at least one folder");
+    rows.sort_by_key(|r| r.index);
+    let mut seen = vec![false; header.runs];
+    for r in &rows {
+        match seen.get_mut(r.index) {
+            None => {
+                return Err(SweepError::Merge(format!(
+                    "run {} is outside the sweep's {} runs",
+                    r.index, header.runs
+                )))
+            }
+            Some(true) => {
+                return Err(SweepError::Merge(format!(
+                    "run {} appears in more than one folder",
+                    r.index
+                )))
+            }
+            Some(s) => *s = true,
+        }
+    }
+    let missing: Vec<usize> = (0..header.runs).filter(|&i| !seen[i]).collect();
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
+        return Err(SweepError::Merge(format!(
+            "{} of {} runs are missing (e.g. {}); give every shard's folder",
+            missing.len(),
+            header.runs,
+            shown.join(", ")
+        )));
+    }
+    let run = SweepRun {
+        rows,
+        wall_ms: wall,
+        jobs: 0,
+    };
+    write_outputs(out, &header, None, &run, None)
+}

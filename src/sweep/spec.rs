@@ -1,0 +1,394 @@
+//! Sweep files (TOML), validated, and the parameters of each run.
+
+use super::SweepError;
+use crate::model::{NX, STATE_NAMES};
+use crate::mpc::disturbance::{Push, Rng};
+use crate::scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Largest accepted number of runs.
+pub const MAX_RUNS: i64 = 1_000_000;
+
+/// `[initial]`: how each run's initial state is drawn around the base scenario's.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialRanges {
+    /// `(x, y)` uniform in the disc of this radius around the base's [m]. Default 0.
+    pub position_radius: f64,
+    /// Per state name: uniform in base ± this half-width.
+    pub around: BTreeMap<String, f64>,
+    /// Per state name: uniform in `[lo, hi]`, replacing the base value.
+    pub range: BTreeMap<String, Vec<f64>>,
+}
+
+/// `μ_s = μ_d + offset`: a fixed offset or a range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Offset {
+    /// A fixed offset.
+    Fixed(f64),
+    /// Uniform in `[lo, hi]`.
+    Range(Vec<f64>),
+}
+
+/// `[friction]`: the plant's friction of each run (the model keeps `[robot]`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionRanges {
+    /// The plant's `μ_d`, uniform in `[lo, hi]` (absent: the base plant's).
+    pub mu_dynamic: Option<Vec<f64>>,
+    /// `μ_s = μ_d + offset` (absent: the base plant's `μ_s − μ_d`).
+    pub mu_static_offset: Option<Offset>,
+}
+
+/// `[disturbance]`: per-run noise seeds and pushes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DisturbanceRanges {
+    /// Give each run its own noise seed, drawn from `(seed, run index)` (the base scenario's noise
+    /// σ apply). Default true.
+    pub noise_seeds: bool,
+    /// The push's time, uniform in `[lo, hi]` (absent: the base scenario's push, if any).
+    pub push_time: Option<Vec<f64>>,
+    /// The push's `Δvy`, uniform in `[lo, hi]` [m/s].
+    pub push_lateral: Option<Vec<f64>>,
+}
+
+impl Default for DisturbanceRanges {
+    fn default() -> Self {
+        Self {
+            noise_seeds: true,
+            push_time: None,
+            push_lateral: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: Option<String>,
+    scenario: PathBuf,
+    runs: i64,
+    #[serde(default)]
+    seed: i64,
+    #[serde(default)]
+    initial: InitialRanges,
+    #[serde(default)]
+    friction: FrictionRanges,
+    #[serde(default)]
+    disturbance: DisturbanceRanges,
+}
+
+/// A validated sweep: a base scenario and how each run departs from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSpec {
+    /// Name (default: the file's stem).
+    pub name: String,
+    /// The sweep file.
+    pub source: PathBuf,
+    /// The base scenario (its path resolved against the sweep file's folder).
+    pub base: Scenario,
+    /// Number of runs.
+    pub runs: usize,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Initial states.
+    pub initial: InitialRanges,
+    /// Plant friction.
+    pub friction: FrictionRanges,
+    /// Disturbances.
+    pub disturbance: DisturbanceRanges,
+    /// `[lo, hi]` of each state with a `range` (by index), and half-widths of `around`.
+    ranges: [Draw; NX],
+}
+
+/// How one state component is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Draw {
+    Base,
+    Around(f64),
+    Range(f64, f64),
+}
+
+/// The parameters of one run, derived from `(seed, index)` only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunParams {
+    /// Run index, `0 … runs − 1`.
+    pub index: usize,
+    /// Initial state.
+    pub initial_state: [f64; NX],
+    /// The plant's `μ_d`.
+    pub mu_dynamic: f64,
+    /// The plant's `μ_s`.
+    pub mu_static: f64,
+    /// The noise seed.
+    pub noise_seed: u64,
+    /// The push, if any.
+    pub push: Option<Push>,
+}
+
+fn invalid(path: &Path, key: &str, value: impl std::fmt::Debug, reason: &str) -> SweepError {
+    SweepError::Invalid {
+        path: path.to_owned(),
+        key: key.to_owned(),
+        value: format!("{value:?}"),
+        reason: reason.to_owned(),
+    }
+}
+
+fn range2(path: &Path, key: &str, v: &[f64]) -> Result<(f64, f64), SweepError> {
+    if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] > v[1] {
+        return Err(invalid(
+            path,
+            key,
+            v,
+            "must be two finite numbers [lo, hi] with lo ≤ hi",
+        ));
+    }
+    Ok((v[0], v[1]))
+}
+
+fn state_index(path: &Path, key: &str, name: &str) -> Result<usize, SweepError> {
+    STATE_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
+        invalid(
+            path,
+            key,
+            name,
+            &format!("is not a state name (one of {})", STATE_NAMES.join(" ")),
+        )
+    })
+}
+
+impl SweepSpec {
+    /// Reads and validates a sweep file and its base scenario.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, SweepError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses and validates sweep text; `path` names it in errors, gives the default name and the
+    /// folder the scenario path is relative to.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, SweepError> {
+        let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        let name = match raw.name {
+            Some(n) => n,
+            None => path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        };
+        let ok_char = |c: char| c.is_ascii_alphanumeric() || "-_.+".contains(c);
+        if name.is_empty() || name.starts_with('.') || !name.chars().all(ok_char) {
+            return Err(invalid(
+                path,
+                "name",
+                &name,
+                "must be a non-empty folder name of letters, digits and - _ . + (not starting with .)",
+            ));
+        }
+        if !(1..=MAX_RUNS).contains(&raw.runs) {
+            return Err(invalid(
+                path,
+                "runs",
+                raw.runs,
+                &format!("must be in 1 … {MAX_RUNS}"),
+            ));
+        }
+        if raw.seed < 0 {
+            return Err(invalid(path, "seed", raw.seed, "must be an integer ≥ 0"));
+        }
+        let scenario_path = path
+            .parent()
+            .unwrap_or(Path::new(""))
+            .join(&raw.scenario);
+        let base = Scenario::load(&scenario_path)?;
+        let ini = &raw.initial;
+        if !(ini.position_radius.is_finite() && ini.position_radius >= 0.0) {
+            return Err(invalid(
+                path,
+                "initial.position_radius",
+                ini.position_radius,
+                "must be a finite number ≥ 0",
+            ));
+        }
+        let mut ranges = [Draw::Base; NX];
+        for (name, half) in &ini.around {
+            let key = format!("initial.around.{name}");
+            let i = state_index(path, &key, name)?;
+            if !(half.is_finite() && *half >= 0.0) {
+                return Err(invalid(path, &key, half, "must be a finite number ≥ 0"));
+            }
+            ranges[i] = Draw::Around(*half);
+        }
+        for (name, v) in &ini.range {
+            let key = format!("initial.range.{name}");
+            let i = state_index(path, &key, name)?;
+            if ranges[i] != Draw::Base {
+                return Err(invalid(
+                    path,
+                    &key,
+                    v,
+                    "is also in initial.around (give one of them)",
+                ));
+            }
+            let (lo, hi) = range2(path, &key, v)?;
+            ranges[i] = Draw::Range(lo, hi);
+        }
+        if ini.position_radius > 0.0 && (ranges[0] != Draw::Base || ranges[1] != Draw::Base) {
+            return Err(invalid(
+                path,
+                "initial.position_radius",
+                ini.position_radius,
+                "cannot be combined with a range of x or y",
+            ));
+        }
+        if let Some(v) = &raw.friction.mu_dynamic {
+            let (lo, _) = range2(path, "friction.mu_dynamic", v)?;
+            if lo <= 0.0 {
+                return Err(invalid(path, "friction.mu_dynamic", v, "must be positive"));
+            }
+        }
+        match &raw.friction.mu_static_offset {
+            Some(Offset::Fixed(o)) if !(o.is_finite() && *o >= 0.0) => {
+                return Err(invalid(
+                    path,
+                    "friction.mu_static_offset",
+                    o,
+                    "must be a finite number ≥ 0 (μ_s ≥ μ_d)",
+                ));
+            }
+            Some(Offset::Range(v)) => {
+                let (lo, _) = range2(path, "friction.mu_static_offset", v)?;
+                if lo < 0.0 {
+                    return Err(invalid(
+                        path,
+                        "friction.mu_static_offset",
+                        v,
+                        "must be ≥ 0 (μ_s ≥ μ_d)",
+                    ));
+                }
+            }
+            _ => {}
+        }
+        let d = &raw.disturbance;
+        if let Some(v) = &d.push_time {
+            let (lo, hi) = range2(path, "disturbance.push_time", v)?;
+            if lo < 0.0 || hi >= base.task.horizon {
+                return Err(invalid(
+                    path,
+                    "disturbance.push_time",
+                    v,
+                    "must lie in [0, horizon of the base scenario)",
+                ));
+            }
+        }
+        if let Some(v) = &d.push_lateral {
+            range2(path, "disturbance.push_lateral", v)?;
+        }
+        let has_base_push = base.disturbance.push.is_some();
+        if !has_base_push && (d.push_time.is_some() != d.push_lateral.is_some()) {
+            return Err(invalid(
+                path,
+                "disturbance.push_time",
+                &d.push_time,
+                "push_time and push_lateral go together (the base scenario has no push)",
+            ));
+        }
+        Ok(Self {
+            name,
+            source: path.to_owned(),
+            base,
+            runs: raw.runs as usize,
+            seed: raw.seed as u64,
+            initial: raw.initial,
+            friction: raw.friction,
+            disturbance: raw.disturbance,
+            ranges,
+        })
+    }
+
+    /// The parameters of run `index`, from `(seed, index)` alone: the same whatever the number
+    /// of jobs, the shard, or the order in which runs are done.
+    ///
+    /// Draw order (every draw is always made, so that enabling one range does not shift the
+    /// others): two for the position disc, one per state component, `μ_d`, the `μ_s` offset, the
+    /// push time, the push's `Δvy`, the noise seed.
+    pub fn run_params(&self, index: usize) -> RunParams {
+        let mut rng = Rng::stream(self.seed, index as u64);
+        let base = &self.base;
+        let mut z = base.task.initial_state;
+        let (u, v) = (rng.uniform(), rng.uniform());
+        let r = self.initial.position_radius * u.sqrt();
+        let phi = 2.0 * std::f64::consts::PI * v;
+        z[0] += r * phi.cos();
+        z[1] += r * phi.sin();
+        for (i, draw) in self.ranges.iter().enumerate() {
+            let u = rng.uniform();
+            match *draw {
+                Draw::Base => {}
+                Draw::Around(h) => z[i] += h * (2.0 * u - 1.0),
+                Draw::Range(lo, hi) => z[i] = lo + (hi - lo) * u,
+            }
+        }
+        let (u_mu, u_off) = (rng.uniform(), rng.uniform());
+        let mu_dynamic = match &self.friction.mu_dynamic {
+            Some(v) => v[0] + (v[1] - v[0]) * u_mu,
+            None => base.plant.mu_dynamic,
+        };
+        let offset = match &self.friction.mu_static_offset {
+            Some(Offset::Fixed(o)) => *o,
+            Some(Offset::Range(v)) => v[0] + (v[1] - v[0]) * u_off,
+            None => base.plant.mu_static - base.plant.mu_dynamic,
+        };
+        let (u_t, u_l) = (rng.uniform(), rng.uniform());
+        let lerp = |v: &Vec<f64>, u: f64| v[0] + (v[1] - v[0]) * u;
+        let d = &self.disturbance;
+        let push = match (base.disturbance.push, &d.push_time, &d.push_lateral) {
+            (_, Some(t), Some(l)) => Some(Push {
+                time: lerp(t, u_t),
+                lateral: lerp(l, u_l),
+            }),
+            (Some(p), t, l) => Some(Push {
+                time: t.as_ref().map_or(p.time, |t| lerp(t, u_t)),
+                lateral: l.as_ref().map_or(p.lateral, |l| lerp(l, u_l)),
+            }),
+            (None, _, _) => None,
+        };
+        let drawn_seed = rng.next_u64();
+        RunParams {
+            index,
+            initial_state: z,
+            mu_dynamic,
+            mu_static: mu_dynamic + offset,
+            noise_seed: if d.noise_seeds {
+                drawn_seed
+            } else {
+                base.disturbance.seed
+            },
+            push,
+        }
+    }
+
+    /// The scenario of one run: the base with the run's initial state, plant friction and
+    /// disturbance seed and push.
+    pub fn scenario(&self, p: &RunParams) -> Scenario {
+        let mut s = self.base.clone();
+        s.name = format!("{}-{}", self.name, p.index);
+        s.task.initial_state = p.initial_state;
+        s.plant.mu_dynamic = p.mu_dynamic;
+        s.plant.mu_static = p.mu_static;
+        s.disturbance.seed = p.noise_seed;
+        s.disturbance.push = p.push;
+        s
+    }
+}
