@@ -13,7 +13,10 @@ use slipmpc::solver::{Nlp, Silent};
 use std::hint::black_box;
 
 fn task2() -> OcpConfig {
-    let mut cfg = OcpConfig { intervals: 50, ..OcpConfig::default() };
+    let mut cfg = OcpConfig {
+        intervals: 50,
+        ..OcpConfig::default()
+    };
     cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
     cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
     cfg.free[0] = true;
@@ -60,7 +63,16 @@ fn kkt(c: &mut Criterion) {
     let (mut rx, mut ry) = (vec![1.0; n], vec![1.0; m]);
     c.bench_function("kkt/N=80", |b| {
         b.iter(|| {
-            kkt.factorize(&hv, &jv, KktDiagonal { sigma: &sigma, delta_w: 1e-4, delta_c: 0.0, dual: &[] });
+            kkt.factorize(
+                &hv,
+                &jv,
+                KktDiagonal {
+                    sigma: &sigma,
+                    delta_w: 1e-4,
+                    delta_c: 0.0,
+                    dual: &[],
+                },
+            );
             rx.fill(1.0);
             ry.fill(1.0);
             kkt.solve(&mut rx, &mut ry);
@@ -76,7 +88,14 @@ fn cold(c: &mut Criterion) {
         let settings = PlannerSettings::default();
         let mut planner = Planner::new(cfg, &settings).expect("valid problem");
         group.bench_function(name, |b| {
-            b.iter(|| black_box(planner.solve_cold(&settings, &mut Silent).expect("solve").objective))
+            b.iter(|| {
+                black_box(
+                    planner
+                        .solve_cold(&settings, &mut Silent)
+                        .expect("solve")
+                        .objective,
+                )
+            })
         });
     }
     group.finish();

@@ -10,20 +10,32 @@ use slipmpc::scenario::Scenario;
 use slipmpc::solver::Silent;
 
 fn load(name: &str) -> Scenario {
-    Scenario::load(format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    Scenario::load(format!(
+        "{}/scenarios/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
 }
 
 fn check_task(name: &str) {
     let s = load(name);
     let run = run_closed_loop(&s, &mut Silent).unwrap();
     let sum = summarize(&s, &run);
-    assert!(sum.final_error <= 0.02, "{name}: final error {}", sum.final_error);
+    assert!(
+        sum.final_error <= 0.02,
+        "{name}: final error {}",
+        sum.final_error
+    );
     // Both wheels slide at t = 0 and first roll before 0.5 s.
     let first = run.plant.samples()[0];
     assert_eq!(first.modes, [Mode::Sliding; 2], "{name}");
     for w in 0..2 {
         let t = sum.first_rolling_time[w].expect("wheel rolls");
-        assert!(t > 0.0 && t < 0.5, "{name}: wheel {} first rolls at {t}", w + 1);
+        assert!(
+            t > 0.0 && t < 0.5,
+            "{name}: wheel {} first rolls at {t}",
+            w + 1
+        );
     }
     assert_eq!(sum.fallbacks, 0, "{name}");
     // Where 0 < α < 1 the brake is on for part of the interval and the applied torque is then the
@@ -32,19 +44,36 @@ fn check_task(name: &str) {
     let mut pwm_steps = 0;
     for step in &run.steps {
         let (t0, t1) = (step.t, step.t + h);
-        let inside: Vec<_> =
-            run.plant.samples().iter().filter(|x| x.t > t0 + 1e-9 && x.t < t1 - 1e-9).collect();
+        let inside: Vec<_> = run
+            .plant
+            .samples()
+            .iter()
+            .filter(|x| x.t > t0 + 1e-9 && x.t < t1 - 1e-9)
+            .collect();
         let braking: Vec<_> = inside.iter().filter(|x| x.brake_on).collect();
         if step.alpha == 1.0 {
-            assert!(braking.is_empty(), "{name}: brake on in step {} with α = 1", step.k);
+            assert!(
+                braking.is_empty(),
+                "{name}: brake on in step {} with α = 1",
+                step.k
+            );
         } else if step.alpha > 0.0 && (1.0 - step.alpha) * h > 0.011 {
             // The brake phase spans a sample of the 0.01 s grid.
             pwm_steps += 1;
-            assert!(!braking.is_empty(), "{name}: no brake phase in step {} (α = {})", step.k, step.alpha);
+            assert!(
+                !braking.is_empty(),
+                "{name}: no brake phase in step {} (α = {})",
+                step.k,
+                step.alpha
+            );
             for x in braking {
                 for i in 0..2 {
                     let want = brake_torque(&s.plant, x.z[6 + i]);
-                    assert!((x.torque[i] - want).abs() < 1e-9, "{name}: brake torque {} vs {want}", x.torque[i]);
+                    assert!(
+                        (x.torque[i] - want).abs() < 1e-9,
+                        "{name}: brake torque {} vs {want}",
+                        x.torque[i]
+                    );
                 }
             }
         }
@@ -68,7 +97,10 @@ fn task2_closed_loop_reaches_the_line() {
 #[test]
 fn friction_20_percent_below_the_model_still_succeeds() {
     let s = load("paper-point-slippery");
-    assert!(s.plant.mu_dynamic < 0.81 * s.robot.mu_dynamic && s.plant.mu_static < 0.81 * s.robot.mu_static);
+    assert!(
+        s.plant.mu_dynamic < 0.81 * s.robot.mu_dynamic
+            && s.plant.mu_static < 0.81 * s.robot.mu_static
+    );
     let run = run_closed_loop(&s, &mut Silent).unwrap();
     let sum = summarize(&s, &run);
     assert!(sum.success, "final error {}", sum.final_error);
@@ -87,7 +119,10 @@ fn two_runs_give_identical_summaries() {
     };
     let a = summarize(&s, &run_closed_loop(&s, &mut Silent).unwrap());
     let b = summarize(&s, &run_closed_loop(&s, &mut Silent).unwrap());
-    assert_eq!(strip(serde_json::to_value(&a).unwrap()), strip(serde_json::to_value(&b).unwrap()));
+    assert_eq!(
+        strip(serde_json::to_value(&a).unwrap()),
+        strip(serde_json::to_value(&b).unwrap())
+    );
 }
 
 #[test]
@@ -95,7 +130,10 @@ fn a_failing_solve_falls_back_and_the_loop_completes() {
     let s = load("paper-line");
     let mut settings: MpcSettings = mpc_settings(&s);
     settings.faults.iteration_limit_at = vec![3, 4];
-    let problem = ClosedLoopProblem { ocp: ocp_config(&s), plant: s.plant };
+    let problem = ClosedLoopProblem {
+        ocp: ocp_config(&s),
+        plant: s.plant,
+    };
     let run = mpc::run(&problem, &settings, &mut Silent).unwrap();
     assert_eq!(run.steps.len(), s.task.intervals);
     for k in [3, 4] {

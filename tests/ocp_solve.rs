@@ -6,7 +6,10 @@ use slipmpc::ocp::OcpConfig;
 use slipmpc::solver::{Silent, SolverStatus};
 
 fn task2() -> OcpConfig {
-    let mut cfg = OcpConfig { intervals: 50, ..OcpConfig::default() };
+    let mut cfg = OcpConfig {
+        intervals: 50,
+        ..OcpConfig::default()
+    };
     cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
     cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
     cfg.free[0] = true;
@@ -24,7 +27,11 @@ fn task1_reaches_the_reference_optimum() {
     assert_eq!(plan.status(), SolverStatus::Converged);
     assert!(plan.max_defect <= 1e-8, "max defect {}", plan.max_defect);
     // MODEL.md §3: J ≈ 89.15 (independent implementation).
-    assert!((plan.objective - 89.15).abs() <= 0.005 * 89.15, "J = {}", plan.objective);
+    assert!(
+        (plan.objective - 89.15).abs() <= 0.005 * 89.15,
+        "J = {}",
+        plan.objective
+    );
     assert_eq!(plan.result.stages.len(), 6);
     let t = plan.terms;
     assert!((t.terminal + t.motor + t.slip - plan.objective).abs() < 1e-9);
@@ -35,7 +42,11 @@ fn task2_reaches_the_reference_optimum() {
     let plan = solve(task2(), &PlannerSettings::default());
     assert_eq!(plan.status(), SolverStatus::Converged);
     assert!(plan.max_defect <= 1e-8, "max defect {}", plan.max_defect);
-    assert!((plan.objective - 99.27).abs() <= 0.005 * 99.27, "J = {}", plan.objective);
+    assert!(
+        (plan.objective - 99.27).abs() <= 0.005 * 99.27,
+        "J = {}",
+        plan.objective
+    );
 }
 
 #[test]

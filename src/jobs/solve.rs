@@ -46,7 +46,11 @@ pub struct Terms {
 
 impl From<CostTerms> for Terms {
     fn from(t: CostTerms) -> Self {
-        Self { terminal: t.terminal, motor: t.motor, slip: t.slip }
+        Self {
+            terminal: t.terminal,
+            motor: t.motor,
+            slip: t.slip,
+        }
     }
 }
 
@@ -79,7 +83,11 @@ pub fn summarize(scenario: &Scenario, plan: &Plan) -> SolutionSummary {
 }
 
 /// Solves the scenario's open-loop problem and writes `solution.json` and `solution.csv` under `out`.
-pub fn solve(scenario: &Scenario, out: &Path, observer: &mut dyn Observer) -> Result<SolutionSummary, JobError> {
+pub fn solve(
+    scenario: &Scenario,
+    out: &Path,
+    observer: &mut dyn Observer,
+) -> Result<SolutionSummary, JobError> {
     let config = ocp_config(scenario);
     let settings = planner_settings(scenario);
     let mut planner = Planner::new(config, &settings)?;

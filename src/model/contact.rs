@@ -62,7 +62,12 @@ pub struct ContactForces<T> {
 
 /// Friction on a sliding wheel. `lateral_free` is false when the other wheel rolls (then `vy = 0` and
 /// the slip is one-dimensional). `hint` gives the force direction at zero slip.
-fn sliding_force<T: Scalar>(p: &Params, v: Vec2<T>, lateral_free: bool, hint: Vec2<f64>) -> Vec2<T> {
+fn sliding_force<T: Scalar>(
+    p: &Params,
+    v: Vec2<T>,
+    lateral_free: bool,
+    hint: Vec2<f64>,
+) -> Vec2<T> {
     let fd = p.sliding_force();
     if lateral_free {
         let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
@@ -132,10 +137,7 @@ pub fn constraint_forces<T: Scalar>(
     let m = p.total_mass();
     let (ii, iw) = (p.yaw_inertia(), p.wheel_inertia);
     // Longitudinal constraint rows J_xi ν' = 0 and the shared lateral row vy' = 0.
-    let jx = [
-        a0[0] + a0[2] * l + a0[3] * r,
-        a0[0] - a0[2] * l + a0[4] * r,
-    ];
+    let jx = [a0[0] + a0[2] * l + a0[3] * r, a0[0] - a0[2] * l + a0[4] * r];
     let g_diag = 1.0 / m + l * l / ii + r * r / iw;
     let g_off = 1.0 / m - l * l / ii;
     let lambda_y = -(a0[1] * m);
@@ -264,7 +266,13 @@ pub fn project_onto_rolling(p: &Params, z: &mut [f64; NX], modes: Modes) {
     }
     rows[k] = [0.0, 1.0, 0.0, 0.0, 0.0];
     k += 1;
-    let nu = [z[idx::VX], z[idx::VY], z[idx::OMEGA], z[idx::W1], z[idx::W2]];
+    let nu = [
+        z[idx::VX],
+        z[idx::VY],
+        z[idx::OMEGA],
+        z[idx::W1],
+        z[idx::W2],
+    ];
     let mut g = [[0.0; 3]; 3];
     let mut b = [0.0; 3];
     for a in 0..k {
@@ -292,7 +300,9 @@ fn solve_small(g: &[[f64; 3]; 3], b: &[f64; 3], k: usize) -> [f64; 3] {
     let mut a = *g;
     let mut x = *b;
     for c in 0..k {
-        let piv = (c..k).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap_or(c);
+        let piv = (c..k)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap_or(c);
         a.swap(c, piv);
         x.swap(c, piv);
         for rr in c + 1..k {
@@ -319,21 +329,37 @@ mod tests {
         // vx = 1, ω = 0.2, wheels matching: v_r = 0.
         let p = Params::default();
         let (vx, om) = (1.0, 0.2);
-        [0.0, 0.0, 0.0, vx, 0.0, om, -(vx + p.half_track * om) / p.wheel_radius, -(vx - p.half_track * om) / p.wheel_radius]
+        [
+            0.0,
+            0.0,
+            0.0,
+            vx,
+            0.0,
+            om,
+            -(vx + p.half_track * om) / p.wheel_radius,
+            -(vx - p.half_track * om) / p.wheel_radius,
+        ]
     }
 
     #[test]
     fn rolling_forces_keep_slip_acceleration_zero() {
         let p = Params::default();
         let z = rolling_state();
-        for modes in [[Mode::Rolling, Mode::Rolling], [Mode::Rolling, Mode::Sliding], [Mode::Sliding, Mode::Rolling]] {
+        for modes in [
+            [Mode::Rolling, Mode::Rolling],
+            [Mode::Rolling, Mode::Sliding],
+            [Mode::Sliding, Mode::Rolling],
+        ] {
             let torque = [1.5, -0.7];
             let dz = hybrid_dynamics(&p, &z, torque, modes, [[1.0, 0.0]; 2]);
             // d/dt v_r = J ν'
             let dv = slip_velocities(&p, &dz);
             for i in 0..2 {
                 if modes[i] == Mode::Rolling {
-                    assert!(dv[i][0].abs() < 1e-12 && dv[i][1].abs() < 1e-12, "{modes:?} {dv:?}");
+                    assert!(
+                        dv[i][0].abs() < 1e-12 && dv[i][1].abs() < 1e-12,
+                        "{modes:?} {dv:?}"
+                    );
                 }
             }
         }

@@ -79,7 +79,16 @@ pub fn state_derivative<T: Scalar>(
     let (s, c) = z[idx::THETA].sin_cos();
     let (vx, vy) = (z[idx::VX], z[idx::VY]);
     let a = accelerations(p, z, torque, forces);
-    [vx * c - vy * s, vx * s + vy * c, z[idx::OMEGA], a[0], a[1], a[2], a[3], a[4]]
+    [
+        vx * c - vy * s,
+        vx * s + vy * c,
+        z[idx::OMEGA],
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+    ]
 }
 
 /// Kinetic energy `½ νᵀ M ν`.
@@ -116,7 +125,10 @@ mod tests {
         assert_eq!(brake_torque(&p, 1.0), -10.0);
         assert_eq!(brake_torque(&p, 5.0), -30.0);
         assert_eq!(brake_torque(&p, -5.0), 30.0);
-        assert_eq!(embedded_torque(&p, 0.25, 20.0, 1.0), 0.25 * 20.0 + 0.75 * -10.0);
+        assert_eq!(
+            embedded_torque(&p, 0.25, 20.0, 1.0),
+            0.25 * 20.0 + 0.75 * -10.0
+        );
     }
 
     #[test]
@@ -133,7 +145,10 @@ mod tests {
             embedded_torque(&p, ctrl[0], ctrl[2], z[7]),
         ];
         let v = slip_velocities(&p, &z);
-        let f = [smooth_friction(&p, v[0], 1e-3), smooth_friction(&p, v[1], 1e-3)];
+        let f = [
+            smooth_friction(&p, v[0], 1e-3),
+            smooth_friction(&p, v[1], 1e-3),
+        ];
         let rhs = torque[0] * z[6]
             + torque[1] * z[7]
             + f[0][0] * v[0][0]

@@ -97,7 +97,13 @@ impl Params {
     /// Diagonal of the generalised mass matrix `M = diag(m, m, I, I_w, I_w)`.
     pub fn mass_diagonal(&self) -> [f64; 5] {
         let m = self.total_mass();
-        [m, m, self.yaw_inertia(), self.wheel_inertia, self.wheel_inertia]
+        [
+            m,
+            m,
+            self.yaw_inertia(),
+            self.wheel_inertia,
+            self.wheel_inertia,
+        ]
     }
 
     /// Checks that every value describes a physical robot: finite, positive masses, lengths,
@@ -119,12 +125,20 @@ impl Params {
             ("mu_dynamic", self.mu_dynamic),
         ]) {
             if !value.is_finite() {
-                return Err(ParamError { field, value, reason: "must be a finite number" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    reason: "must be a finite number",
+                });
             }
         }
         for (field, value) in positive {
             if value <= 0.0 {
-                return Err(ParamError { field, value, reason: "must be positive" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    reason: "must be positive",
+                });
             }
         }
         if self.mu_dynamic <= 0.0 {
@@ -138,7 +152,8 @@ impl Params {
             return Err(ParamError {
                 field: "mu_static",
                 value: self.mu_static,
-                reason: "must be at least mu_dynamic (static friction cannot be below sliding friction)",
+                reason:
+                    "must be at least mu_dynamic (static friction cannot be below sliding friction)",
             });
         }
         Ok(())
@@ -163,11 +178,20 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let p = Params { wheel_mass: -1.0, ..Params::default() };
+        let p = Params {
+            wheel_mass: -1.0,
+            ..Params::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "wheel_mass");
-        let p = Params { gravity: f64::NAN, ..Params::default() };
+        let p = Params {
+            gravity: f64::NAN,
+            ..Params::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "gravity");
-        let p = Params { mu_static: 0.5, ..Params::default() };
+        let p = Params {
+            mu_static: 0.5,
+            ..Params::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "mu_static");
     }
 }

@@ -3,9 +3,13 @@
 //! A cold plan is the paper's scheme from the zero guess (penalty stages `c4 = 1 … 1e4`, then the hard
 //! stage); a warm plan is the hard stage alone from a given guess (the shifted previous solution).
 
-use crate::ocp::{ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, SmoothTranscription, Transcription};
+use crate::ocp::{
+    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, SmoothTranscription,
+    Transcription,
+};
 use crate::solver::{
-    Continuation, ContinuationResult, ContinuationSettings, Nlp, Observer, Settings, SolverError, SolverStatus,
+    Continuation, ContinuationResult, ContinuationSettings, Observer, Settings, SolverError,
+    SolverStatus,
 };
 
 /// Why a plan could not be attempted (bad input; a plan that did not converge is a status).
@@ -33,7 +37,9 @@ pub enum Predictor {
 impl Predictor {
     /// The complementarity predictor with its default `τ` schedule.
     pub fn complementarity() -> Self {
-        Predictor::Complementarity { tau_schedule: vec![1e-2, 1e-4, 1e-6] }
+        Predictor::Complementarity {
+            tau_schedule: vec![1e-2, 1e-4, 1e-6],
+        }
     }
 }
 
@@ -54,7 +60,12 @@ impl Default for PlannerSettings {
         Self {
             predictor: Predictor::Smooth,
             scheme: ContinuationSettings::default(),
-            warm: Settings { mu_init: 1e-4, bound_push: 1e-6, max_iterations: 100, ..Settings::default() },
+            warm: Settings {
+                mu_init: 1e-4,
+                bound_push: 1e-6,
+                max_iterations: 100,
+                ..Settings::default()
+            },
         }
     }
 }
@@ -76,6 +87,38 @@ pub struct Plan {
     pub final_error: f64,
     /// Solver report, per stage.
     pub result: ContinuationResult,
+    /// Constraint multipliers at the solution (for warm starts).
+    pub lambda: Vec<f64>,
+    /// Lower- and upper-bound multipliers at the solution (for warm starts).
+    pub bound_duals: (Vec<f64>, Vec<f64>),
+}
+
+/// A primal-dual warm start: the shifted previous solution and, when known, its multipliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    pub x: Vec<f64>,
+    /// `(λ, z_L, z_U)` shifted like `x`.
+    pub duals: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+}
+
+impl Plan {
+    /// The warm start for the problem with `intervals` (≤ this plan's) intervals that begins this
+    /// many intervals later: each vector keeps its tail (the stage-wise layout puts the dropped
+    /// intervals first).
+    pub fn shifted(&self, intervals: usize) -> WarmStart {
+        let tail = |v: &[f64]| -> Vec<f64> {
+            let keep = v.len() * intervals / self.intervals.max(1);
+            v[v.len() - keep..].to_vec()
+        };
+        WarmStart {
+            x: tail(&self.x),
+            duals: Some((
+                tail(&self.lambda),
+                tail(&self.bound_duals.0),
+                tail(&self.bound_duals.1),
+            )),
+        }
+    }
 }
 
 impl Plan {
@@ -96,22 +139,32 @@ pub struct Planner {
 impl Planner {
     /// Builds the transcription and allocates the solver for it.
     pub fn new(config: OcpConfig, settings: &PlannerSettings) -> Result<Self, PlanError> {
-        let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) = match &settings.predictor {
-            Predictor::Smooth => (Box::new(SmoothTranscription::new(config)?), Vec::new()),
-            Predictor::Complementarity { tau_schedule } => {
-                let bad = tau_schedule.iter().find(|t| !(t.is_finite() && **t > 0.0));
-                if tau_schedule.is_empty() || bad.is_some() {
-                    return Err(PlanError::Solver(SolverError::Settings(crate::solver::SettingsError {
-                        field: "tau_schedule",
-                        value: bad.copied().unwrap_or(f64::NAN),
-                        reason: "needs at least one positive finite relaxation",
-                    })));
+        let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) =
+            match &settings.predictor {
+                Predictor::Smooth => (Box::new(SmoothTranscription::new(config)?), Vec::new()),
+                Predictor::Complementarity { tau_schedule } => {
+                    let bad = tau_schedule.iter().find(|t| !(t.is_finite() && **t > 0.0));
+                    if tau_schedule.is_empty() || bad.is_some() {
+                        return Err(PlanError::Solver(SolverError::Settings(
+                            crate::solver::SettingsError {
+                                field: "tau_schedule",
+                                value: bad.copied().unwrap_or(f64::NAN),
+                                reason: "needs at least one positive finite relaxation",
+                            },
+                        )));
+                    }
+                    (
+                        Box::new(ComplementarityTranscription::new(config, tau_schedule[0])?),
+                        tau_schedule.clone(),
+                    )
                 }
-                (Box::new(ComplementarityTranscription::new(config, tau_schedule[0])?), tau_schedule.clone())
-            }
-        };
+            };
         let scheme = Continuation::new(transcription.as_mut(), settings.scheme.hessian)?;
-        Ok(Self { transcription, scheme, taus })
+        Ok(Self {
+            transcription,
+            scheme,
+            taus,
+        })
     }
 
     /// The transcription (to change the initial state or the model's parameters in place).
@@ -133,7 +186,12 @@ impl Planner {
         let x = self.scheme.x().to_vec();
         let t = self.transcription.as_mut();
         let terms = t.cost_terms(&x);
+        let lambda = self.scheme.lambda().to_vec();
+        let (zl, zu) = self.scheme.bound_duals();
+        let bound_duals = (zl.to_vec(), zu.to_vec());
         Plan {
+            lambda,
+            bound_duals,
             intervals: t.config().intervals,
             objective: t.objective(&x),
             terms,
@@ -145,7 +203,11 @@ impl Planner {
     }
 
     /// The paper's cold scheme from the zero guess.
-    pub fn solve_cold(&mut self, settings: &PlannerSettings, observer: &mut dyn Observer) -> Result<Plan, PlanError> {
+    pub fn solve_cold(
+        &mut self,
+        settings: &PlannerSettings,
+        observer: &mut dyn Observer,
+    ) -> Result<Plan, PlanError> {
         self.solve_scheme(&settings.scheme, observer)
     }
 
@@ -159,13 +221,19 @@ impl Planner {
         if let Some(&tau) = self.taus.first() {
             self.transcription.set_relaxation(tau);
         }
-        let mut result = self.scheme.solve(self.transcription.as_mut(), &x0, scheme, observer)?;
+        let mut result = self
+            .scheme
+            .solve(self.transcription.as_mut(), &x0, scheme, observer)?;
         for k in 1..self.taus.len() {
             self.transcription.set_relaxation(self.taus[k]);
             let x = self.scheme.x().to_vec();
             let (lambda, (zl, zu)) = (self.scheme.lambda().to_vec(), self.scheme.bound_duals());
             let (zl, zu) = (zl.to_vec(), zu.to_vec());
-            let warm = Settings { mu_init: 1e-4, bound_push: 1e-8, ..scheme.hard.clone() };
+            let warm = Settings {
+                mu_init: 1e-4,
+                bound_push: 1e-8,
+                ..scheme.hard.clone()
+            };
             let more = self.scheme.solve_hard(
                 self.transcription.as_mut(),
                 &x,
@@ -181,6 +249,30 @@ impl Planner {
         Ok(self.finish(result))
     }
 
+    /// The hard stage alone from a primal-dual warm start.
+    pub fn solve_warm_start(
+        &mut self,
+        start: &WarmStart,
+        settings: &PlannerSettings,
+        observer: &mut dyn Observer,
+    ) -> Result<Plan, PlanError> {
+        if let Some(&tau) = self.taus.last() {
+            self.transcription.set_relaxation(tau);
+        }
+        let duals = start
+            .duals
+            .as_ref()
+            .map(|(l, zl, zu)| (l.as_slice(), zl.as_slice(), zu.as_slice()));
+        let result = self.scheme.solve_hard(
+            self.transcription.as_mut(),
+            &start.x,
+            duals,
+            &settings.warm,
+            observer,
+        )?;
+        Ok(self.finish(result))
+    }
+
     /// The hard stage alone from `guess`.
     pub fn solve_warm(
         &mut self,
@@ -191,7 +283,13 @@ impl Planner {
         if let Some(&tau) = self.taus.last() {
             self.transcription.set_relaxation(tau);
         }
-        let result = self.scheme.solve_hard(self.transcription.as_mut(), guess, None, &settings.warm, observer)?;
+        let result = self.scheme.solve_hard(
+            self.transcription.as_mut(),
+            guess,
+            None,
+            &settings.warm,
+            observer,
+        )?;
         Ok(self.finish(result))
     }
 }

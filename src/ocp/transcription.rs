@@ -13,7 +13,12 @@ pub trait Transcription: Nlp + std::fmt::Debug + Send {
     fn layout(&self) -> &Layout;
     /// Overrides the bounds of `α_j` (e.g. to fix the brake schedule). Transcriptions that do not
     /// support it keep `[0, 1]` and answer [`AlphaBoundsError::Unsupported`].
-    fn set_alpha_bounds(&mut self, _j: usize, _lower: f64, _upper: f64) -> Result<(), AlphaBoundsError> {
+    fn set_alpha_bounds(
+        &mut self,
+        _j: usize,
+        _lower: f64,
+        _upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
         Err(AlphaBoundsError::Unsupported)
     }
     /// Changes the measured state `z_0` (patterns unchanged).
@@ -43,7 +48,12 @@ impl Transcription for SmoothTranscription {
     fn layout(&self) -> &Layout {
         SmoothTranscription::layout(self)
     }
-    fn set_alpha_bounds(&mut self, j: usize, lower: f64, upper: f64) -> Result<(), AlphaBoundsError> {
+    fn set_alpha_bounds(
+        &mut self,
+        j: usize,
+        lower: f64,
+        upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
         SmoothTranscription::set_alpha_bounds(self, j, lower, upper)
     }
     fn set_initial_state(&mut self, z0: &[f64; NX]) {

@@ -7,9 +7,9 @@
 
 use super::info::{SolveInfo, SolverStatus};
 use super::ipm::{ConstraintMode, Ipm, Observer, SolverError};
+use super::penalty::PenaltyAdapter;
 #[allow(unused_imports)]
 use super::penalty::PenaltyNlp;
-use super::penalty::PenaltyAdapter;
 use super::problem::Nlp;
 use super::settings::{PenaltyHessian, Settings};
 use serde::Serialize;
@@ -91,7 +91,10 @@ impl Default for ContinuationSettings {
     fn default() -> Self {
         Self {
             schedule: vec![1.0, 10.0, 100.0, 1e3, 1e4],
-            penalty: Settings { max_iterations: 200, ..Settings::loose(PENALTY_TOL) },
+            penalty: Settings {
+                max_iterations: 200,
+                ..Settings::loose(PENALTY_TOL)
+            },
             hard: Settings::default(),
             last_stage_max_iterations: 30,
             warm_mu: 0.1,
@@ -104,8 +107,10 @@ impl Default for ContinuationSettings {
 /// Solver memory for the scheme on problems of one pattern (allocated once, reused).
 #[derive(Debug)]
 pub struct Continuation {
-    adapter: PenaltyAdapter,
-    penalty_ipm: Ipm,
+    /// The primal penalty form's adapter and solver, built on first use (the default primal-dual
+    /// form solves every stage with `hard_ipm`).
+    primal: Option<(PenaltyAdapter, Ipm)>,
+    hessian: PenaltyHessian,
     hard_ipm: Ipm,
     lambda: Vec<f64>,
     zl: Vec<f64>,
@@ -115,11 +120,16 @@ pub struct Continuation {
 impl Continuation {
     /// Allocates for problems with `nlp`'s patterns.
     pub fn new<P: Nlp + ?Sized>(nlp: &mut P, hessian: PenaltyHessian) -> Result<Self, SolverError> {
-        let mut adapter = PenaltyAdapter::new(nlp, hessian);
-        let penalty_ipm = Ipm::new(&adapter.view(nlp))?;
         let hard_ipm = Ipm::new(nlp)?;
         let (n, m) = (nlp.num_variables(), nlp.num_constraints());
-        Ok(Self { adapter, penalty_ipm, hard_ipm, lambda: vec![0.0; m], zl: vec![0.0; n], zu: vec![0.0; n] })
+        Ok(Self {
+            primal: None,
+            hessian,
+            hard_ipm,
+            lambda: vec![0.0; m],
+            zl: vec![0.0; n],
+            zu: vec![0.0; n],
+        })
     }
 
     /// The solution of the last scheme (or hard solve).
@@ -150,8 +160,16 @@ impl Continuation {
         }
         let start = Instant::now();
         let mut stages = Vec::with_capacity(settings.schedule.len() + 1);
-        self.penalty_ipm.set_start(x0)?;
-        self.adapter.hessian = settings.hessian;
+        if self.primal.is_none() {
+            let mut adapter = PenaltyAdapter::new(nlp, self.hessian);
+            let ipm = Ipm::new(&adapter.view(nlp))?;
+            self.primal = Some((adapter, ipm));
+        }
+        let Some((adapter, penalty_ipm)) = self.primal.as_mut() else {
+            unreachable!("built above")
+        };
+        penalty_ipm.set_start(x0)?;
+        adapter.hessian = settings.hessian;
         for (k, &c4) in settings.schedule.iter().enumerate() {
             if !(c4.is_finite() && c4 > 0.0) {
                 return Err(SolverError::Settings(super::settings::SettingsError {
@@ -160,36 +178,42 @@ impl Continuation {
                     reason: "every penalty weight must be positive and finite",
                 }));
             }
-            self.adapter.c4 = c4;
+            adapter.c4 = c4;
             let mut stage_settings = settings.penalty.clone();
             if k + 1 == settings.schedule.len() {
-                stage_settings.max_iterations = stage_settings.max_iterations.min(settings.last_stage_max_iterations.max(1));
+                stage_settings.max_iterations = stage_settings
+                    .max_iterations
+                    .min(settings.last_stage_max_iterations.max(1));
             }
             if k > 0 {
                 stage_settings.mu_init = settings.warm_mu;
                 stage_settings.bound_push = stage_settings.bound_push.min(1e-6);
-                let (zl, zu) = self.penalty_ipm.bound_duals();
+                let (zl, zu) = penalty_ipm.bound_duals();
                 self.zl.copy_from_slice(zl);
                 self.zu.copy_from_slice(zu);
-                let x = self.penalty_ipm.x().to_vec();
-                self.penalty_ipm.set_primal_dual_start(&x, &[], (&self.zl, &self.zu))?;
+                let x = penalty_ipm.x().to_vec();
+                penalty_ipm.set_primal_dual_start(&x, &[], (&self.zl, &self.zu))?;
             }
-            let mut view = self.adapter.view(nlp);
-            let info = self.penalty_ipm.solve(&mut view, &stage_settings, observer)?;
+            let mut view = adapter.view(nlp);
+            let info = penalty_ipm.solve(&mut view, &stage_settings, observer)?;
             // Refresh the constraint values at the solution for the multiplier estimate.
-            let x = self.penalty_ipm.x().to_vec();
+            let x = penalty_ipm.x().to_vec();
             let _ = view.objective(&x);
-            stages.push(StageReport { label: StageLabel::Penalty(c4), info });
+            stages.push(StageReport {
+                label: StageLabel::Penalty(c4),
+                info,
+            });
         }
-        let x = self.penalty_ipm.x().to_vec();
+        let x = penalty_ipm.x().to_vec();
         if settings.schedule.is_empty() {
             self.hard_ipm.set_start(x0)?;
         } else {
-            self.adapter.implied_multipliers(&mut self.lambda);
-            let (zl, zu) = self.penalty_ipm.bound_duals();
+            adapter.implied_multipliers(&mut self.lambda);
+            let (zl, zu) = penalty_ipm.bound_duals();
             self.zl.copy_from_slice(zl);
             self.zu.copy_from_slice(zu);
-            self.hard_ipm.set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
+            self.hard_ipm
+                .set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
         }
         let mut hard = settings.hard.clone();
         if !settings.schedule.is_empty() {
@@ -197,7 +221,10 @@ impl Continuation {
             hard.bound_push = hard.bound_push.min(1e-6);
         }
         let info = self.hard_ipm.solve(nlp, &hard, observer)?;
-        stages.push(StageReport { label: StageLabel::Hard, info });
+        stages.push(StageReport {
+            label: StageLabel::Hard,
+            info,
+        });
         Ok(ContinuationResult {
             status: info.status,
             iterations: stages.iter().map(|s| s.info.iterations).sum(),
@@ -222,11 +249,17 @@ impl Continuation {
                 let c4 = settings.schedule[k];
                 let mut s = settings.penalty.clone();
                 if k + 1 == count {
-                    s.max_iterations = s.max_iterations.min(settings.last_stage_max_iterations.max(1));
+                    s.max_iterations = s
+                        .max_iterations
+                        .min(settings.last_stage_max_iterations.max(1));
                 }
                 (ConstraintMode::Penalty { c4 }, StageLabel::Penalty(c4), s)
             } else {
-                (ConstraintMode::Hard, StageLabel::Hard, settings.hard.clone())
+                (
+                    ConstraintMode::Hard,
+                    StageLabel::Hard,
+                    settings.hard.clone(),
+                )
             };
             if k > 0 {
                 stage_settings.mu_init = settings.warm_mu;
@@ -236,12 +269,18 @@ impl Continuation {
                 self.zl.copy_from_slice(zl);
                 self.zu.copy_from_slice(zu);
                 let x = self.hard_ipm.x().to_vec();
-                self.hard_ipm.set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
+                self.hard_ipm
+                    .set_primal_dual_start(&x, &self.lambda, (&self.zl, &self.zu))?;
             }
-            let info = self.hard_ipm.solve_with(nlp, &stage_settings, mode, observer)?;
+            let info = self
+                .hard_ipm
+                .solve_with(nlp, &stage_settings, mode, observer)?;
             stages.push(StageReport { label, info });
         }
-        let status = stages.last().map(|s| s.info.status).unwrap_or(SolverStatus::NumericalFailure);
+        let status = stages
+            .last()
+            .map(|s| s.info.status)
+            .unwrap_or(SolverStatus::NumericalFailure);
         Ok(ContinuationResult {
             status,
             iterations: stages.iter().map(|s| s.info.iterations).sum(),
@@ -268,7 +307,10 @@ impl Continuation {
         Ok(ContinuationResult {
             status: info.status,
             iterations: info.iterations,
-            stages: vec![StageReport { label: StageLabel::Hard, info }],
+            stages: vec![StageReport {
+                label: StageLabel::Hard,
+                info,
+            }],
             time: start.elapsed(),
         })
     }

@@ -33,12 +33,22 @@ pub enum SolverError {
     Structure(#[from] StructureError),
     /// A variable's lower bound is not below its upper bound, or a bound is NaN.
     #[error("variable {index}: bounds [{lower}, {upper}] are empty")]
-    EmptyBounds { index: usize, lower: f64, upper: f64 },
+    EmptyBounds {
+        index: usize,
+        lower: f64,
+        upper: f64,
+    },
     /// A starting vector of the wrong length.
     #[error("starting {what} has length {got}, the problem needs {expected}")]
-    StartLength { what: &'static str, got: usize, expected: usize },
+    StartLength {
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    },
     /// The problem's size changed since the solver was built for it.
-    #[error("the problem has {got} variables and constraints, the solver was built for {expected}")]
+    #[error(
+        "the problem has {got} variables and constraints, the solver was built for {expected}"
+    )]
     ProblemSize { got: usize, expected: usize },
 }
 
@@ -167,7 +177,11 @@ impl Ipm {
     /// Sets the primal start (the multipliers start at zero and `μ/s`).
     pub fn set_start(&mut self, x: &[f64]) -> Result<(), SolverError> {
         if x.len() != self.n {
-            return Err(SolverError::StartLength { what: "primal point", got: x.len(), expected: self.n });
+            return Err(SolverError::StartLength {
+                what: "primal point",
+                got: x.len(),
+                expected: self.n,
+            });
         }
         self.x.copy_from_slice(x);
         self.lambda.fill(0.0);
@@ -185,7 +199,11 @@ impl Ipm {
         self.set_start(x)?;
         let check = |what, got: usize, expected| {
             if got != expected {
-                Err(SolverError::StartLength { what, got, expected })
+                Err(SolverError::StartLength {
+                    what,
+                    got,
+                    expected,
+                })
             } else {
                 Ok(())
             }
@@ -290,7 +308,11 @@ impl Ipm {
         for i in 0..n {
             let (l, u) = (self.lower[i], self.upper[i]);
             if l.is_nan() || u.is_nan() || l >= u {
-                return Err(SolverError::EmptyBounds { index: i, lower: l, upper: u });
+                return Err(SolverError::EmptyBounds {
+                    index: i,
+                    lower: l,
+                    upper: u,
+                });
             }
         }
         let penalty = match mode {
@@ -314,7 +336,9 @@ impl Ipm {
             };
         }
         let mut mu = settings.mu_init;
-        let mu_floor = settings.mu_min.max(settings.tol.min(settings.complementarity_tol) / 10.0);
+        let mu_floor = settings
+            .mu_min
+            .max(settings.tol.min(settings.complementarity_tol) / 10.0);
         // Push the start strictly inside the bounds.
         for i in 0..n {
             let (l, u) = (self.lower[i], self.upper[i]);
@@ -334,13 +358,29 @@ impl Ipm {
         }
         if !self.duals_given {
             for i in 0..n {
-                self.zl[i] = if self.has_l(i) { mu / (self.x[i] - self.lower[i]) } else { 0.0 };
-                self.zu[i] = if self.has_u(i) { mu / (self.upper[i] - self.x[i]) } else { 0.0 };
+                self.zl[i] = if self.has_l(i) {
+                    mu / (self.x[i] - self.lower[i])
+                } else {
+                    0.0
+                };
+                self.zu[i] = if self.has_u(i) {
+                    mu / (self.upper[i] - self.x[i])
+                } else {
+                    0.0
+                };
             }
         } else {
             for i in 0..n {
-                self.zl[i] = if self.has_l(i) { self.zl[i].max(1e-12 * mu) } else { 0.0 };
-                self.zu[i] = if self.has_u(i) { self.zu[i].max(1e-12 * mu) } else { 0.0 };
+                self.zl[i] = if self.has_l(i) {
+                    self.zl[i].max(1e-12 * mu)
+                } else {
+                    0.0
+                };
+                self.zu[i] = if self.has_u(i) {
+                    self.zu[i].max(1e-12 * mu)
+                } else {
+                    0.0
+                };
             }
         }
         self.duals_given = false;
@@ -368,9 +408,16 @@ impl Ipm {
         self.last_delta_w = 0.0;
         let mut stall = 0usize;
         let mut filter_reset_used = false;
-        let (gamma_theta, gamma_phi, eta, s_theta, s_phi, delta_sw): (f64, f64, f64, f64, f64, f64) =
-            (1e-5, 1e-5, 1e-4, 1.1, 2.3, 1.0);
-        let n_bounds = (0..n).filter(|&i| self.has_l(i)).count() + (0..n).filter(|&i| self.has_u(i)).count();
+        let (gamma_theta, gamma_phi, eta, s_theta, s_phi, delta_sw): (
+            f64,
+            f64,
+            f64,
+            f64,
+            f64,
+            f64,
+        ) = (1e-5, 1e-5, 1e-4, 1.1, 2.3, 1.0);
+        let n_bounds =
+            (0..n).filter(|&i| self.has_l(i)).count() + (0..n).filter(|&i| self.has_u(i)).count();
         let s_max: f64 = 100.0;
 
         for iter in 0..=settings.max_iterations {
@@ -387,7 +434,9 @@ impl Ipm {
                 self.dual_res[c] += self.jac[k] * self.lambda[r];
             }
             let dual_inf = self.dual_res.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            let primal_inf = (0..m).fold(0.0_f64, |a, i| a.max((self.c[i] - self.dpen[i] * self.lambda[i]).abs()));
+            let primal_inf = (0..m).fold(0.0_f64, |a, i| {
+                a.max((self.c[i] - self.dpen[i] * self.lambda[i]).abs())
+            });
             let z_sum: f64 = self.zl.iter().chain(&self.zu).map(|v| v.abs()).sum();
             let l_sum: f64 = self.lambda.iter().map(|v| v.abs()).sum();
             let s_d = (s_max.max((l_sum + z_sum) / ((m + n_bounds).max(1) as f64))) / s_max;
@@ -438,7 +487,9 @@ impl Ipm {
                 if err_mu > 10.0 * mu || mu <= mu_floor {
                     break;
                 }
-                mu = mu_floor.max((settings.mu_linear_decrease * mu).min(mu.powf(settings.mu_superlinear_power)));
+                mu = mu_floor.max(
+                    (settings.mu_linear_decrease * mu).min(mu.powf(settings.mu_superlinear_power)),
+                );
                 self.filter.clear();
                 filter_reset_used = false;
             }
@@ -457,12 +508,14 @@ impl Ipm {
             let mut delta_w = 0.0;
             let mut delta_c = 0.0;
             let mut failed = false;
+            self.kkt.assemble(&self.hess, &self.jac);
             loop {
-                let inertia = self.kkt.factorize(
-                    &self.hess,
-                    &self.jac,
-                    KktDiagonal { sigma: &self.sigma, delta_w, delta_c, dual: &self.dpen },
-                );
+                let inertia = self.kkt.refactorize(KktDiagonal {
+                    sigma: &self.sigma,
+                    delta_w,
+                    delta_c,
+                    dual: &self.dpen,
+                });
                 if inertia.positive == n && inertia.negative == m && inertia.zero == 0 {
                     break;
                 }
@@ -581,7 +634,11 @@ impl Ipm {
                     None => 0.0,
                 }
             };
-            let theta: f64 = if penalty.is_some() { 0.0 } else { self.c.iter().map(|v| v.abs()).sum() };
+            let theta: f64 = if penalty.is_some() {
+                0.0
+            } else {
+                self.c.iter().map(|v| v.abs()).sum()
+            };
             let phi = self.barrier(f, &self.x, mu) + pen_of(&self.c, &self.weights);
             let mut gphi_dx = 0.0;
             for i in 0..n {
@@ -602,7 +659,8 @@ impl Ipm {
             }
             let tiny_step = (0..n).all(|i| self.dx[i].abs() <= 1e-15 * (1.0 + self.x[i].abs()));
             let alpha_min = if gphi_dx < 0.0 {
-                let a = (-gamma_phi * theta / gphi_dx).min(delta_sw * theta.powf(s_theta) / (-gphi_dx).powf(s_phi));
+                let a = (-gamma_phi * theta / gphi_dx)
+                    .min(delta_sw * theta.powf(s_theta) / (-gphi_dx).powf(s_phi));
                 (0.05 * gamma_theta.min(a)).max(1e-14)
             } else {
                 0.05 * gamma_theta
@@ -619,13 +677,19 @@ impl Ipm {
                     break true;
                 }
                 if f_t.is_finite() && finite(&self.ct) {
-                    let theta_t: f64 =
-                        if penalty.is_some() { 0.0 } else { self.ct.iter().map(|v| v.abs()).sum() };
+                    let theta_t: f64 = if penalty.is_some() {
+                        0.0
+                    } else {
+                        self.ct.iter().map(|v| v.abs()).sum()
+                    };
                     let phi_t = self.barrier(f_t, &self.xt, mu) + pen_of(&self.ct, &self.weights);
-                    let in_filter = self.filter.iter().any(|&(th, ph)| theta_t >= th && phi_t >= ph);
+                    let in_filter = self
+                        .filter
+                        .iter()
+                        .any(|&(th, ph)| theta_t >= th && phi_t >= ph);
                     if phi_t.is_finite() && theta_t <= theta_max && !in_filter {
-                        let switching =
-                            gphi_dx < 0.0 && alpha * (-gphi_dx).powf(s_phi) > delta_sw * theta.powf(s_theta);
+                        let switching = gphi_dx < 0.0
+                            && alpha * (-gphi_dx).powf(s_phi) > delta_sw * theta.powf(s_theta);
                         if theta <= theta_min && switching {
                             if phi_t <= phi + eta * alpha * gphi_dx {
                                 break true;
@@ -633,7 +697,8 @@ impl Ipm {
                         } else if (theta > 0.0 && theta_t <= (1.0 - gamma_theta) * theta)
                             || phi_t <= phi - gamma_phi * theta
                         {
-                            self.filter.push(((1.0 - gamma_theta) * theta, phi - gamma_phi * theta));
+                            self.filter
+                                .push(((1.0 - gamma_theta) * theta, phi - gamma_phi * theta));
                             break true;
                         }
                     }
@@ -707,7 +772,13 @@ impl Ipm {
             }
         }
         if let Some(c4) = penalty {
-            info.objective = f + c4 * self.c.iter().zip(&self.weights).map(|(c, w)| w * c * c).sum::<f64>();
+            info.objective = f + c4
+                * self
+                    .c
+                    .iter()
+                    .zip(&self.weights)
+                    .map(|(c, w)| w * c * c)
+                    .sum::<f64>();
         }
         info.time = start.elapsed();
         Ok(info)

@@ -14,26 +14,32 @@
 //! M_{K−1} = S_{K−1};   M_{k−1} = S_{k−1} − G_kᵀ M_k⁻¹ G_k   (only the link × link corner changes)
 //! ```
 //!
-//! each `M_k` by a dense Bunch–Kaufman `LBLᵀ` (faer), which also gives its inertia. By Haynsworth's
+//! each `M_k` by a dense Bunch–Kaufman `LDLᵀ` ([`super::dense`]), which also gives its inertia. By Haynsworth's
 //! additivity the inertia of `K` is the sum of the blocks' inertias; the interior-point method needs
 //! exactly `n` positive and `m` negative eigenvalues and raises `δw` otherwise.
 //!
 //! All memory is allocated in [`StageKkt::new`]; `factorize` and `solve` do not allocate.
 
+use super::dense::{self, Pivots};
 use super::problem::StageLayout;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::lblt as bunch_kaufman;
-use faer::{Conj, MatMut, MatRef, Par};
 
 /// Why a KKT structure cannot be built from a problem's patterns.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum StructureError {
     /// The stage layout's sizes do not add up to the problem's.
     #[error("stage layout covers {layout} {what}, the problem has {problem}")]
-    LayoutSize { what: &'static str, layout: usize, problem: usize },
+    LayoutSize {
+        what: &'static str,
+        layout: usize,
+        problem: usize,
+    },
     /// A link longer than a stage.
     #[error("stage {stage} has {vars} variables, fewer than the link of {link}")]
-    LinkTooLong { stage: usize, vars: usize, link: usize },
+    LinkTooLong {
+        stage: usize,
+        vars: usize,
+        link: usize,
+    },
     /// A Hessian entry couples variables that the layout says are not coupled.
     #[error("Hessian entry ({row}, {col}) couples stages that the stage layout keeps apart")]
     HessianOutsideLayout { row: usize, col: usize },
@@ -42,7 +48,11 @@ pub enum StructureError {
     JacobianOutsideLayout { row: usize, col: usize },
     /// An index beyond the problem's size.
     #[error("{what} pattern entry ({row}, {col}) is out of range")]
-    OutOfRange { what: &'static str, row: usize, col: usize },
+    OutOfRange {
+        what: &'static str,
+        row: usize,
+        col: usize,
+    },
 }
 
 /// Inertia of a symmetric matrix: numbers of positive, negative and zero eigenvalues.
@@ -53,13 +63,32 @@ pub struct Inertia {
     pub zero: usize,
 }
 
+/// Where a pattern entry lands, as offsets into one block's storage (precomputed once).
+#[derive(Debug, Clone, Copy)]
+struct FlatSlot {
+    block: u32,
+    /// Offset in the diagonal block `S` (or in `G` when `in_g`).
+    off: u32,
+    /// Offset of the mirrored entry in `S`, or `u32::MAX` for none.
+    mirror: u32,
+    in_g: bool,
+}
+
 /// Where a pattern entry lands in the block storage.
 #[derive(Debug, Clone, Copy)]
 enum Slot {
     /// Diagonal block `b`, local (row, col); mirrored when off the diagonal.
-    Diag { block: usize, row: usize, col: usize },
+    Diag {
+        block: usize,
+        row: usize,
+        col: usize,
+    },
     /// Coupling block `G_b` (rows of block b, columns = link variables of block b − 1).
-    Link { block: usize, row: usize, col: usize },
+    Link {
+        block: usize,
+        row: usize,
+        col: usize,
+    },
 }
 
 #[derive(Debug)]
@@ -68,14 +97,14 @@ struct Block {
     nc: usize,
     var_start: usize,
     con_start: usize,
-    /// Dense s × s, column-major; overwritten by its LBLᵀ factor.
+    /// The assembled block (derivatives only), dense s × s, column-major.
+    a: Vec<f64>,
+    /// The block with its diagonal, overwritten by its LDLᵀ factor.
     s: Vec<f64>,
-    subdiag: Vec<f64>,
-    perm: Vec<usize>,
-    perm_inv: Vec<usize>,
+    pivots: Pivots,
     /// Coupling G (s × link), column-major; only for blocks ≥ 1.
     g: Vec<f64>,
-    /// X = M⁻¹ G (s × link).
+    /// X = M⁻¹ G (s × link), row-major.
     x: Vec<f64>,
     /// Local right-hand side / solution.
     rhs: Vec<f64>,
@@ -107,12 +136,11 @@ pub struct StageKkt {
     m: usize,
     link: usize,
     blocks: Vec<Block>,
-    hess_slots: Vec<Slot>,
-    jac_slots: Vec<Slot>,
+    hess_slots: Vec<FlatSlot>,
+    jac_slots: Vec<FlatSlot>,
     /// For each variable, (block, local index); for each constraint likewise.
     var_pos: Vec<(usize, usize)>,
     con_pos: Vec<(usize, usize)>,
-    mem: MemBuffer,
     inertia: Inertia,
 }
 
@@ -127,10 +155,6 @@ impl std::fmt::Debug for StageKkt {
     }
 }
 
-fn col_major(v: &mut [f64], nrows: usize, ncols: usize) -> MatMut<'_, f64> {
-    MatMut::from_column_major_slice_mut(v, nrows, ncols)
-}
-
 impl StageKkt {
     /// Builds the block structure from the problem's layout and patterns.
     pub fn new(
@@ -143,10 +167,18 @@ impl StageKkt {
         let nv_total: usize = layout.variables.iter().sum();
         let nc_total: usize = layout.constraints.iter().sum();
         if nv_total != n {
-            return Err(StructureError::LayoutSize { what: "variables", layout: nv_total, problem: n });
+            return Err(StructureError::LayoutSize {
+                what: "variables",
+                layout: nv_total,
+                problem: n,
+            });
         }
         if nc_total != m || layout.constraints.len() != layout.variables.len() {
-            return Err(StructureError::LayoutSize { what: "constraints", layout: nc_total, problem: m });
+            return Err(StructureError::LayoutSize {
+                what: "constraints",
+                layout: nc_total,
+                problem: m,
+            });
         }
         let link = layout.link;
         let mut blocks = Vec::with_capacity(layout.variables.len());
@@ -156,7 +188,11 @@ impl StageKkt {
         let mut max_size = 1;
         for (k, (&nv, &nc)) in layout.variables.iter().zip(&layout.constraints).enumerate() {
             if k + 1 < layout.variables.len() && nv < link {
-                return Err(StructureError::LinkTooLong { stage: k, vars: nv, link });
+                return Err(StructureError::LinkTooLong {
+                    stage: k,
+                    vars: nv,
+                    link,
+                });
             }
             let s = nv + nc;
             max_size = max_size.max(s);
@@ -171,10 +207,9 @@ impl StageKkt {
                 nc,
                 var_start: vs,
                 con_start: cs,
+                a: vec![0.0; s * s],
                 s: vec![0.0; s * s],
-                subdiag: vec![0.0; s],
-                perm: vec![0; s],
-                perm_inv: vec![0; s],
+                pivots: Pivots::new(s),
                 g: vec![0.0; if k > 0 { s * link } else { 0 }],
                 x: vec![0.0; if k > 0 { s * link } else { 0 }],
                 rhs: vec![0.0; s],
@@ -190,16 +225,28 @@ impl StageKkt {
         let mut hess_slots = Vec::with_capacity(hessian_pattern.len());
         for &(r, c) in hessian_pattern {
             if r >= n || c >= n {
-                return Err(StructureError::OutOfRange { what: "Hessian", row: r, col: c });
+                return Err(StructureError::OutOfRange {
+                    what: "Hessian",
+                    row: r,
+                    col: c,
+                });
             }
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
             let (br, lr) = var_pos[r];
             let (bc, lc) = var_pos[c];
             let slot = if br == bc {
-                Slot::Diag { block: br, row: lr, col: lc }
+                Slot::Diag {
+                    block: br,
+                    row: lr,
+                    col: lc,
+                }
             } else if br == bc + 1 {
                 match link_index(&blocks, bc, lc) {
-                    Some(li) => Slot::Link { block: br, row: lr, col: li },
+                    Some(li) => Slot::Link {
+                        block: br,
+                        row: lr,
+                        col: li,
+                    },
                     None => return Err(StructureError::HessianOutsideLayout { row: r, col: c }),
                 }
             } else {
@@ -210,15 +257,27 @@ impl StageKkt {
         let mut jac_slots = Vec::with_capacity(jacobian_pattern.len());
         for &(r, c) in jacobian_pattern {
             if r >= m || c >= n {
-                return Err(StructureError::OutOfRange { what: "Jacobian", row: r, col: c });
+                return Err(StructureError::OutOfRange {
+                    what: "Jacobian",
+                    row: r,
+                    col: c,
+                });
             }
             let (br, lr) = con_pos[r];
             let (bc, lc) = var_pos[c];
             let slot = if br == bc {
-                Slot::Diag { block: br, row: lr, col: lc }
+                Slot::Diag {
+                    block: br,
+                    row: lr,
+                    col: lc,
+                }
             } else if br == bc + 1 {
                 match link_index(&blocks, bc, lc) {
-                    Some(li) => Slot::Link { block: br, row: lr, col: li },
+                    Some(li) => Slot::Link {
+                        block: br,
+                        row: lr,
+                        col: li,
+                    },
                     None => return Err(StructureError::JacobianOutsideLayout { row: r, col: c }),
                 }
             } else {
@@ -226,11 +285,37 @@ impl StageKkt {
             };
             jac_slots.push(slot);
         }
-        let par = Par::Seq;
-        let req = faer::dyn_stack::StackReq::any_of(&[
-            bunch_kaufman::factor::cholesky_in_place_scratch::<usize, f64>(max_size, par, Default::default()),
-            bunch_kaufman::solve::solve_in_place_scratch::<usize, f64>(max_size, link.max(1), par),
-        ]);
+        let flatten = |slots: Vec<Slot>, blocks: &[Block]| -> Vec<FlatSlot> {
+            slots
+                .into_iter()
+                .map(|slot| match slot {
+                    Slot::Diag { block, row, col } => {
+                        let s = blocks[block].size();
+                        FlatSlot {
+                            block: block as u32,
+                            off: (row + col * s) as u32,
+                            mirror: if row != col {
+                                (col + row * s) as u32
+                            } else {
+                                u32::MAX
+                            },
+                            in_g: false,
+                        }
+                    }
+                    Slot::Link { block, row, col } => {
+                        let s = blocks[block].size();
+                        FlatSlot {
+                            block: block as u32,
+                            off: (row + col * s) as u32,
+                            mirror: u32::MAX,
+                            in_g: true,
+                        }
+                    }
+                })
+                .collect()
+        };
+        let hess_slots = flatten(hess_slots, &blocks);
+        let jac_slots = flatten(jac_slots, &blocks);
         Ok(Self {
             n,
             m,
@@ -240,7 +325,6 @@ impl StageKkt {
             jac_slots,
             var_pos,
             con_pos,
-            mem: MemBuffer::new(req),
             inertia: Inertia::default(),
         })
     }
@@ -260,35 +344,52 @@ impl StageKkt {
         self.inertia
     }
 
-    fn add(&mut self, slot: Slot, v: f64, mirror: bool) {
-        match slot {
-            Slot::Diag { block, row, col } => {
-                let b = &mut self.blocks[block];
-                let s = b.size();
-                b.s[row + col * s] += v;
-                if mirror && row != col {
-                    b.s[col + row * s] += v;
-                }
-            }
-            Slot::Link { block, row, col } => {
-                let b = &mut self.blocks[block];
-                let s = b.size();
-                b.g[row + col * s] += v;
+    #[inline]
+    fn add(blocks: &mut [Block], slot: FlatSlot, v: f64) {
+        let b = &mut blocks[slot.block as usize];
+        if slot.in_g {
+            b.g[slot.off as usize] += v;
+        } else {
+            b.a[slot.off as usize] += v;
+            if slot.mirror != u32::MAX {
+                b.a[slot.mirror as usize] += v;
             }
         }
     }
 
     /// Assembles and factorises `K` for the given derivative values; returns the inertia.
-    pub fn factorize(&mut self, hessian: &[f64], jacobian: &[f64], diag: KktDiagonal<'_>) -> Inertia {
+    ///
+    /// When a block shows the wrong inertia the factorisation stops there and the partial inertia
+    /// (which then cannot equal `(n, m, 0)`) is returned: the matrix is unusable anyway.
+    pub fn factorize(
+        &mut self,
+        hessian: &[f64],
+        jacobian: &[f64],
+        diag: KktDiagonal<'_>,
+    ) -> Inertia {
+        self.assemble(hessian, jacobian);
+        self.refactorize(diag)
+    }
+
+    /// Scatters the derivative values into the blocks (once per iteration); [`StageKkt::refactorize`]
+    /// then factorises with any diagonal, as often as the inertia correction needs.
+    pub fn assemble(&mut self, hessian: &[f64], jacobian: &[f64]) {
         for b in &mut self.blocks {
-            b.s.fill(0.0);
+            b.a.fill(0.0);
             b.g.fill(0.0);
         }
-        for k in 0..self.hess_slots.len() {
-            self.add(self.hess_slots[k], hessian[k], true);
+        for (slot, &v) in self.hess_slots.iter().zip(hessian) {
+            Self::add(&mut self.blocks, *slot, v);
         }
-        for k in 0..self.jac_slots.len() {
-            self.add(self.jac_slots[k], jacobian[k], true);
+        for (slot, &v) in self.jac_slots.iter().zip(jacobian) {
+            Self::add(&mut self.blocks, *slot, v);
+        }
+    }
+
+    /// Factorises the last assembled matrix plus the given diagonal; returns the inertia.
+    pub fn refactorize(&mut self, diag: KktDiagonal<'_>) -> Inertia {
+        for b in &mut self.blocks {
+            b.s.copy_from_slice(&b.a);
         }
         for (i, &(b, l)) in self.var_pos.iter().enumerate() {
             let blk = &mut self.blocks[b];
@@ -302,60 +403,44 @@ impl StageKkt {
         }
         let link = self.link;
         let mut inertia = Inertia::default();
-        let mut stack = MemStack::new(&mut self.mem);
         for k in (0..self.blocks.len()).rev() {
             let (head, tail) = self.blocks.split_at_mut(k);
             let b = &mut tail[0];
             let s = b.size();
-            {
-                let a = col_major(&mut b.s, s, s);
-                let sub = faer::diag::DiagMut::from_slice_mut(&mut b.subdiag);
-                bunch_kaufman::factor::cholesky_in_place(
-                    a,
-                    sub,
-                    &mut b.perm,
-                    &mut b.perm_inv,
-                    Par::Seq,
-                    &mut stack,
-                    Default::default(),
-                );
-            }
-            let bi = block_inertia(&b.s, &b.subdiag, s);
+            let bi = dense::factor(&mut b.s, s, &mut b.pivots);
             inertia.positive += bi.positive;
             inertia.negative += bi.negative;
             inertia.zero += bi.zero;
+            if (bi.positive, bi.negative, bi.zero) != (b.nv, b.nc, 0) {
+                // The trailing blocks form the KKT matrix of the tail problem, whose null space embeds
+                // in the full one: a block of the wrong inertia proves the whole matrix wrong, so the
+                // remaining blocks are not factorised (the caller will regularise and retry).
+                self.inertia = inertia;
+                return inertia;
+            }
             if k == 0 {
                 continue;
             }
-            // X = M⁻¹ G, then S_{k−1}[link, link] −= Gᵀ X.
-            b.x.copy_from_slice(&b.g);
-            {
-                let l = MatRef::from_column_major_slice(&b.s, s, s);
-                let perm = unsafe { faer::perm::PermRef::new_unchecked(&b.perm, &b.perm_inv, s) };
-                let rhs = col_major(&mut b.x, s, link);
-                bunch_kaufman::solve::solve_in_place_with_conj(
-                    l,
-                    l.diagonal(),
-                    faer::diag::DiagRef::from_slice(&b.subdiag),
-                    Conj::No,
-                    perm,
-                    rhs,
-                    Par::Seq,
-                    &mut stack,
-                );
+            // X = M⁻¹ G (row-major s × link, all columns at once), then S_{k−1}[link, link] −= Gᵀ X.
+            for i in 0..s {
+                for c in 0..link {
+                    b.x[i * link + c] = b.g[i + c * s];
+                }
             }
+            dense::solve_many(&b.s, s, &b.pivots, &mut b.x, link);
             let prev = &mut head[k - 1];
             let ps = prev.size();
             let off = prev.nv - link;
-            for c in 0..link {
-                for r in 0..link {
-                    let mut acc = 0.0;
-                    let gr = &b.g[r * s..(r + 1) * s];
-                    let xc = &b.x[c * s..(c + 1) * s];
-                    for i in 0..s {
-                        acc += gr[i] * xc[i];
+            for r in 0..link {
+                let gr = &b.g[r * s..(r + 1) * s];
+                for (i, &g) in gr.iter().enumerate() {
+                    if g != 0.0 {
+                        let xi = &b.x[i * link..(i + 1) * link];
+                        for (c, &xv) in xi.iter().enumerate() {
+                            // Column-major target; the update is symmetric, so (r, c) or (c, r) alike.
+                            prev.s[(off + c) + (off + r) * ps] -= g * xv;
+                        }
                     }
-                    prev.s[(off + r) + (off + c) * ps] -= acc;
                 }
             }
         }
@@ -363,21 +448,9 @@ impl StageKkt {
         inertia
     }
 
-    fn block_solve(b: &mut Block, stack: &mut MemStack) {
+    fn block_solve(b: &mut Block) {
         let s = b.size();
-        let l = MatRef::from_column_major_slice(&b.s, s, s);
-        let perm = unsafe { faer::perm::PermRef::new_unchecked(&b.perm, &b.perm_inv, s) };
-        let rhs = col_major(&mut b.rhs, s, 1);
-        bunch_kaufman::solve::solve_in_place_with_conj(
-            l,
-            l.diagonal(),
-            faer::diag::DiagRef::from_slice(&b.subdiag),
-            Conj::No,
-            perm,
-            rhs,
-            Par::Seq,
-            stack,
-        );
+        dense::solve(&b.s, s, &b.pivots, &mut b.rhs);
     }
 
     /// Solves `K [dx; dy] = [rx; ry]` in place with the last factorisation. `rx` has length n and
@@ -390,12 +463,11 @@ impl StageKkt {
             let nc = b.nc;
             b.rhs[nv..].copy_from_slice(&ry[cs..cs + nc]);
         }
-        let mut stack = MemStack::new(&mut self.mem);
         // Backward sweep: t_k = M_k⁻¹ r_k, r_{k−1}[link] −= G_kᵀ t_k.
         for k in (0..self.blocks.len()).rev() {
             let (head, tail) = self.blocks.split_at_mut(k);
             let b = &mut tail[0];
-            Self::block_solve(b, &mut stack);
+            Self::block_solve(b);
             if k == 0 {
                 continue;
             }
@@ -413,16 +485,11 @@ impl StageKkt {
             let (head, tail) = self.blocks.split_at_mut(k);
             let prev = &head[k - 1];
             let b = &mut tail[0];
-            let s = b.size();
             let off = prev.nv - link;
-            for c in 0..link {
-                let xl = prev.rhs[off + c];
-                if xl != 0.0 {
-                    let xc = &b.x[c * s..(c + 1) * s];
-                    for i in 0..s {
-                        b.rhs[i] -= xc[i] * xl;
-                    }
-                }
+            let xl = &prev.rhs[off..off + link];
+            for (i, r) in b.rhs.iter_mut().enumerate() {
+                let xi = &b.x[i * link..(i + 1) * link];
+                *r -= xi.iter().zip(xl).map(|(a, b)| a * b).sum::<f64>();
             }
         }
         for b in &self.blocks {
@@ -431,49 +498,4 @@ impl StageKkt {
             ry[cs..cs + nc].copy_from_slice(&b.rhs[nv..]);
         }
     }
-}
-
-/// Inertia of a Bunch–Kaufman factor's block diagonal (diagonal on `l`'s diagonal, 2×2 blocks
-/// marked by a non-zero `subdiag`).
-fn block_inertia(l: &[f64], subdiag: &[f64], s: usize) -> Inertia {
-    let mut out = Inertia::default();
-    let mut i = 0;
-    // Only an exactly zero (or subnormal) pivot is a zero eigenvalue: the blocks mix barrier terms of
-    // 1e10 with multiplier pivots of 1e-8, so a relative threshold would misclassify legitimate pivots.
-    let tiny = f64::MIN_POSITIVE;
-    while i < s {
-        let d = l[i + i * s];
-        if i + 1 < s && subdiag[i] != 0.0 {
-            let (a, b, c) = (d, subdiag[i], l[(i + 1) + (i + 1) * s]);
-            let det = a * c - b * b;
-            if det < 0.0 {
-                out.positive += 1;
-                out.negative += 1;
-            } else if det > 0.0 {
-                if a + c > 0.0 {
-                    out.positive += 2;
-                } else {
-                    out.negative += 2;
-                }
-            } else {
-                out.zero += 1;
-                if a + c > 0.0 {
-                    out.positive += 1;
-                } else {
-                    out.negative += 1;
-                }
-            }
-            i += 2;
-        } else {
-            if d > tiny {
-                out.positive += 1;
-            } else if d < -tiny {
-                out.negative += 1;
-            } else {
-                out.zero += 1;
-            }
-            i += 1;
-        }
-    }
-    out
 }

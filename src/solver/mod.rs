@@ -8,6 +8,7 @@
 //! * [`continuation`]: the paper's scheme: penalty stages of increasing `c4`, then a hard solve.
 
 pub mod continuation;
+pub mod dense;
 pub mod info;
 pub mod ipm;
 pub mod kkt;
@@ -15,7 +16,9 @@ pub mod penalty;
 pub mod problem;
 pub mod settings;
 
-pub use continuation::{Continuation, ContinuationResult, ContinuationSettings, PenaltyForm, StageLabel, StageReport};
+pub use continuation::{
+    Continuation, ContinuationResult, ContinuationSettings, PenaltyForm, StageLabel, StageReport,
+};
 pub use info::{SolveInfo, SolverStatus};
 pub use ipm::{ConstraintMode, Ipm, IterationRecord, Observer, Silent, SolverError};
 pub use penalty::{PenaltyAdapter, PenaltyNlp};

@@ -105,7 +105,10 @@ impl PenaltyAdapter {
     pub fn view<'a, P: Nlp + ?Sized>(&'a mut self, inner: &'a mut P) -> PenaltyNlp<'a, P> {
         self.c_valid = false;
         self.jac_valid = false;
-        PenaltyNlp { adapter: self, inner }
+        PenaltyNlp {
+            adapter: self,
+            inner,
+        }
     }
 
     /// Multiplier estimates implied by a penalty solution: `λ_i = 2 c4 w_i c_i(x)`, from the last
@@ -191,11 +194,13 @@ impl<P: Nlp + ?Sized> Nlp for PenaltyNlp<'_, P> {
             PenaltyHessian::GaussNewton => a.lambda.fill(0.0),
         }
         let hi = a.inner_hess_len;
-        self.inner.hessian_values(x, sigma, &a.lambda, &mut values[..hi]);
+        self.inner
+            .hessian_values(x, sigma, &a.lambda, &mut values[..hi]);
         values[hi..].fill(0.0);
         for (t, &(k1, k2, slot)) in a.jtj_terms.iter().enumerate() {
             let r = a.jtj_row[t] as usize;
-            values[slot as usize] += two_c4 * a.weights[r] * a.jac[k1 as usize] * a.jac[k2 as usize];
+            values[slot as usize] +=
+                two_c4 * a.weights[r] * a.jac[k1 as usize] * a.jac[k2 as usize];
         }
     }
     fn stage_layout(&self) -> StageLayout {

@@ -64,6 +64,10 @@ pub struct StageLayout {
 impl StageLayout {
     /// A single stage holding everything (dense linear algebra; for small problems).
     pub fn single(n: usize, m: usize) -> Self {
-        Self { variables: vec![n], constraints: vec![m], link: 0 }
+        Self {
+            variables: vec![n],
+            constraints: vec![m],
+            link: 0,
+        }
     }
 }

@@ -104,7 +104,11 @@ impl Settings {
         ];
         for (field, value) in pos {
             if value.is_nan() || value <= 0.0 {
-                return Err(SettingsError { field, value, reason: "must be positive" });
+                return Err(SettingsError {
+                    field,
+                    value,
+                    reason: "must be positive",
+                });
             }
         }
         if !(self.bound_push > 0.0 && self.bound_push < 0.5) {
@@ -129,7 +133,11 @@ impl Settings {
             });
         }
         if self.max_iterations == 0 {
-            return Err(SettingsError { field: "max_iterations", value: 0.0, reason: "must be at least 1" });
+            return Err(SettingsError {
+                field: "max_iterations",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
         }
         Ok(())
     }

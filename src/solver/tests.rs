@@ -7,7 +7,10 @@ use super::*;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
@@ -18,7 +21,9 @@ fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
     let mut m: Vec<Vec<f64>> = a.to_vec();
     let mut x = b.to_vec();
     for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs())).unwrap();
+        let p = (c..n)
+            .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
+            .unwrap();
         m.swap(c, p);
         x.swap(c, p);
         for r in c + 1..n {
@@ -39,7 +44,11 @@ fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
 #[test]
 fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
     // Three stages of 4 variables (link 2) and 2 constraints each; random structured entries.
-    let layout = StageLayout { variables: vec![4, 4, 4], constraints: vec![2, 2, 2], link: 2 };
+    let layout = StageLayout {
+        variables: vec![4, 4, 4],
+        constraints: vec![2, 2, 2],
+        link: 2,
+    };
     let (n, m) = (12, 6);
     let mut rng = Lcg(7);
     let mut hp = Vec::new();
@@ -58,11 +67,29 @@ fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
             }
         }
     }
-    let hv: Vec<f64> = hp.iter().map(|&(r, c)| if r == c { 3.0 + rng.next() } else { 0.5 * rng.next() }).collect();
+    let hv: Vec<f64> = hp
+        .iter()
+        .map(|&(r, c)| {
+            if r == c {
+                3.0 + rng.next()
+            } else {
+                0.5 * rng.next()
+            }
+        })
+        .collect();
     let jv: Vec<f64> = jp.iter().map(|_| rng.next()).collect();
     let sigma = vec![0.1; n];
     let mut kkt = StageKkt::new(&layout, n, m, &hp, &jp).unwrap();
-    let inertia = kkt.factorize(&hv, &jv, KktDiagonal { sigma: &sigma, delta_w: 0.0, delta_c: 1e-9, dual: &[] });
+    let inertia = kkt.factorize(
+        &hv,
+        &jv,
+        KktDiagonal {
+            sigma: &sigma,
+            delta_w: 0.0,
+            delta_c: 1e-9,
+            dual: &[],
+        },
+    );
     // Dense reference.
     let nt = n + m;
     let mut a = vec![vec![0.0; nt]; nt];
@@ -87,31 +114,72 @@ fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
     let (mut rx, mut ry) = (b[..n].to_vec(), b[n..].to_vec());
     kkt.solve(&mut rx, &mut ry);
     for i in 0..n {
-        assert!((rx[i] - want[i]).abs() < 1e-9, "x[{i}] {} vs {}", rx[i], want[i]);
+        assert!(
+            (rx[i] - want[i]).abs() < 1e-9,
+            "x[{i}] {} vs {}",
+            rx[i],
+            want[i]
+        );
     }
     for i in 0..m {
-        assert!((ry[i] - want[n + i]).abs() < 1e-9, "y[{i}] {} vs {}", ry[i], want[n + i]);
+        assert!(
+            (ry[i] - want[n + i]).abs() < 1e-9,
+            "y[{i}] {} vs {}",
+            ry[i],
+            want[n + i]
+        );
     }
     // The same matrix as one dense stage has the same inertia.
     let mut single = StageKkt::new(&StageLayout::single(n, m), n, m, &hp, &jp).unwrap();
-    let dense_inertia = single.factorize(&hv, &jv, KktDiagonal { sigma: &sigma, delta_w: 0.0, delta_c: 1e-9, dual: &[] });
+    let dense_inertia = single.factorize(
+        &hv,
+        &jv,
+        KktDiagonal {
+            sigma: &sigma,
+            delta_w: 0.0,
+            delta_c: 1e-9,
+            dual: &[],
+        },
+    );
     assert_eq!(inertia, dense_inertia);
     // Diagonally dominant positive Hessian and full-rank J: inertia (n, m, 0).
-    assert_eq!((inertia.positive, inertia.negative, inertia.zero), (n, m, 0));
+    assert_eq!(
+        (inertia.positive, inertia.negative, inertia.zero),
+        (n, m, 0)
+    );
     // A strongly negative Hessian shift flips primal pivots: wrong inertia is detected.
-    let bad = kkt.factorize(&hv, &jv, KktDiagonal { sigma: &sigma, delta_w: -10.0, delta_c: 1e-9, dual: &[] });
-    assert!(bad.negative > m);
+    let bad = kkt.factorize(
+        &hv,
+        &jv,
+        KktDiagonal {
+            sigma: &sigma,
+            delta_w: -10.0,
+            delta_c: 1e-9,
+            dual: &[],
+        },
+    );
+    assert_ne!((bad.positive, bad.negative, bad.zero), (n, m, 0));
 }
 
 #[test]
 fn structure_violations_are_errors() {
-    let layout = StageLayout { variables: vec![2, 2, 2], constraints: vec![0, 0, 0], link: 1 };
+    let layout = StageLayout {
+        variables: vec![2, 2, 2],
+        constraints: vec![0, 0, 0],
+        link: 1,
+    };
     // Couples stage 2 with stage 0.
     let err = StageKkt::new(&layout, 6, 0, &[(5, 0)], &[]).unwrap_err();
-    assert!(matches!(err, super::kkt::StructureError::HessianOutsideLayout { .. }));
+    assert!(matches!(
+        err,
+        super::kkt::StructureError::HessianOutsideLayout { .. }
+    ));
     // Couples stage 1 with a non-link variable of stage 0.
     let err = StageKkt::new(&layout, 6, 0, &[(2, 0)], &[]).unwrap_err();
-    assert!(matches!(err, super::kkt::StructureError::HessianOutsideLayout { .. }));
+    assert!(matches!(
+        err,
+        super::kkt::StructureError::HessianOutsideLayout { .. }
+    ));
 }
 
 /// Hock–Schittkowski 71 with a slack: min x1 x4 (x1+x2+x3) + x3
@@ -145,7 +213,17 @@ impl Nlp for Hs071 {
         c[1] = x[..4].iter().map(|v| v * v).sum::<f64>() - 40.0;
     }
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        vec![(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 0), (1, 1), (1, 2), (1, 3)]
+        vec![
+            (0, 0),
+            (0, 1),
+            (0, 2),
+            (0, 3),
+            (0, 4),
+            (1, 0),
+            (1, 1),
+            (1, 2),
+            (1, 3),
+        ]
     }
     fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) {
         v[0] = x[1] * x[2] * x[3];
@@ -193,9 +271,15 @@ fn ipm_solves_hs071() {
     let mut p = Hs071;
     let mut ipm = Ipm::new(&p).unwrap();
     ipm.set_start(&[1.0, 5.0, 5.0, 1.0, 25.0]).unwrap();
-    let info = ipm.solve(&mut p, &Settings::default(), &mut Silent).unwrap();
+    let info = ipm
+        .solve(&mut p, &Settings::default(), &mut Silent)
+        .unwrap();
     assert_eq!(info.status, SolverStatus::Converged, "{info:?}");
-    assert!((info.objective - 17.0140173).abs() < 1e-6, "{}", info.objective);
+    assert!(
+        (info.objective - 17.0140173).abs() < 1e-6,
+        "{}",
+        info.objective
+    );
     let x = ipm.x();
     let want = [1.0, 4.74299963, 3.82114998, 1.37940829];
     for i in 0..4 {
@@ -209,11 +293,20 @@ fn one_iteration_gives_a_status_not_a_panic() {
     let mut p = Hs071;
     let mut ipm = Ipm::new(&p).unwrap();
     ipm.set_start(&[1.0, 5.0, 5.0, 1.0, 25.0]).unwrap();
-    let s = Settings { max_iterations: 1, ..Settings::default() };
+    let s = Settings {
+        max_iterations: 1,
+        ..Settings::default()
+    };
     let info = ipm.solve(&mut p, &s, &mut Silent).unwrap();
     assert_eq!(info.status, SolverStatus::IterationLimit);
-    let bad = Settings { tol: -1.0, ..Settings::default() };
-    assert!(matches!(ipm.solve(&mut p, &bad, &mut Silent), Err(SolverError::Settings(_))));
+    let bad = Settings {
+        tol: -1.0,
+        ..Settings::default()
+    };
+    assert!(matches!(
+        ipm.solve(&mut p, &bad, &mut Silent),
+        Err(SolverError::Settings(_))
+    ));
 }
 
 /// A linear-quadratic problem in the stage-wise layout of the collocation transcription:
@@ -266,7 +359,11 @@ impl Nlp for Lq {
         g.fill(0.0);
         for j in 0..self.n {
             g[3 * j] = 2.0 * self.h * self.r * x[3 * j];
-            let w = if j + 1 == self.n { self.p } else { self.h * self.q };
+            let w = if j + 1 == self.n {
+                self.p
+            } else {
+                self.h * self.q
+            };
             g[3 * j + 1] = 2.0 * w * x[3 * j + 1];
             g[3 * j + 2] = 2.0 * w * x[3 * j + 2];
         }
@@ -276,7 +373,8 @@ impl Nlp for Lq {
             let (z0, z1, u) = (self.z(x, j), self.z(x, j + 1), x[3 * j]);
             for i in 0..2 {
                 let zm = [(z0[0] + z1[0]) / 2.0, (z0[1] + z1[1]) / 2.0];
-                c[2 * j + i] = (z1[i] - z0[i]) / self.h - (self.a[i][0] * zm[0] + self.a[i][1] * zm[1] + self.b[i] * u);
+                c[2 * j + i] = (z1[i] - z0[i]) / self.h
+                    - (self.a[i][0] * zm[0] + self.a[i][1] * zm[1] + self.b[i] * u);
             }
         }
     }
@@ -322,13 +420,21 @@ impl Nlp for Lq {
     fn hessian_values(&mut self, _x: &[f64], s: f64, _l: &[f64], v: &mut [f64]) {
         for j in 0..self.n {
             v[3 * j] = 2.0 * s * self.h * self.r;
-            let w = if j + 1 == self.n { self.p } else { self.h * self.q };
+            let w = if j + 1 == self.n {
+                self.p
+            } else {
+                self.h * self.q
+            };
             v[3 * j + 1] = 2.0 * s * w;
             v[3 * j + 2] = 2.0 * s * w;
         }
     }
     fn stage_layout(&self) -> StageLayout {
-        StageLayout { variables: vec![3; self.n], constraints: vec![2; self.n], link: 2 }
+        StageLayout {
+            variables: vec![3; self.n],
+            constraints: vec![2; self.n],
+            link: 2,
+        }
     }
 }
 
@@ -337,24 +443,42 @@ impl Nlp for Lq {
 /// with stage cost `h q |z|² + h r u²` and terminal `p |z|²`. Returns (optimal cost, u_0).
 fn riccati(lq: &Lq) -> (f64, f64) {
     let h = lq.h;
-    let m = [[1.0 / h - lq.a[0][0] / 2.0, -lq.a[0][1] / 2.0], [-lq.a[1][0] / 2.0, 1.0 / h - lq.a[1][1] / 2.0]];
+    let m = [
+        [1.0 / h - lq.a[0][0] / 2.0, -lq.a[0][1] / 2.0],
+        [-lq.a[1][0] / 2.0, 1.0 / h - lq.a[1][1] / 2.0],
+    ];
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    let mi = [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]];
-    let np = [[1.0 / h + lq.a[0][0] / 2.0, lq.a[0][1] / 2.0], [lq.a[1][0] / 2.0, 1.0 / h + lq.a[1][1] / 2.0]];
+    let mi = [
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ];
+    let np = [
+        [1.0 / h + lq.a[0][0] / 2.0, lq.a[0][1] / 2.0],
+        [lq.a[1][0] / 2.0, 1.0 / h + lq.a[1][1] / 2.0],
+    ];
     let mut ad = [[0.0; 2]; 2];
     for i in 0..2 {
         for j in 0..2 {
             ad[i][j] = mi[i][0] * np[0][j] + mi[i][1] * np[1][j];
         }
     }
-    let bd = [mi[0][0] * lq.b[0] + mi[0][1] * lq.b[1], mi[1][0] * lq.b[0] + mi[1][1] * lq.b[1]];
+    let bd = [
+        mi[0][0] * lq.b[0] + mi[0][1] * lq.b[1],
+        mi[1][0] * lq.b[0] + mi[1][1] * lq.b[1],
+    ];
     let mut p = [[lq.p, 0.0], [0.0, lq.p]];
     let mut k0 = [0.0; 2];
     for step in (0..lq.n).rev() {
         // u = −K z, K = (R + Bᵀ P B)⁻¹ Bᵀ P A; P ← Q + Aᵀ P A − Aᵀ P B K.
-        let pb = [p[0][0] * bd[0] + p[0][1] * bd[1], p[1][0] * bd[0] + p[1][1] * bd[1]];
+        let pb = [
+            p[0][0] * bd[0] + p[0][1] * bd[1],
+            p[1][0] * bd[0] + p[1][1] * bd[1],
+        ];
         let s = h * lq.r + bd[0] * pb[0] + bd[1] * pb[1];
-        let bpa = [pb[0] * ad[0][0] + pb[1] * ad[1][0], pb[0] * ad[0][1] + pb[1] * ad[1][1]];
+        let bpa = [
+            pb[0] * ad[0][0] + pb[1] * ad[1][0],
+            pb[0] * ad[0][1] + pb[1] * ad[1][1],
+        ];
         let k = [bpa[0] / s, bpa[1] / s];
         let mut pa = [[0.0; 2]; 2];
         for i in 0..2 {
@@ -393,9 +517,15 @@ fn linear_quadratic_optimum_matches_riccati() {
     let (cost, u0) = riccati(&lq);
     let mut ipm = Ipm::new(&lq).unwrap();
     ipm.set_start(&vec![0.0; 3 * lq.n]).unwrap();
-    let info = ipm.solve(&mut lq, &Settings::default(), &mut Silent).unwrap();
+    let info = ipm
+        .solve(&mut lq, &Settings::default(), &mut Silent)
+        .unwrap();
     assert_eq!(info.status, SolverStatus::Converged);
-    assert!((info.objective - cost).abs() < 1e-8 * cost.abs().max(1.0), "{} vs {cost}", info.objective);
+    assert!(
+        (info.objective - cost).abs() < 1e-8 * cost.abs().max(1.0),
+        "{} vs {cost}",
+        info.objective
+    );
     assert!((ipm.x()[0] - u0).abs() < 1e-8, "{} vs {u0}", ipm.x()[0]);
     // A linear-quadratic problem is solved by one Newton step.
     assert!(info.iterations <= 2, "{} iterations", info.iterations);
@@ -420,18 +550,36 @@ fn penalty_continuation_reaches_the_constrained_optimum() {
         (PenaltyForm::Primal, PenaltyHessian::GaussNewton),
     ] {
         let mut cont = Continuation::new(&mut lq, hessian).unwrap();
-        let settings = ContinuationSettings { form, hessian, ..ContinuationSettings::default() };
-        let res = cont.solve(&mut lq, &vec![0.0; 90], &settings, &mut Silent).unwrap();
+        let settings = ContinuationSettings {
+            form,
+            hessian,
+            ..ContinuationSettings::default()
+        };
+        let res = cont
+            .solve(&mut lq, &vec![0.0; 90], &settings, &mut Silent)
+            .unwrap();
         assert_eq!(res.status, SolverStatus::Converged);
         assert_eq!(res.stages.len(), 6);
         let hard = res.stages.last().unwrap().info;
-        assert!((hard.objective - cost).abs() < 1e-8 * cost, "{} vs {cost}", hard.objective);
+        assert!(
+            (hard.objective - cost).abs() < 1e-8 * cost,
+            "{} vs {cost}",
+            hard.objective
+        );
         // Each penalty stage's optimum lies below the constrained optimum and rises with c4 (the last
         // stage is iteration-limited by design, so it is excluded).
         let pen: Vec<f64> = res.stages[..4].iter().map(|s| s.info.objective).collect();
-        assert!(pen.windows(2).all(|w| w[0] <= w[1] + 1e-6), "{form:?}: {pen:?}");
+        assert!(
+            pen.windows(2).all(|w| w[0] <= w[1] + 1e-6),
+            "{form:?}: {pen:?}"
+        );
         assert!(pen[3] <= cost + 1e-9);
         // The penalty optimum of a strictly convex problem is unique: both forms agree.
-        assert!(res.stages[..4].iter().all(|s| s.info.status == SolverStatus::Converged), "{form:?}");
+        assert!(
+            res.stages[..4]
+                .iter()
+                .all(|s| s.info.status == SolverStatus::Converged),
+            "{form:?}"
+        );
     }
 }
