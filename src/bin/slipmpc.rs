@@ -46,6 +46,15 @@ enum Command {
     /// `summary.json`, `trajectory.csv`, `events.csv`, `figure.png` and `figure.svg`. Exits non-zero
     /// only on bad input or unwritable output; an unsuccessful run is reported in `summary.json`.
     Run(RunArgs),
+    /// Measure the paper's claim: the embedded problem against combinatorial search over brake
+    /// schedules.
+    ///
+    /// For each N of `--intervals` (horizon as in the scenario): the embedded solve (α relaxed),
+    /// sum-up rounding plus a re-solve with α fixed, exhaustive enumeration of α ∈ {0,1}^N (each a
+    /// smooth NLP, in parallel; skipped above N = 14), and branch-and-bound with the relaxed problem
+    /// as the bound. Writes `compare.json`, `compare.csv` and `compare.png` (wall time and objective
+    /// gap against N) and prints the table.
+    Compare(CompareArgs),
     /// Monte Carlo sweep of closed loops over a base scenario.
     ///
     /// The sweep file (TOML; see `sweeps/ci.toml` and the `sweep` module's docs) names a base
@@ -95,6 +104,24 @@ struct SolveArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
     /// Output folder (created if needed) [default: out/<scenario name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct CompareArgs {
+    /// Scenario file (TOML); its task, horizon and cost define the problem.
+    scenario: PathBuf,
+    /// Numbers of intervals to compare, comma-separated, e.g. `4,6,8,10,12,14`.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "4,6,8,10,12")]
+    intervals: Vec<usize>,
+    /// Largest N that is enumerated exhaustively (2^N NLPs).
+    #[arg(long, value_name = "N", default_value_t = 14)]
+    max_enumeration: usize,
+    /// Worker threads for the enumeration [default: all cores].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Output folder (created if needed) [default: out/<scenario name>/compare/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -399,12 +426,43 @@ fn print_sweep(s: &slipmpc::sweep::SweepSummary, dir: &Path) {
     if s.failures.len() > 20 {
         let _ = writeln!(out, "  … {} more in sweep.json", s.failures.len() - 20);
     }
-    let _ = writeln!(out, "wrote {}/{{runs.csv, sweep.json, sweep.png}}", dir.display());
+    let _ = writeln!(
+        out,
+        "wrote {}/{{runs.csv, sweep.json, sweep.png}}",
+        dir.display()
+    );
 }
 
 fn merge(args: &MergeArgs) -> CliResult {
     let s = slipmpc::sweep::merge(&args.dirs, &args.out)?;
     print_sweep(&s, &args.out);
+    Ok(())
+}
+
+fn compare(args: &CompareArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    if args.intervals.is_empty() || args.intervals.contains(&0) {
+        return Err("--intervals needs a list of positive numbers, e.g. 4,6,8".into());
+    }
+    if args.jobs == Some(0) {
+        return Err("--jobs must be at least 1".into());
+    }
+    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name).join("compare"));
+    let config = slipmpc::compare::CompareConfig {
+        title: scenario.name.clone(),
+        ocp: slipmpc::jobs::ocp_config(&scenario),
+        intervals: args.intervals.clone(),
+        planner: slipmpc::jobs::planner_settings(&scenario),
+        threads: args.jobs,
+        max_enumeration_intervals: args.max_enumeration,
+        ..slipmpc::compare::CompareConfig::default()
+    };
+    let report = slipmpc::compare::run_compare_with(&config, &mut |row| {
+        eprintln!("N = {} done", row.intervals);
+    })?;
+    slipmpc::compare::write_compare(&dir, &report)?;
+    print!("{}", slipmpc::compare::format_table(&report));
+    println!("wrote {}/{{compare.json, compare.csv, compare.png}}", dir.display());
     Ok(())
 }
 
@@ -418,6 +476,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(args),
         Command::Solve(args) => solve(args),
         Command::Run(args) => run(args),
+        Command::Compare(args) => compare(args),
         Command::Sweep(args) => sweep(args),
         Command::Merge(args) => merge(args),
     };
