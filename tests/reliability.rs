@@ -84,7 +84,11 @@ fn every_bad_value_names_its_key() {
         ("horizon = 2.0", "horizon = nan", "task.horizon"),
         ("horizon = 2.0", "horizon = -1.0", "task.horizon"),
         ("intervals = 5", "intervals = 0", "task.intervals"),
-        ("intervals = 5", "intervals = 100000000000", "task.intervals"),
+        (
+            "intervals = 5",
+            "intervals = 100000000000",
+            "task.intervals",
+        ),
         ("tolerance = 0.5", "tolerance = inf", "task.tolerance"),
         ("free = []", "free = [\"z\"]", "task.free"),
         (
@@ -98,10 +102,22 @@ fn every_bad_value_names_its_key() {
             "task.target[7] (w2)",
         ),
         ("mu_static = 0.7", "mu_static = 0.5", "robot.mu_static"),
-        ("wheel_radius = 4.0", "wheel_radius = 0.0", "robot.wheel_radius"),
-        ("[robot]\n", "[robot]\nbody_inertia = -2.0\n", "robot.body_inertia"),
+        (
+            "wheel_radius = 4.0",
+            "wheel_radius = 0.0",
+            "robot.wheel_radius",
+        ),
+        (
+            "[robot]\n",
+            "[robot]\nbody_inertia = -2.0\n",
+            "robot.body_inertia",
+        ),
         ("[robot]\n", "[robot]\nbody_mass = nan\n", "robot.body_mass"),
-        ("[plant]\n", "[plant]\nwheel_inertia = 0.0\n", "plant.wheel_inertia"),
+        (
+            "[plant]\n",
+            "[plant]\nwheel_inertia = 0.0\n",
+            "plant.wheel_inertia",
+        ),
         ("terminal = 1e4", "terminal = -1.0", "cost.terminal"),
         (
             "penalty_schedule = [1.0, 10.0, 100.0]",
@@ -158,7 +174,10 @@ fn unknown_keys_and_wrong_types_are_parse_errors_naming_the_key() {
         match parse(&replace(old, new)) {
             Err(e @ ScenarioError::Parse { .. }) => {
                 let msg = e.to_string();
-                assert!(msg.contains("fuzz-case.toml") && msg.contains(word), "{msg}");
+                assert!(
+                    msg.contains("fuzz-case.toml") && msg.contains(word),
+                    "{msg}"
+                );
             }
             other => panic!("{new}: expected a parse error, got {other:?}"),
         }
@@ -177,7 +196,10 @@ fn assert_finite_summary(s: &slipmpc::jobs::run::RunSummary) {
         assert!(v.is_finite(), "{s:?}");
     }
     for st in &s.steps {
-        assert!(st.alpha.is_finite() && st.torque.iter().all(|u| u.is_finite()), "{st:?}");
+        assert!(
+            st.alpha.is_finite() && st.torque.iter().all(|u| u.is_finite()),
+            "{st:?}"
+        );
     }
 }
 
@@ -205,8 +227,24 @@ fn exercise(text: &str) {
 }
 
 const TOKENS: &[&str] = &[
-    "nan", "inf", "-inf", "-1", "0", "0.0", "1e308", "-1e308", "1e-300", "3", "\"x\"", "[]",
-    "[1.0, 2.0]", "true", "{}", "0.3", "7.5", "[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "0.0",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "3",
+    "\"x\"",
+    "[]",
+    "[1.0, 2.0]",
+    "true",
+    "{}",
+    "0.3",
+    "7.5",
+    "[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
 ];
 
 /// `BASE` with one mutation: a value replaced, a line dropped, doubled or truncated, or an
@@ -313,7 +351,10 @@ fn cli_faults_exit_non_zero_with_a_clear_message() {
         &["/dev/null/out"],
     );
     fails_with(&["sweep", "sweeps/ci.toml", "--shard", "3/3"], &["--shard"]);
-    fails_with(&["merge", d.to_str().unwrap(), "--out", d.to_str().unwrap()], &["sweep.json"]);
+    fails_with(
+        &["merge", d.to_str().unwrap(), "--out", d.to_str().unwrap()],
+        &["sweep.json"],
+    );
 }
 
 #[test]
@@ -468,7 +509,10 @@ fn the_friction_patch_is_crossed_exactly() {
     let c = plant.patch_crossings();
     assert_eq!(c.len(), 2, "{c:?}");
     assert!(c[0].entered && !c[1].entered);
-    assert!((c[0].t - 0.5).abs() < 1e-11 && (c[1].t - 1.0).abs() < 1e-11, "{c:?}");
+    assert!(
+        (c[0].t - 0.5).abs() < 1e-11 && (c[1].t - 1.0).abs() < 1e-11,
+        "{c:?}"
+    );
     assert!(plant.energy_residual().abs() < 1e-9);
 }
 

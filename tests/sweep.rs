@@ -94,11 +94,33 @@ fn shards_merge_into_the_unsharded_outputs() {
     let (full, s0, s1, merged) = (d.join("full"), d.join("s0"), d.join("s1"), d.join("merged"));
     let p = |p: &PathBuf| p.to_str().unwrap().to_owned();
     bin(&["sweep", "sweeps/ci.toml", "--out", &p(&full), "--jobs", "2"]);
-    bin(&["sweep", "sweeps/ci.toml", "--out", &p(&s0), "--jobs", "1", "--shard", "0/2"]);
-    bin(&["sweep", "sweeps/ci.toml", "--out", &p(&s1), "--jobs", "1", "--shard", "1/2", "--quiet"]);
+    bin(&[
+        "sweep",
+        "sweeps/ci.toml",
+        "--out",
+        &p(&s0),
+        "--jobs",
+        "1",
+        "--shard",
+        "0/2",
+    ]);
+    bin(&[
+        "sweep",
+        "sweeps/ci.toml",
+        "--out",
+        &p(&s1),
+        "--jobs",
+        "1",
+        "--shard",
+        "1/2",
+        "--quiet",
+    ]);
     // A shard holds its slice only.
     let rows0 = sweep::read_rows(&s0.join("runs.csv")).unwrap();
-    assert_eq!(rows0.iter().map(|r| r.index).collect::<Vec<_>>(), vec![0, 2, 4]);
+    assert_eq!(
+        rows0.iter().map(|r| r.index).collect::<Vec<_>>(),
+        vec![0, 2, 4]
+    );
     bin(&["merge", &p(&s1), &p(&s0), "--out", &p(&merged)]);
     assert_eq!(csv_without_timings(&merged), csv_without_timings(&full));
     assert_eq!(json_without_timings(&merged), json_without_timings(&full));
@@ -111,7 +133,7 @@ fn shards_merge_into_the_unsharded_outputs() {
     assert_eq!(json["runs_done"], 6);
     assert!(json["final_error"]["median"].as_f64().unwrap() < 0.1);
     // Merging an incomplete set is refused.
-    let err = sweep::merge(&[s0.clone()], &d.join("bad")).unwrap_err();
+    let err = sweep::merge(std::slice::from_ref(&s0), &d.join("bad")).unwrap_err();
     assert!(err.to_string().contains("missing"), "{err}");
     let err = sweep::merge(&[s0.clone(), s0.clone(), s1], &d.join("bad")).unwrap_err();
     assert!(err.to_string().contains("more than one"), "{err}");
@@ -134,7 +156,9 @@ fn a_run_that_errors_is_a_failed_row() {
     assert_eq!(s.failures.len(), 3);
     assert!(s.errors >= 1, "{s:?}");
     let rows = sweep::read_rows(&d.join("out/runs.csv")).unwrap();
-    assert!(rows.iter().any(|r| !r.error.is_empty() && r.final_error.is_none()));
+    assert!(rows
+        .iter()
+        .any(|r| !r.error.is_empty() && r.final_error.is_none()));
     let json = std::fs::read_to_string(d.join("out/sweep.json")).unwrap();
     assert!(!json.contains("NaN"), "{json}");
 }
@@ -153,13 +177,34 @@ fn bad_sweep_files_name_the_key() {
     for (body, key) in [
         ("runs = 0", "runs"),
         ("runs = 2\nseed = -1", "seed"),
-        ("runs = 2\n[initial]\nposition_radius = -1.0", "initial.position_radius"),
-        ("runs = 2\n[initial]\naround = { zeta = 0.5 }", "initial.around.zeta"),
-        ("runs = 2\n[initial]\nrange = { w1 = [2.0, 1.0] }", "initial.range.w1"),
-        ("runs = 2\n[friction]\nmu_dynamic = [0.0, 0.5]", "friction.mu_dynamic"),
-        ("runs = 2\n[friction]\nmu_static_offset = -0.1", "friction.mu_static_offset"),
-        ("runs = 2\n[disturbance]\npush_time = [1.0, 9.0]\npush_lateral = [0.0, 1.0]", "disturbance.push_time"),
-        ("runs = 2\n[disturbance]\npush_lateral = [0.0, 1.0]", "disturbance.push_time"),
+        (
+            "runs = 2\n[initial]\nposition_radius = -1.0",
+            "initial.position_radius",
+        ),
+        (
+            "runs = 2\n[initial]\naround = { zeta = 0.5 }",
+            "initial.around.zeta",
+        ),
+        (
+            "runs = 2\n[initial]\nrange = { w1 = [2.0, 1.0] }",
+            "initial.range.w1",
+        ),
+        (
+            "runs = 2\n[friction]\nmu_dynamic = [0.0, 0.5]",
+            "friction.mu_dynamic",
+        ),
+        (
+            "runs = 2\n[friction]\nmu_static_offset = -0.1",
+            "friction.mu_static_offset",
+        ),
+        (
+            "runs = 2\n[disturbance]\npush_time = [1.0, 9.0]\npush_lateral = [0.0, 1.0]",
+            "disturbance.push_time",
+        ),
+        (
+            "runs = 2\n[disturbance]\npush_lateral = [0.0, 1.0]",
+            "disturbance.push_time",
+        ),
     ] {
         match sweep_error(body) {
             SweepError::Invalid { key: k, path, .. } => {
@@ -173,7 +218,10 @@ fn bad_sweep_files_name_the_key() {
         e @ SweepError::Parse { .. } => assert!(e.to_string().contains("runz"), "{e}"),
         other => panic!("{other}"),
     }
-    assert!(matches!(sweep_error("runs = 2\nscenario2 = 1"), SweepError::Parse { .. }));
+    assert!(matches!(
+        sweep_error("runs = 2\nscenario2 = 1"),
+        SweepError::Parse { .. }
+    ));
     assert!(Shard::parse("2/2").is_err() && Shard::parse("x").is_err());
     assert_eq!(Shard::parse("1/3").unwrap().indices(8), vec![1, 4, 7]);
 }

@@ -248,7 +248,11 @@ impl Disturber {
     /// Applies `phase` to the plant, with the push at its time if it falls inside the phase
     /// (the phase is split there).
     pub(crate) fn advance(&mut self, plant: &mut Plant, phase: &Phase) -> Result<(), SimError> {
-        let Some(push) = self.config.push.filter(|_| self.log.push_applied_at.is_none()) else {
+        let Some(push) = self
+            .config
+            .push
+            .filter(|_| self.log.push_applied_at.is_none())
+        else {
             return plant.advance(phase);
         };
         let t = plant.time();
@@ -298,7 +302,10 @@ mod tests {
         assert_eq!(xs, ys);
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
-        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+            "{mean} {var}"
+        );
         let mut c = Rng::stream(7, 1);
         let mut d = Rng::stream(7, 2);
         assert_ne!(c.next_u64(), d.next_u64());

@@ -47,8 +47,8 @@ pub use spec::{RunParams, SweepSpec};
 use crate::jobs::run::{run_closed_loop, summarize};
 use crate::mpc::StatusCounts;
 use crate::report::{
-    create_output_dir, write_csv_records, write_json, write_sweep_plot, ReportError,
-    SweepPlotData, SweepPoint,
+    create_output_dir, write_csv_records, write_json, write_sweep_plot, ReportError, SweepPlotData,
+    SweepPoint,
 };
 use crate::scenario::ScenarioError;
 use crate::solver::Silent;
@@ -570,7 +570,10 @@ pub fn write_outputs(
     if !points.is_empty() {
         let errors = summary.errors;
         let title = if errors > 0 {
-            format!("{} ({errors} runs ended with an error, not shown)", header.name)
+            format!(
+                "{} ({errors} runs ended with an error, not shown)",
+                header.name
+            )
         } else {
             header.name.clone()
         };
@@ -615,7 +618,9 @@ struct ShardTiming {
 pub fn read_rows(path: &Path) -> Result<Vec<RunRow>, SweepError> {
     let merge_err = |e: csv::Error| SweepError::Merge(format!("{}: {e}", path.display()));
     let mut r = csv::Reader::from_path(path).map_err(merge_err)?;
-    r.deserialize().collect::<Result<Vec<RunRow>, _>>().map_err(merge_err)
+    r.deserialize()
+        .collect::<Result<Vec<RunRow>, _>>()
+        .map_err(merge_err)
 }
 
 /// Combines shard folders (each written by `slipmpc sweep --shard K/M`) into the files an

@@ -207,10 +207,7 @@ impl SweepSpec {
         if raw.seed < 0 {
             return Err(invalid(path, "seed", raw.seed, "must be an integer ≥ 0"));
         }
-        let scenario_path = path
-            .parent()
-            .unwrap_or(Path::new(""))
-            .join(&raw.scenario);
+        let scenario_path = path.parent().unwrap_or(Path::new("")).join(&raw.scenario);
         let base = Scenario::load(&scenario_path)?;
         let ini = &raw.initial;
         if !(ini.position_radius.is_finite() && ini.position_radius >= 0.0) {
