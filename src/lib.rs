@@ -15,8 +15,8 @@
 //! * [`report`]: CSV, JSON and figures from records.
 
 pub mod compare;
-pub mod model;
 pub mod jobs;
+pub mod model;
 pub mod mpc;
 pub mod ocp;
 pub mod report;

@@ -191,7 +191,11 @@ pub enum MpcError {
     #[error("{0}")]
     Disturbance(String),
     #[error("mpc setting `{field}` = {value}: {reason}")]
-    Settings { field: &'static str, value: f64, reason: &'static str },
+    Settings {
+        field: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
 }
 
 /// A finished closed-loop run.
@@ -241,15 +245,27 @@ pub fn realize(control: [f64; 3], h: f64, realization: Realization) -> Vec<Phase
             let on = alpha * h;
             let mut phases = Vec::with_capacity(2);
             if on > 0.0 {
-                phases.push(Phase { duration: on, brake_on: false, torque });
+                phases.push(Phase {
+                    duration: on,
+                    brake_on: false,
+                    torque,
+                });
             }
             if h - on > 0.0 {
-                phases.push(Phase { duration: h - on, brake_on: true, torque: [0.0; 2] });
+                phases.push(Phase {
+                    duration: h - on,
+                    brake_on: true,
+                    torque: [0.0; 2],
+                });
             }
             phases
         }
         Realization::Round => {
-            vec![Phase { duration: h, brake_on: alpha < 0.5, torque: if alpha < 0.5 { [0.0; 2] } else { torque } }]
+            vec![Phase {
+                duration: h,
+                brake_on: alpha < 0.5,
+                torque: if alpha < 0.5 { [0.0; 2] } else { torque },
+            }]
         }
     }
 }
@@ -281,7 +297,8 @@ pub fn run(
     let mut faults = FaultCounts::default();
     let mut steps = Vec::with_capacity(n);
     // The plan in use: its solution and number of intervals.
-    let mut prev: Option<(Vec<f64>, usize, f64)> = None;
+    // The plan in use (shifted by the steps taken since) and its predicted cost.
+    let mut prev: Option<(Plan, f64)> = None;
     let mut first_plan = None;
     for k in 0..n {
         let remaining = n - k;
@@ -308,7 +325,10 @@ pub fn run(
                 p.scheme.penalty.time_limit = Some(Duration::ZERO);
                 p.scheme.hard.time_limit = Some(Duration::ZERO);
             }
-            faulty = MpcSettings { planner: p, ..settings.clone() };
+            faulty = MpcSettings {
+                planner: p,
+                ..settings.clone()
+            };
             &faulty
         } else {
             settings
@@ -327,13 +347,14 @@ pub fn run(
         let mut cold = false;
         let mut chosen: Option<Plan> = None;
         let mut last_status = SolverStatus::NumericalFailure;
-        if let (true, Some((px, pn, pobj))) = (settings.warm_start, prev.as_ref()) {
-            let guess = planner.transcription().shifted_guess(px, *pn);
-            let plan = planner.solve_warm(&guess, &settings.planner, &mut Silent)?;
+        if let (true, Some((pplan, pobj))) = (settings.warm_start, prev.as_ref()) {
+            let start = pplan.shifted(remaining);
+            let plan = planner.solve_warm_start(&start, &settings.planner, &mut Silent)?;
             iterations += plan.result.iterations;
             last_status = plan.status();
             faults.failed_solves.add(last_status);
-            let ok = plan.status() == SolverStatus::Converged && plan.objective <= settings.guard_ratio * pobj;
+            let ok = plan.status() == SolverStatus::Converged
+                && plan.objective <= settings.guard_ratio * pobj;
             if ok {
                 chosen = Some(plan);
             } else if plan.status() == SolverStatus::Converged {
@@ -355,7 +376,10 @@ pub fn run(
                 },
                 ..settings.planner.scheme.clone()
             };
-            for (attempt, scheme) in [&settings.planner.scheme, &alternative].into_iter().enumerate() {
+            for (attempt, scheme) in [&settings.planner.scheme, &alternative]
+                .into_iter()
+                .enumerate()
+            {
                 let plan = planner.solve_scheme(scheme, &mut Silent)?;
                 iterations += plan.result.iterations;
                 last_status = plan.status();
@@ -363,12 +387,16 @@ pub fn run(
                 let converged = plan.status() == SolverStatus::Converged;
                 if converged && chosen.as_ref().is_none_or(|c| plan.objective < c.objective) {
                     chosen = Some(plan);
-                } else if chosen.is_none() && k == 0 && first_plan.is_none() && plan.x.iter().all(|v| v.is_finite()) {
+                } else if chosen.is_none()
+                    && k == 0
+                    && first_plan.is_none()
+                    && plan.x.iter().all(|v| v.is_finite())
+                {
                     // Nothing to fall back on at the first step: keep the attempt.
                     first_plan = Some(plan);
                 }
                 let good_enough = match (&chosen, prev.as_ref()) {
-                    (Some(c), Some((_, _, pobj))) => c.objective <= settings.guard_ratio * pobj,
+                    (Some(c), Some((_, pobj))) => c.objective <= settings.guard_ratio * pobj,
                     (Some(_), None) => true,
                     (None, _) => false,
                 };
@@ -388,25 +416,37 @@ pub fn run(
             Some(plan) => {
                 let c = control_of(&plan.x);
                 let (st, obj) = (plan.status(), plan.objective);
-                prev = Some((plan.x.clone(), remaining, obj));
                 if k == 0 {
-                    first_plan = Some(plan);
+                    first_plan = Some(plan.clone());
                 }
+                prev = Some((plan, obj));
                 (c, st, false, obj)
             }
             None => {
                 // Shift the plan in use by one interval and apply its first control.
-                let shifted = match prev.take() {
-                    Some((px, pn, pobj)) if pn > remaining => {
-                        let g = planner.transcription().shifted_guess(&px, pn);
-                        Some((g, remaining, pobj))
-                    }
-                    _ => first_plan.as_ref().map(|p| (p.x.clone(), remaining, p.objective)),
+                let base = match prev.take() {
+                    Some((p, obj)) if p.intervals > remaining => Some((p, obj)),
+                    _ => first_plan.clone().map(|p| {
+                        let obj = p.objective;
+                        (p, obj)
+                    }),
                 };
-                match shifted {
-                    Some((g, r, obj)) => {
-                        let c = control_of(&g);
-                        prev = Some((g, r, obj));
+                match base {
+                    Some((p, obj)) => {
+                        let start = p.shifted(remaining);
+                        let c = control_of(&start.x);
+                        let shifted = Plan {
+                            intervals: remaining,
+                            x: start.x,
+                            lambda: start
+                                .duals
+                                .as_ref()
+                                .map(|d| d.0.clone())
+                                .unwrap_or_default(),
+                            bound_duals: start.duals.map(|d| (d.1, d.2)).unwrap_or_default(),
+                            ..p
+                        };
+                        prev = Some((shifted, obj));
                         (c, last_status, true, obj)
                     }
                     None => ([0.0, 0.0, 0.0], last_status, true, f64::NAN),

@@ -2,11 +2,12 @@
 
 pub mod closed_loop;
 pub mod disturbance;
+pub mod friction;
 pub mod planner;
 
 pub use closed_loop::{
-    realize, run, ClosedLoop, ClosedLoopProblem, MpcError, MpcSettings, Realization, StepObserver, StepRecord,
+    realize, run, snap_alpha, ClosedLoop, ClosedLoopProblem, FaultCounts, Faults, MpcError,
+    MpcSettings, Realization, StatusCounts, StepObserver, StepRecord,
 };
-pub use closed_loop::{FaultCounts, Faults, StatusCounts};
 pub use disturbance::{Disturbance, DisturbanceLog, Push};
-pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor};
+pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};
