@@ -71,6 +71,14 @@ pub fn mpc_settings(s: &Scenario) -> MpcSettings {
         guard_ratio: s.mpc.guard_ratio,
         planner: planner_settings(s),
         disturbance: s.disturbance.clone(),
+        adapt_friction: s.mpc.adapt_friction,
+        friction_margin: s.mpc.friction_margin,
+        estimator: crate::mpc::friction::EstimatorSettings {
+            // The estimator's slip threshold and bound margins follow the sensor noise on the
+            // velocities (the largest σ of vx, vy, ω, w1, w2).
+            velocity_noise: s.disturbance.noise[3..].iter().copied().fold(0.0, f64::max),
+            ..Default::default()
+        },
         ..MpcSettings::default()
     }
 }

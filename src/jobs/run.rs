@@ -109,6 +109,9 @@ pub struct RunSummary {
     pub events: Vec<EventSummary>,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,
+    /// The online friction estimate per step (`[mpc] adapt_friction = true` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_estimate: Option<Vec<crate::mpc::FrictionRecord>>,
 }
 
 /// Summarises a finished closed loop.
@@ -171,6 +174,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
             })
             .collect(),
         energy_residual: plant.energy_residual(),
+        friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
     }
 }
 
@@ -255,8 +259,35 @@ pub fn figure_data(scenario: &Scenario, run: &ClosedLoop) -> FigureData {
         start: [z0[0], z0[1], z0[2]],
         target,
         target_line,
-        friction: None,
+        friction: friction_series(scenario, run),
     }
+}
+
+/// The friction panel's data, when the run estimated friction.
+fn friction_series(scenario: &Scenario, run: &ClosedLoop) -> Option<crate::report::FrictionSeries> {
+    if run.friction.is_empty() {
+        return None;
+    }
+    let f = &run.friction;
+    Some(crate::report::FrictionSeries {
+        t: f.iter().map(|r| r.t).collect(),
+        mu_dynamic: f.iter().map(|r| r.mu_dynamic).collect(),
+        mu_dynamic_sigma: Some(
+            f.iter()
+                .map(|r| {
+                    if r.mu_dynamic_std.is_finite() {
+                        r.mu_dynamic_std
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        ),
+        mu_static_low: f.iter().map(|r| r.mu_static_low).collect(),
+        mu_static_high: f.iter().map(|r| r.mu_static_high).collect(),
+        plant_mu_dynamic: Some(scenario.plant.mu_dynamic),
+        plant_mu_static: Some(scenario.plant.mu_static),
+    })
 }
 
 /// Removes `path` if it exists (a stale summary of an earlier run).

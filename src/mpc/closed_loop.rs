@@ -20,6 +20,7 @@
 //!   solver status.
 
 use super::disturbance::{Disturbance, DisturbanceLog, Disturber};
+use super::friction::{EstimatorSettings, FrictionEstimator, IntervalObservation};
 use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
@@ -37,6 +38,11 @@ pub enum Realization {
     Pwm,
     /// Motor for the whole interval if `α ≥ 0.5`, else brake.
     Round,
+    /// Sum-up rounding over the realised sequence (Sager): motor for the whole interval iff the
+    /// running integral of the planned α, minus that of the applied binary signal, reaches `h/2`
+    /// with this interval included. The deviation carried from interval to interval keeps
+    /// `|∫ (α − β) dt| ≤ h/2` over the whole run, whatever the re-plans.
+    Sur,
 }
 
 /// Settings of the closed loop.
@@ -58,6 +64,30 @@ pub struct MpcSettings {
     /// Disturbances of the plant (noise on the measured state, a push, a friction patch). Default
     /// none.
     pub disturbance: Disturbance,
+    /// Online friction estimation (issue 8). Default off, so the paper's scheme is reproduced.
+    pub adapt_friction: bool,
+    /// Plan with the predictor's friction coefficients scaled by `1 − friction_margin`, so that a
+    /// plant up to that much more slippery still rolls as planned. Default 0 (none); in `[0, 1)`.
+    pub friction_margin: f64,
+    /// Settings of the friction estimator.
+    pub estimator: EstimatorSettings,
+}
+
+/// The friction estimate after a step, as recorded in `summary.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrictionRecord {
+    /// Time at which the estimate was used [s] (the start of the step that planned with it).
+    pub t: f64,
+    /// Estimated μ_d (the prior while no sliding has been observed).
+    pub mu_dynamic: f64,
+    /// Its standard deviation (`null` before any data).
+    pub mu_dynamic_std: f64,
+    /// Lower bound on μ_s from rolling wheels.
+    pub mu_static_low: f64,
+    /// Upper bound on μ_s from observed slip onsets (`null` before any).
+    pub mu_static_high: f64,
+    /// The μ_d and μ_s the predictor planned with (after the margin).
+    pub planned: [f64; 2],
 }
 
 /// Faults to inject into the loop, to exercise its fallback path.
@@ -135,6 +165,9 @@ impl Default for MpcSettings {
             plant: sim::Settings::default(),
             faults: Faults::default(),
             disturbance: Disturbance::none(),
+            adapt_friction: false,
+            friction_margin: 0.0,
+            estimator: EstimatorSettings::default(),
         }
     }
 }
@@ -213,6 +246,8 @@ pub struct ClosedLoop {
     pub faults: FaultCounts,
     /// What the disturbances did.
     pub disturbance: DisturbanceLog,
+    /// The friction estimate per step (empty unless `adapt_friction`).
+    pub friction: Vec<FrictionRecord>,
 }
 
 fn control_of(x: &[f64]) -> [f64; 3] {
@@ -260,6 +295,9 @@ pub fn realize(control: [f64; 3], h: f64, realization: Realization) -> Vec<Phase
             }
             phases
         }
+        Realization::Sur => {
+            unreachable!("sum-up rounding is realised by the loop, which keeps its state")
+        }
         Realization::Round => {
             vec![Phase {
                 duration: h,
@@ -287,6 +325,27 @@ pub fn run(
     let start = Instant::now();
     let n = problem.ocp.intervals;
     let h = problem.ocp.step();
+    if !(settings.friction_margin.is_finite() && (0.0..1.0).contains(&settings.friction_margin)) {
+        return Err(MpcError::Settings {
+            field: "friction_margin",
+            value: settings.friction_margin,
+            reason: "must lie in [0, 1)",
+        });
+    }
+    let mut estimator = if settings.adapt_friction {
+        Some(
+            FrictionEstimator::new(&problem.ocp.params, settings.estimator.clone())
+                .map_err(|e| MpcError::Disturbance(format!("friction estimator: {e}")))?,
+        )
+    } else {
+        None
+    };
+    let mut friction = Vec::new();
+    // The previous interval, for the estimator: measured start state, phases, modes, first sample.
+    let mut last_interval: Option<([f64; NX], Vec<Phase>, crate::model::Modes, usize, f64)> = None;
+    let exact_measurement = settings.disturbance.noise.iter().all(|s| *s == 0.0);
+    // Sum-up rounding's carried deviation ∫ (α − β) dt.
+    let mut sur_deviation = 0.0_f64;
     let mut plant = Plant::new(problem.plant, problem.ocp.initial_state, settings.plant)?;
     // Disturbance hook: checks the disturbances and installs the friction patch on the plant.
     settings
@@ -304,10 +363,48 @@ pub fn run(
         let remaining = n - k;
         // Disturbance hook: the controller sees the measured (possibly noisy) state.
         let z0: [f64; NX] = disturber.measure(&plant.state());
+        // Friction hook: learn from the interval just applied, then plan with the estimate.
+        let mut model = problem.ocp.params;
+        if let Some(est) = estimator.as_mut() {
+            if let Some((start, phases, modes_start, first_sample, t_start)) = last_interval.take()
+            {
+                let samples: &[crate::sim::Sample] = if exact_measurement {
+                    &plant.samples()[first_sample..]
+                } else {
+                    &[]
+                };
+                est.observe(&IntervalObservation {
+                    start,
+                    end: z0,
+                    phases: &phases,
+                    modes_start: Some(modes_start),
+                    modes_end: Some(plant.modes()),
+                    t_start,
+                    samples,
+                });
+            }
+            model = est.model_params(&problem.ocp.params);
+        }
+        if settings.friction_margin > 0.0 {
+            model.mu_dynamic *= 1.0 - settings.friction_margin;
+            model.mu_static *= 1.0 - settings.friction_margin;
+        }
+        if let Some(est) = estimator.as_ref() {
+            let e = est.estimate();
+            friction.push(FrictionRecord {
+                t: plant.time(),
+                mu_dynamic: e.mu_dynamic,
+                mu_dynamic_std: e.mu_dynamic_std,
+                mu_static_low: e.mu_static_low,
+                mu_static_high: e.mu_static_high,
+                planned: [model.mu_dynamic, model.mu_static],
+            });
+        }
         let config = OcpConfig {
             intervals: remaining,
             horizon: h * remaining as f64,
             initial_state: z0,
+            params: model,
             ..problem.ocp
         };
         let t_solve = Instant::now();
@@ -468,9 +565,28 @@ pub fn run(
             alpha: snap_alpha(control[0]),
             torque: [control[1], control[2]],
         };
-        for phase in realize(control, h, settings.realization) {
+        let phases = match settings.realization {
+            Realization::Sur => {
+                let alpha = snap_alpha(control[0]);
+                let motor = sur_deviation + alpha * h >= 0.5 * h;
+                let beta = if motor { 1.0 } else { 0.0 };
+                sur_deviation += (alpha - beta) * h;
+                realize([beta, control[1], control[2]], h, Realization::Round)
+            }
+            other => realize(control, h, other),
+        };
+        if estimator.is_some() {
+            last_interval = Some((
+                z0,
+                phases.clone(),
+                plant.modes(),
+                plant.samples().len(),
+                plant.time(),
+            ));
+        }
+        for phase in &phases {
             // Disturbance hook: the push is applied inside the phase that contains its time.
-            disturber.advance(&mut plant, &phase)?;
+            disturber.advance(&mut plant, phase)?;
         }
         observer.step(&record, n);
         steps.push(record);
@@ -482,6 +598,7 @@ pub fn run(
         first_plan,
         faults,
         disturbance: disturber.log().clone(),
+        friction,
     })
 }
 

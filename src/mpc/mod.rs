@@ -6,8 +6,8 @@ pub mod friction;
 pub mod planner;
 
 pub use closed_loop::{
-    realize, run, snap_alpha, ClosedLoop, ClosedLoopProblem, FaultCounts, Faults, MpcError,
-    MpcSettings, Realization, StatusCounts, StepObserver, StepRecord,
+    realize, run, snap_alpha, ClosedLoop, ClosedLoopProblem, FaultCounts, Faults, FrictionRecord,
+    MpcError, MpcSettings, Realization, StatusCounts, StepObserver, StepRecord,
 };
 pub use disturbance::{Disturbance, DisturbanceLog, Push};
 pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

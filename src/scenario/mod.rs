@@ -94,7 +94,11 @@ pub struct Invalid {
 }
 
 impl Invalid {
-    pub(crate) fn new(key: impl Into<String>, value: impl fmt::Debug, reason: impl Into<String>) -> Self {
+    pub(crate) fn new(
+        key: impl Into<String>,
+        value: impl fmt::Debug,
+        reason: impl Into<String>,
+    ) -> Self {
         Self {
             key: key.into(),
             value: format!("{value:?}"),
@@ -333,8 +337,8 @@ impl Cost {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MpcTable {
-    /// How α becomes an on/off brake on the plant: `"pwm"` (default: motor for α h, then brake) or
-    /// `"round"` (motor if α ≥ 0.5, else brake).
+    /// How α becomes an on/off brake on the plant: `"pwm"` (default: motor for α h, then brake),
+    /// `"round"` (motor if α ≥ 0.5, else brake) or `"sur"` (sum-up rounding over the run).
     pub realization: crate::mpc::Realization,
     /// Warm-start each step from the shifted previous solution (default `true`); `false` runs the
     /// paper's cold scheme at every step.
@@ -342,6 +346,12 @@ pub struct MpcTable {
     /// Re-run the cold scheme when a warm plan's predicted cost exceeds the previous step's by this
     /// factor (default `1.05`, MODEL.md §3). Must be ≥ 1.
     pub guard_ratio: f64,
+    /// Estimate the ground's friction online and plan with the estimate (default `false`: the
+    /// paper's scheme with the `[robot]` friction).
+    pub adapt_friction: bool,
+    /// Plan with μ_s and μ_d scaled by `1 − friction_margin` (default `0`; in `[0, 1)`), so that a
+    /// plant up to that much more slippery still rolls as planned.
+    pub friction_margin: f64,
 }
 
 impl Default for MpcTable {
@@ -350,6 +360,8 @@ impl Default for MpcTable {
             realization: crate::mpc::Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
+            adapt_friction: false,
+            friction_margin: 0.0,
         }
     }
 }
@@ -363,6 +375,14 @@ impl MpcTable {
                 "mpc.guard_ratio",
                 self.guard_ratio,
                 "must be at least 1",
+            ));
+        }
+        finite("mpc.friction_margin", self.friction_margin)?;
+        if !(0.0..1.0).contains(&self.friction_margin) {
+            return Err(Invalid::new(
+                "mpc.friction_margin",
+                self.friction_margin,
+                "must lie in [0, 1)",
             ));
         }
         Ok(())
