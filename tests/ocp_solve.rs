@@ -76,3 +76,23 @@ fn one_iteration_gives_a_status() {
     assert_eq!(plan.status(), SolverStatus::IterationLimit);
     assert!(plan.result.stages.iter().all(|s| s.info.iterations <= 1));
 }
+
+#[test]
+fn complementarity_friction_reaches_model_md_optima() {
+    // MODEL.md §3: contact forces as variables with relaxed complementarity (τ down to 1e-6) reach
+    // 89.18 (task 1) and 99.29 (task 2).
+    let settings = PlannerSettings {
+        predictor: slipmpc::mpc::Predictor::complementarity(),
+        ..PlannerSettings::default()
+    };
+    for (cfg, want) in [(OcpConfig::default(), 89.18), (task2(), 99.29)] {
+        let plan = solve(cfg, &settings);
+        assert_eq!(plan.status(), SolverStatus::Converged);
+        assert!(plan.max_defect <= 1e-8, "max defect {}", plan.max_defect);
+        assert!(
+            (plan.objective - want).abs() <= 0.005 * want,
+            "J = {} (want {want})",
+            plan.objective
+        );
+    }
+}

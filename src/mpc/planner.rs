@@ -217,34 +217,48 @@ impl Planner {
         scheme: &ContinuationSettings,
         observer: &mut dyn Observer,
     ) -> Result<Plan, PlanError> {
-        let x0 = self.transcription.zero_guess();
-        if let Some(&tau) = self.taus.first() {
-            self.transcription.set_relaxation(tau);
+        if self.taus.is_empty() {
+            let x0 = self.transcription.zero_guess();
+            let result = self
+                .scheme
+                .solve(self.transcription.as_mut(), &x0, scheme, observer)?;
+            return Ok(self.finish(result));
         }
-        let mut result = self
-            .scheme
-            .solve(self.transcription.as_mut(), &x0, scheme, observer)?;
-        for k in 1..self.taus.len() {
-            self.transcription.set_relaxation(self.taus[k]);
-            let x = self.scheme.x().to_vec();
-            let (lambda, (zl, zu)) = (self.scheme.lambda().to_vec(), self.scheme.bound_duals());
-            let (zl, zu) = (zl.to_vec(), zu.to_vec());
+        // Complementarity: the paper's scheme on the smooth transcription (the homotopy's start),
+        // lifted to contact-force variables, then hard solves along the τ schedule. (Run directly
+        // from the zero guess, the complementarity scheme ends in an optimum that exploits the
+        // midpoint rule: zero midpoint slip admits any static force while the nodes slip.)
+        let config = *self.transcription.config();
+        let mut smooth = SmoothTranscription::new(config)?;
+        let mut smooth_scheme = Continuation::new(&mut smooth, scheme.hessian)?;
+        let x0 = smooth.zero_guess();
+        let mut result = smooth_scheme.solve(&mut smooth, &x0, scheme, observer)?;
+        let lifted = self
+            .transcription
+            .lift_from_smooth(smooth_scheme.x(), config.friction_smoothing)
+            .unwrap_or_else(|| self.transcription.zero_guess());
+        let mut x = lifted;
+        let mut duals: Option<(Vec<f64>, Vec<f64>, Vec<f64>)> = None;
+        for &tau in &self.taus {
+            self.transcription.set_relaxation(tau);
             let warm = Settings {
                 mu_init: 1e-4,
                 bound_push: 1e-8,
                 ..scheme.hard.clone()
             };
-            let more = self.scheme.solve_hard(
-                self.transcription.as_mut(),
-                &x,
-                Some((&lambda, &zl, &zu)),
-                &warm,
-                observer,
-            )?;
+            let d = duals
+                .as_ref()
+                .map(|(l, zl, zu)| (l.as_slice(), zl.as_slice(), zu.as_slice()));
+            let more =
+                self.scheme
+                    .solve_hard(self.transcription.as_mut(), &x, d, &warm, observer)?;
             result.status = more.status;
             result.iterations += more.iterations;
             result.time += more.time;
             result.stages.extend(more.stages);
+            x = self.scheme.x().to_vec();
+            let (zl, zu) = self.scheme.bound_duals();
+            duals = Some((self.scheme.lambda().to_vec(), zl.to_vec(), zu.to_vec()));
         }
         Ok(self.finish(result))
     }

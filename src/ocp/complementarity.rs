@@ -219,6 +219,49 @@ impl ComplementarityTranscription {
         vec![0.0; self.layout().num_variables()]
     }
 
+    /// Lifts a solution of the smooth transcription (same configuration) to this one: the forces are
+    /// the smooth law's at the midpoints, `F = −μ_d N v/√(|v|² + ε²)`, with `s = √(|v|² + ε²)/(μ_d N)`
+    /// (so `v + s F = 0`), `q = (μ_d N)² − |F|²` and `p = max(τ − s q, 0)`: the defects are the smooth
+    /// ones and the slip and cone rows hold exactly, so the point is (nearly) feasible for `τ ≥ μ_d N ε`.
+    pub fn lift_smooth(&self, smooth_x: &[f64], eps: f64) -> Vec<f64> {
+        let cfg = &self.stages.config;
+        let n = self.layout().intervals();
+        let smooth = Layout::new(n, 0);
+        let mut out = vec![0.0; self.layout().num_variables()];
+        let fd = cfg.params.sliding_force();
+        let node = |j: usize| -> [f64; NX] {
+            match smooth.node(j) {
+                None => cfg.initial_state,
+                Some(o) => std::array::from_fn(|i| smooth_x[o + i]),
+            }
+        };
+        for j in 0..n {
+            let (a, b) = (node(j), node(j + 1));
+            let c = smooth.control(j);
+            let oc = self.layout().control(j);
+            out[oc..oc + NU].copy_from_slice(&smooth_x[c..c + NU]);
+            if let Some(o) = self.layout().node(j + 1) {
+                out[o..o + NX].copy_from_slice(&b);
+            }
+            let mid: [f64; NX] = std::array::from_fn(|i| 0.5 * (a[i] + b[i]));
+            let v = slip_velocities(&cfg.params, &mid);
+            let oa = self.layout().algebraic(j);
+            for (w, vw) in v.iter().enumerate() {
+                let root = (vw[0] * vw[0] + vw[1] * vw[1] + eps * eps).sqrt();
+                let f = [-fd * vw[0] / root, -fd * vw[1] / root];
+                let s_w = root / fd;
+                let q = (fd * fd - f[0] * f[0] - f[1] * f[1]).max(0.0);
+                let base = oa + w * PER_WHEEL;
+                out[base + FX] = f[0];
+                out[base + FY] = f[1];
+                out[base + S] = s_w;
+                out[base + Q] = q;
+                out[base + P] = (self.tau - s_w * q).max(0.0);
+            }
+        }
+        out
+    }
+
     /// The MPC warm start from the solution `prev_x` of a problem with `prev_intervals` intervals
     /// (normally `N + 1`): the first `prev_intervals − N` intervals are dropped.
     ///

@@ -39,6 +39,11 @@ pub trait Transcription: Nlp + std::fmt::Debug + Send {
     fn shifted_guess(&self, prev_x: &[f64], prev_intervals: usize) -> Vec<f64>;
     /// Sets the complementarity relaxation `τ`; a no-op for transcriptions without one.
     fn set_relaxation(&mut self, _tau: f64) {}
+    /// A start for this transcription lifted from a solution of the smooth one (same configuration,
+    /// smoothing `eps`); `None` when this is the smooth transcription.
+    fn lift_from_smooth(&self, _smooth_x: &[f64], _eps: f64) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 impl Transcription for SmoothTranscription {
@@ -115,5 +120,8 @@ impl Transcription for ComplementarityTranscription {
     }
     fn set_relaxation(&mut self, tau: f64) {
         self.set_tau(tau)
+    }
+    fn lift_from_smooth(&self, smooth_x: &[f64], eps: f64) -> Option<Vec<f64>> {
+        Some(self.lift_smooth(smooth_x, eps))
     }
 }
