@@ -334,15 +334,15 @@ pub fn run(
     }
     let mut estimator = if settings.adapt_friction {
         Some(
-            FrictionEstimator::new(&problem.ocp.params, settings.estimator.clone())
+            FrictionEstimator::new(&problem.ocp.params, settings.estimator)
                 .map_err(|e| MpcError::Disturbance(format!("friction estimator: {e}")))?,
         )
     } else {
         None
     };
     let mut friction = Vec::new();
-    // The previous interval, for the estimator: measured start state, phases, modes, first sample.
-    let mut last_interval: Option<([f64; NX], Vec<Phase>, crate::model::Modes, usize, f64)> = None;
+    // The previous interval, for the estimator.
+    let mut last_interval: Option<AppliedInterval> = None;
     let exact_measurement = settings.disturbance.noise.iter().all(|s| *s == 0.0);
     // Sum-up rounding's carried deviation ∫ (α − β) dt.
     let mut sur_deviation = 0.0_f64;
@@ -600,6 +600,16 @@ pub fn run(
         disturbance: disturber.log().clone(),
         friction,
     })
+}
+
+/// An interval as applied, for the friction estimator: the measured start state, the phases, the
+/// modes at its start and where its plant samples begin.
+struct AppliedInterval {
+    start: [f64; NX],
+    phases: Vec<Phase>,
+    modes_start: crate::model::Modes,
+    first_sample: usize,
+    t_start: f64,
 }
 
 /// Whether a chosen plan must be discarded: its first control is not finite.
