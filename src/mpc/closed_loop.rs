@@ -366,20 +366,21 @@ pub fn run(
         // Friction hook: learn from the interval just applied, then plan with the estimate.
         let mut model = problem.ocp.params;
         if let Some(est) = estimator.as_mut() {
-            if let Some((start, phases, modes_start, first_sample, t_start)) = last_interval.take()
-            {
+            if let Some(last) = last_interval.take() {
+                // With exact measurements the robot's 100 Hz state log is used too (tighter μ_s
+                // bounds); with noise only the noisy step-to-step measurements are.
                 let samples: &[crate::sim::Sample] = if exact_measurement {
-                    &plant.samples()[first_sample..]
+                    &plant.samples()[last.first_sample..]
                 } else {
                     &[]
                 };
                 est.observe(&IntervalObservation {
-                    start,
+                    start: last.start,
                     end: z0,
-                    phases: &phases,
-                    modes_start: Some(modes_start),
+                    phases: &last.phases,
+                    modes_start: Some(last.modes_start),
                     modes_end: Some(plant.modes()),
-                    t_start,
+                    t_start: last.t_start,
                     samples,
                 });
             }
@@ -576,13 +577,13 @@ pub fn run(
             other => realize(control, h, other),
         };
         if estimator.is_some() {
-            last_interval = Some((
-                z0,
-                phases.clone(),
-                plant.modes(),
-                plant.samples().len(),
-                plant.time(),
-            ));
+            last_interval = Some(AppliedInterval {
+                start: z0,
+                phases: phases.clone(),
+                modes_start: plant.modes(),
+                first_sample: plant.samples().len(),
+                t_start: plant.time(),
+            });
         }
         for phase in &phases {
             // Disturbance hook: the push is applied inside the phase that contains its time.
