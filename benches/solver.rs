@@ -3,7 +3,10 @@
 //! * `derivatives/N=80`: objective, gradient, constraints, Jacobian and Lagrangian Hessian of the whole
 //!   task-1 NLP at its solution (one interior-point iteration's evaluations);
 //! * `kkt/N=80`: one block-tridiagonal KKT factorisation plus one solve;
-//! * `cold/task1`, `cold/task2`: the paper's full scheme (five penalty stages and the hard stage).
+//! * `cold/task1`, `cold/task2`: the paper's full scheme (five penalty stages and the hard stage);
+//! * `kkt_scaling/N`: one KKT factorisation plus solve at N = 20, 40, 80, 160, 320, 640 with h = 0.1,
+//!   at the fixed point of [`slipmpc::bench::KktFixture`] (zero guess, λ = 0.1, Σ = 1e-2); the cost
+//!   per iteration should grow linearly in N (`slipmpc bench` prints t(640)/t(80)).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use slipmpc::mpc::{Planner, PlannerSettings};
@@ -101,5 +104,17 @@ fn cold(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, derivatives, kkt, cold);
+fn kkt_scaling(c: &mut Criterion) {
+    let mut group = c.benchmark_group("kkt_scaling");
+    for n in slipmpc::bench::SCALING_INTERVALS {
+        let mut fixture = slipmpc::bench::KktFixture::new(n).expect("fixture");
+        group.throughput(criterion::Throughput::Elements(n as u64));
+        group.bench_function(format!("N={n}"), |b| {
+            b.iter(|| black_box(fixture.factor_solve()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, derivatives, kkt, cold, kkt_scaling);
 criterion_main!(benches);

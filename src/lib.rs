@@ -14,6 +14,7 @@
 //! * [`scenario`]: TOML scenario files, validated;
 //! * [`report`]: CSV, JSON and figures from records.
 
+pub mod bench;
 pub mod compare;
 pub mod jobs;
 pub mod model;

@@ -69,6 +69,38 @@ enum Command {
     /// Writes the same `runs.csv`, `sweep.json` and `sweep.png` as an unsharded sweep (timings
     /// aside). Every run must be present exactly once.
     Merge(MergeArgs),
+    /// Measure the solver's speed (release build only); optionally side by side with CasADi + IPOPT.
+    ///
+    /// Times, over repeated runs after one untimed warm-up, and prints median, min and max wall time
+    /// [ms] with iteration counts: one evaluation of all derivatives of the task-1 NLP (N = 80); one
+    /// KKT factorisation plus solve (N = 80); the cold scheme (five penalty stages and the hard stage)
+    /// of task 1 (N = 80) and task 2 (N = 50); the warm hard-stage solve of task 1 shifted by one
+    /// interval; the warm steps of task-1 closed loops (from the steps' records, cold steps
+    /// excluded) and the loops' wall time; the N-scaling series of one KKT factorisation plus solve
+    /// at N = 20 … 640 (h = 0.1) with t(640)/t(80). The machine may be shared: quote medians.
+    /// With --ipopt, also runs `bench/ipopt_reference.py` (needs python3 with casadi) and prints
+    /// both objectives (agreement to 1e-4 relative) and the speed-ups (IPOPT time / slipmpc time).
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct BenchArgs {
+    /// Print one JSON document on stdout instead of the table (progress stays on stderr).
+    #[arg(long)]
+    json: bool,
+    /// Also run the CasADi + IPOPT reference and compare.
+    #[arg(long)]
+    ipopt: bool,
+    /// Repetitions of every case [default: 20 for the small cases, 5 for the cold schemes and
+    /// closed loops].
+    #[arg(long, value_name = "K")]
+    repeat: Option<usize>,
+    /// Python interpreter for --ipopt.
+    #[arg(long, value_name = "PATH", default_value = "python3")]
+    python: String,
+    /// The reference script for --ipopt [default: bench/ipopt_reference.py of the source tree].
+    #[arg(long, value_name = "PATH")]
+    ipopt_script: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -466,6 +498,62 @@ fn compare(args: &CompareArgs) -> CliResult {
     Ok(())
 }
 
+fn bench(args: &BenchArgs) -> CliResult {
+    use slipmpc::bench::{self, ipopt, BenchSettings};
+    if bench::build_profile() != "release" {
+        return Err(
+            "slipmpc bench measures speed: build it in release mode (cargo run --release -- bench)"
+                .into(),
+        );
+    }
+    if args.repeat == Some(0) {
+        return Err("--repeat must be at least 1".into());
+    }
+    let settings = args
+        .repeat
+        .map_or_else(BenchSettings::default, BenchSettings::uniform);
+    let report = bench::run_benchmarks(&settings, &mut |case| eprintln!("bench: {case} …"))?;
+    let comparison = if args.ipopt {
+        let script = args
+            .ipopt_script
+            .clone()
+            .unwrap_or_else(ipopt::default_script);
+        eprintln!("bench: CasADi + IPOPT reference ({}) …", script.display());
+        Some(
+            ipopt::run_reference(
+                &args.python,
+                &script,
+                settings.repeat_cold,
+                settings.repeat_small,
+            )
+            .map(|r| ipopt::compare(&report, r)),
+        )
+    } else {
+        None
+    };
+    if args.json {
+        let ipopt_json = match &comparison {
+            None => serde_json::Value::Null,
+            Some(Ok(c)) => serde_json::to_value(c)?,
+            Some(Err(e)) => serde_json::json!({ "error": e.to_string() }),
+        };
+        let doc = serde_json::json!({ "slipmpc": report, "ipopt": ipopt_json });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        print!("{}", bench::format_table(&report));
+        if let Some(Ok(c)) = &comparison {
+            print!("{}", ipopt::format_comparison(c));
+        }
+    }
+    match comparison {
+        Some(Err(e)) => Err(format!("--ipopt: {e}").into()),
+        Some(Ok(c)) if !c.objectives_agree => {
+            Err("--ipopt: the objectives of slipmpc and IPOPT disagree".into())
+        }
+        _ => Ok(()),
+    }
+}
+
 fn modes_text(m: [Mode; 2]) -> String {
     format!("wheel 1 {}, wheel 2 {}", m[0].name(), m[1].name())
 }
@@ -479,6 +567,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => compare(args),
         Command::Sweep(args) => sweep(args),
         Command::Merge(args) => merge(args),
+        Command::Bench(args) => bench(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,258 @@
+//! No heap allocation inside a solver iteration (issue 5), shown with a counting global allocator.
+//!
+//! The allocator wraps [`System`] and counts every allocation (alloc, alloc_zeroed, realloc): in an
+//! atomic counter over all threads, and per thread while that thread has counting switched on. The
+//! checks read the per-thread count: the test harness runs tests in parallel threads, and a shared
+//! counter would see the other tests' allocations. Two independent checks:
+//!
+//! * between two consecutive [`Observer`] callbacks of one solve (one whole iteration: Hessian,
+//!   KKT assembly, factorisation with inertia correction, solve with refinement, line search,
+//!   gradient and Jacobian) the counter does not move; the observer itself does not allocate;
+//! * a solve limited to `k` iterations and one limited to `k + 5` from the same start allocate
+//!   equally often (everything is allocated when the solver is built).
+//!
+//! Run with `ALLOC_BACKTRACE=1` to print a backtrace of every counted allocation (where it happens).
+//!
+//! Cases: the hard stage of task 1 from the zero guess, a primal-dual penalty stage (`c4 = 100`),
+//! the whole continuation scheme of task 1 in both penalty forms (per stage), and a warm MPC step through the planner.
+
+use slipmpc::mpc::{Planner, PlannerSettings};
+use slipmpc::ocp::{OcpConfig, SmoothTranscription};
+use slipmpc::solver::{
+    ConstraintMode, Continuation, ContinuationSettings, Ipm, IterationRecord, Observer,
+    PenaltyForm, PenaltyHessian, Settings,
+};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+struct Counting;
+
+/// Allocations of all threads (for information).
+static ALL_THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// `ALLOC_BACKTRACE` is set (read outside the counting regions: reading it allocates).
+static TRACE: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+/// This thread's counted allocations.
+fn allocations() -> usize {
+    COUNT.with(Cell::get)
+}
+
+fn note() {
+    ALL_THREADS.fetch_add(1, Ordering::Relaxed);
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        if TRACE.load(Ordering::Relaxed) {
+            // Diagnostics: where the allocation happens (counting is off while printing).
+            COUNTING.with(|c| c.set(false));
+            eprintln!(
+                "allocation #{}:\n{}",
+                allocations(),
+                std::backtrace::Backtrace::force_capture()
+            );
+            COUNTING.with(|c| c.set(true));
+        }
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    TRACE.store(
+        std::env::var_os("ALLOC_BACKTRACE").is_some(),
+        Ordering::Relaxed,
+    );
+    let before = allocations();
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (r, allocations() - before)
+}
+
+/// Records the allocation counter at every iteration into memory reserved up front.
+struct Snapshots {
+    /// `(iteration, counter)`.
+    at: Vec<(usize, usize)>,
+}
+
+impl Snapshots {
+    fn new() -> Self {
+        Self {
+            at: Vec::with_capacity(10_000),
+        }
+    }
+
+    /// `(iteration, allocations)` of every iteration with allocations, the iteration counted from the
+    /// previous callback of the same solve (a solve starts when the iteration number does not grow).
+    fn allocating_iterations(&self) -> Vec<(usize, usize)> {
+        self.at
+            .windows(2)
+            .filter(|w| w[1].0 > w[0].0)
+            .map(|w| (w[1].0, w[1].1 - w[0].1))
+            .filter(|&(_, a)| a > 0)
+            .collect()
+    }
+
+    fn iterations_seen(&self) -> usize {
+        self.at.windows(2).filter(|w| w[1].0 > w[0].0).count()
+    }
+}
+
+impl Observer for Snapshots {
+    fn iteration(&mut self, it: &IterationRecord) {
+        assert!(self.at.len() < self.at.capacity(), "snapshot buffer full");
+        self.at.push((it.iteration, allocations()));
+    }
+}
+
+fn task1() -> SmoothTranscription {
+    SmoothTranscription::new(OcpConfig::default()).expect("task 1 is valid")
+}
+
+#[test]
+fn the_counter_sees_allocations_of_this_thread_only() {
+    let (v, n) = count(|| vec![1.0_f64; 100]);
+    assert_eq!((v.len(), n), (100, 1));
+    let (_, n) = count(|| std::thread::spawn(|| vec![0u8; 10]).join().unwrap().len());
+    // The spawn allocates on this thread; the vector inside the other thread is not counted.
+    assert!(n >= 1);
+    // An allocation between two snapshots is attributed to the later iteration.
+    let mut obs = Snapshots::new();
+    let (found, _) = count(|| {
+        obs.at.push((0, allocations()));
+        let grown = std::hint::black_box(vec![0u8; 1]);
+        obs.at.push((1, allocations()));
+        drop(grown);
+        obs.allocating_iterations()
+    });
+    assert_eq!(found, vec![(1, 1)]);
+    assert!(ALL_THREADS.load(Ordering::Relaxed) > 0);
+}
+
+#[test]
+fn hard_and_penalty_iterations_do_not_allocate() {
+    let mut nlp = task1();
+    let x0 = nlp.zero_guess();
+    let mut ipm = Ipm::new(&nlp).expect("structure");
+    let modes = [
+        ("hard", ConstraintMode::Hard),
+        ("penalty c4 = 100", ConstraintMode::Penalty { c4: 100.0 }),
+    ];
+    for (name, mode) in modes {
+        let settings = Settings {
+            max_iterations: 60,
+            ..Settings::default()
+        };
+        ipm.set_start(&x0).unwrap();
+        let mut obs = Snapshots::new();
+        let (info, _) = count(|| ipm.solve_with(&mut nlp, &settings, mode, &mut obs).unwrap());
+        assert!(
+            obs.iterations_seen() >= 5,
+            "{name}: too few iterations to show anything ({info:?})"
+        );
+        assert_eq!(
+            obs.allocating_iterations(),
+            vec![],
+            "{name}: iterations (number, allocations) that allocated"
+        );
+    }
+}
+
+#[test]
+fn more_iterations_do_not_allocate_more() {
+    let mut nlp = task1();
+    let x0 = nlp.zero_guess();
+    let mut ipm = Ipm::new(&nlp).expect("structure");
+    for mode in [ConstraintMode::Hard, ConstraintMode::Penalty { c4: 10.0 }] {
+        let mut counts = Vec::new();
+        for k in [3, 8] {
+            let settings = Settings {
+                max_iterations: k,
+                ..Settings::default()
+            };
+            ipm.set_start(&x0).unwrap();
+            let (info, allocs) = count(|| {
+                ipm.solve_with(&mut nlp, &settings, mode, &mut slipmpc::solver::Silent)
+                    .unwrap()
+            });
+            assert_eq!(info.iterations, k, "{mode:?}: the solve must use all {k}");
+            counts.push(allocs);
+        }
+        assert_eq!(
+            counts[0], counts[1],
+            "{mode:?}: allocations with 3 and with 8 iterations"
+        );
+    }
+}
+
+#[test]
+fn continuation_stages_do_not_allocate_per_iteration() {
+    let mut nlp = task1();
+    let x0 = nlp.zero_guess();
+    let mut scheme = Continuation::new(&mut nlp, PenaltyHessian::Exact).expect("structure");
+    for form in [PenaltyForm::PrimalDual, PenaltyForm::Primal] {
+        let settings = ContinuationSettings {
+            form,
+            ..ContinuationSettings::default()
+        };
+        let mut obs = Snapshots::new();
+        let (result, _) = count(|| scheme.solve(&mut nlp, &x0, &settings, &mut obs).unwrap());
+        assert_eq!(result.stages.len(), settings.schedule.len() + 1);
+        assert!(obs.iterations_seen() > 50, "{form:?}");
+        assert_eq!(
+            obs.allocating_iterations(),
+            vec![],
+            "{form:?}: iterations (number, allocations) of the scheme that allocated"
+        );
+    }
+}
+
+#[test]
+fn warm_mpc_step_iterations_do_not_allocate() {
+    let cfg = OcpConfig::default();
+    let settings = PlannerSettings::default();
+    let mut planner = Planner::new(cfg, &settings).unwrap();
+    let plan = planner
+        .solve_cold(&settings, &mut slipmpc::solver::Silent)
+        .unwrap();
+    // A warm start that needs a few iterations: the shifted plan of the full horizon, on the full
+    // horizon again, from a perturbed initial state.
+    let mut start = plan.shifted(cfg.intervals);
+    for v in start.x.iter_mut().skip(3).step_by(11) {
+        *v += 0.05;
+    }
+    let mut obs = Snapshots::new();
+    let (warm, _) = count(|| {
+        planner
+            .solve_warm_start(&start, &settings, &mut obs)
+            .unwrap()
+    });
+    assert!(obs.iterations_seen() >= 2, "{:?}", warm.result);
+    assert_eq!(obs.allocating_iterations(), vec![]);
+}
