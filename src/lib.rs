@@ -12,7 +12,13 @@
 //! * [`ocp`]: the embedded optimal control problem and its collocation transcription;
 //! * [`mpc`]: the shrinking-horizon loop;
 //! * [`scenario`]: TOML scenario files, validated;
-//! * [`report`]: CSV, JSON and figures from records.
+//! * [`report`]: CSV, JSON and figures from records;
+//! * [`compare`]: embedding against combinatorial search (sum-up rounding, enumeration, B&B);
+//! * [`sweep`]: Monte Carlo sweeps; [`bench`]: speed measurements;
+//! * [`jobs`]: the library side of each command of the `slipmpc` binary.
+
+// Index loops over small fixed-size vectors and matrices read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bench;
 pub mod compare;

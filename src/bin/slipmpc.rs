@@ -9,6 +9,22 @@ use slipmpc::sim::{Phase, Plant, Settings};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// `println!` that ignores a closed stdout (e.g. `slipmpc run … | head -1`) instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// Hybrid model predictive control of a differential-drive robot whose wheels roll or slide.
 ///
 /// Scenario files (TOML) describe the robot, the task, the cost and the real plant; see
@@ -145,7 +161,12 @@ struct CompareArgs {
     /// Scenario file (TOML); its task, horizon and cost define the problem.
     scenario: PathBuf,
     /// Numbers of intervals to compare, comma-separated, e.g. `4,6,8,10,12,14`.
-    #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "4,6,8,10,12")]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "4,6,8,10,12"
+    )]
     intervals: Vec<usize>,
     /// Largest N that is enumerated exhaustively (2^N NLPs).
     #[arg(long, value_name = "N", default_value_t = 14)]
@@ -260,7 +281,7 @@ fn simulate(args: &SimulateArgs) -> CliResult {
     write_run(&dir, &plant, &summary)
         .map_err(|e| format!("cannot write outputs to {}: {e}", dir.display()))?;
 
-    println!(
+    outln!(
         "scenario {} ({}), {input} for {} s",
         scenario.name,
         args.scenario.display(),
@@ -271,9 +292,9 @@ fn simulate(args: &SimulateArgs) -> CliResult {
         .first()
         .map(|s| s.modes)
         .unwrap_or(plant.modes());
-    println!("initial modes: {}", modes_text(initial));
+    outln!("initial modes: {}", modes_text(initial));
     for e in plant.events() {
-        println!(
+        outln!(
             "  t = {:.6} s  wheel {}: {} -> {}",
             e.t,
             e.wheel,
@@ -282,7 +303,7 @@ fn simulate(args: &SimulateArgs) -> CliResult {
         );
     }
     if plant.events().is_empty() {
-        println!("  no mode changes");
+        outln!("  no mode changes");
     }
     let z = plant.state();
     let named: Vec<String> = STATE_NAMES
@@ -290,10 +311,10 @@ fn simulate(args: &SimulateArgs) -> CliResult {
         .zip(z)
         .map(|(n, v)| format!("{n}={v:.6}"))
         .collect();
-    println!("final state at t = {}: {}", plant.time(), named.join(" "));
-    println!("final modes: {}", modes_text(plant.modes()));
-    println!("energy_residual = {:.3e} J", plant.energy_residual());
-    println!(
+    outln!("final state at t = {}: {}", plant.time(), named.join(" "));
+    outln!("final modes: {}", modes_text(plant.modes()));
+    outln!("energy_residual = {:.3e} J", plant.energy_residual());
+    outln!(
         "wrote {}/{{trajectory.csv, events.csv, summary.json}}",
         dir.display()
     );
@@ -307,13 +328,13 @@ fn solve(args: &SolveArgs) -> CliResult {
         .clone()
         .unwrap_or_else(|| default_out(&scenario.name));
     let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
-    println!(
+    outln!(
         "{}: {} in {} iterations, {:.1} ms; J = {:.6} (terminal {:.4}, motor {:.4}, slip {:.4}); max defect {:.2e}; final error {:.4}",
         s.scenario, s.status, s.iterations, s.total_ms, s.objective, s.terms.terminal, s.terms.motor, s.terms.slip,
         s.max_defect, s.final_error
     );
     for st in &s.stages {
-        println!(
+        outln!(
             "  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms",
             st.c4.to_string(),
             st.iterations,
@@ -321,7 +342,7 @@ fn solve(args: &SolveArgs) -> CliResult {
             st.ms
         );
     }
-    println!("wrote {}/{{solution.json, solution.csv}}", dir.display());
+    outln!("wrote {}/{{solution.json, solution.csv}}", dir.display());
     Ok(())
 }
 
@@ -361,7 +382,7 @@ fn run(args: &RunArgs) -> CliResult {
         slipmpc::jobs::run::run(&scenario, &dir, options, &mut Progress)?
     };
     let roll = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
-    println!(
+    outln!(
         "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
         s.scenario,
         if s.success { "success" } else { "FAILED to reach the target" },
@@ -372,11 +393,11 @@ fn run(args: &RunArgs) -> CliResult {
         s.motor_energy,
         s.closed_loop_cost
     );
-    println!(
+    outln!(
         "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
         s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms
     );
-    println!(
+    outln!(
         "wrote {}/{{summary.json, trajectory.csv, events.csv{}}}",
         dir.display(),
         if args.no_plots {
@@ -479,7 +500,10 @@ fn compare(args: &CompareArgs) -> CliResult {
     if args.jobs == Some(0) {
         return Err("--jobs must be at least 1".into());
     }
-    let dir = args.out.clone().unwrap_or_else(|| default_out(&scenario.name).join("compare"));
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&scenario.name).join("compare"));
     let config = slipmpc::compare::CompareConfig {
         title: scenario.name.clone(),
         ocp: slipmpc::jobs::ocp_config(&scenario),
@@ -493,8 +517,11 @@ fn compare(args: &CompareArgs) -> CliResult {
         eprintln!("N = {} done", row.intervals);
     })?;
     slipmpc::compare::write_compare(&dir, &report)?;
-    print!("{}", slipmpc::compare::format_table(&report));
-    println!("wrote {}/{{compare.json, compare.csv, compare.png}}", dir.display());
+    out!("{}", slipmpc::compare::format_table(&report));
+    outln!(
+        "wrote {}/{{compare.json, compare.csv, compare.png}}",
+        dir.display()
+    );
     Ok(())
 }
 
@@ -538,11 +565,11 @@ fn bench(args: &BenchArgs) -> CliResult {
             Some(Err(e)) => serde_json::json!({ "error": e.to_string() }),
         };
         let doc = serde_json::json!({ "slipmpc": report, "ipopt": ipopt_json });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        outln!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        print!("{}", bench::format_table(&report));
+        out!("{}", bench::format_table(&report));
         if let Some(Ok(c)) = &comparison {
-            print!("{}", ipopt::format_comparison(c));
+            out!("{}", ipopt::format_comparison(c));
         }
     }
     match comparison {
