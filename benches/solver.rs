@@ -16,14 +16,7 @@ use slipmpc::solver::{Nlp, Silent};
 use std::hint::black_box;
 
 fn task2() -> OcpConfig {
-    let mut cfg = OcpConfig {
-        intervals: 50,
-        ..OcpConfig::default()
-    };
-    cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
-    cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
-    cfg.free[0] = true;
-    cfg
+    OcpConfig::paper_task2()
 }
 
 fn solution(cfg: OcpConfig) -> (SmoothTranscription, Vec<f64>, Vec<f64>) {

@@ -6,14 +6,7 @@ use slipmpc::ocp::OcpConfig;
 use slipmpc::solver::{Silent, SolverStatus};
 
 fn task2() -> OcpConfig {
-    let mut cfg = OcpConfig {
-        intervals: 50,
-        ..OcpConfig::default()
-    };
-    cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
-    cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
-    cfg.free[0] = true;
-    cfg
+    OcpConfig::paper_task2()
 }
 
 fn solve(cfg: OcpConfig, settings: &PlannerSettings) -> slipmpc::mpc::Plan {
@@ -94,5 +87,17 @@ fn complementarity_friction_reaches_model_md_optima() {
             "J = {} (want {want})",
             plan.objective
         );
+    }
+}
+
+#[test]
+fn paper_task_constructors_match_the_scenario_files() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    for (file, cfg) in [
+        ("paper-point", OcpConfig::paper_task1()),
+        ("paper-line", OcpConfig::paper_task2()),
+    ] {
+        let s = slipmpc::scenario::Scenario::load(format!("{dir}/scenarios/{file}.toml")).unwrap();
+        assert_eq!(slipmpc::jobs::ocp_config(&s), cfg, "{file}");
     }
 }

@@ -275,14 +275,7 @@ pub fn task1() -> OcpConfig {
 
 /// Task 2 of the paper (N = 50, x free), equal to `scenarios/paper-line.toml`.
 pub fn task2() -> OcpConfig {
-    let mut cfg = OcpConfig {
-        intervals: 50,
-        ..OcpConfig::default()
-    };
-    cfg.initial_state = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0];
-    cfg.target = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25];
-    cfg.free[0] = true;
-    cfg
+    OcpConfig::paper_task2()
 }
 
 fn converged(case: &str, plan: &Plan) -> Result<(), BenchError> {

@@ -86,6 +86,25 @@ pub enum ConfigError {
 }
 
 impl OcpConfig {
+    /// Task 1 of the paper (to the origin from (0, 4), N = 80): the [`Default`].
+    pub fn paper_task1() -> Self {
+        Self::default()
+    }
+
+    /// Task 2 of the paper: onto the line y = 0 heading along it at 1 m/s, x free, from
+    /// `z0 = [0, 1, 1, 0, 0, 0, −1, −2]`, T = 8, N = 50 (equal to `scenarios/paper-line.toml`).
+    pub fn paper_task2() -> Self {
+        let mut free = [false; NX];
+        free[0] = true;
+        Self {
+            intervals: 50,
+            initial_state: [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1.0, -2.0],
+            target: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -0.25, -0.25],
+            free,
+            ..Self::default()
+        }
+    }
+
     /// Step length `h = T / N`.
     pub fn step(&self) -> f64 {
         self.horizon / self.intervals as f64

@@ -240,6 +240,19 @@ impl Ipm {
         self.upper[i].is_finite()
     }
 
+    /// Component `i` of the barrier gradient `∇φ_μ = ∇f − μ/(x − l) + μ/(u − x)` at the iterate.
+    #[inline]
+    fn barrier_gradient(&self, i: usize, mu: f64) -> f64 {
+        let mut g = self.grad[i];
+        if self.has_l(i) {
+            g -= mu / (self.x[i] - self.lower[i]);
+        }
+        if self.has_u(i) {
+            g += mu / (self.upper[i] - self.x[i]);
+        }
+        g
+    }
+
     /// Barrier objective at `x`, given `f(x)`.
     fn barrier(&self, f: f64, x: &[f64], mu: f64) -> f64 {
         let mut b = 0.0;
@@ -548,14 +561,7 @@ impl Ipm {
             }
             // Right-hand side: −(∇φ_μ + Jᵀλ), −c.
             for i in 0..n {
-                let mut g = self.grad[i];
-                if self.has_l(i) {
-                    g -= mu / (self.x[i] - self.lower[i]);
-                }
-                if self.has_u(i) {
-                    g += mu / (self.upper[i] - self.x[i]);
-                }
-                self.rx[i] = -g;
+                self.rx[i] = -self.barrier_gradient(i, mu);
             }
             for (k, &(r, c)) in self.jac_pattern.iter().enumerate() {
                 self.rx[c] -= self.jac[k] * self.lambda[r];
@@ -642,14 +648,7 @@ impl Ipm {
             let phi = self.barrier(f, &self.x, mu) + pen_of(&self.c, &self.weights);
             let mut gphi_dx = 0.0;
             for i in 0..n {
-                let mut g = self.grad[i];
-                if self.has_l(i) {
-                    g -= mu / (self.x[i] - self.lower[i]);
-                }
-                if self.has_u(i) {
-                    g += mu / (self.upper[i] - self.x[i]);
-                }
-                gphi_dx += g * self.dx[i];
+                gphi_dx += self.barrier_gradient(i, mu) * self.dx[i];
             }
             if let Some(c4) = penalty {
                 // + 2 c4 (Jᵀ W c)·dx

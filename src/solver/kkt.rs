@@ -222,6 +222,25 @@ impl StageKkt {
             let nv = blocks[b].nv;
             (local + link >= nv && local < nv).then(|| local + link - nv)
         };
+        // Where entry (row in block `br` at local `lr`, column variable in block `bc` at local `lc`)
+        // lands: the diagonal block, or the coupling block of the next stage's link columns.
+        let place = |br: usize, lr: usize, bc: usize, lc: usize| -> Option<Slot> {
+            if br == bc {
+                Some(Slot::Diag {
+                    block: br,
+                    row: lr,
+                    col: lc,
+                })
+            } else if br == bc + 1 {
+                link_index(&blocks, bc, lc).map(|li| Slot::Link {
+                    block: br,
+                    row: lr,
+                    col: li,
+                })
+            } else {
+                None
+            }
+        };
         let mut hess_slots = Vec::with_capacity(hessian_pattern.len());
         for &(r, c) in hessian_pattern {
             if r >= n || c >= n {
@@ -232,26 +251,9 @@ impl StageKkt {
                 });
             }
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
-            let (br, lr) = var_pos[r];
-            let (bc, lc) = var_pos[c];
-            let slot = if br == bc {
-                Slot::Diag {
-                    block: br,
-                    row: lr,
-                    col: lc,
-                }
-            } else if br == bc + 1 {
-                match link_index(&blocks, bc, lc) {
-                    Some(li) => Slot::Link {
-                        block: br,
-                        row: lr,
-                        col: li,
-                    },
-                    None => return Err(StructureError::HessianOutsideLayout { row: r, col: c }),
-                }
-            } else {
-                return Err(StructureError::HessianOutsideLayout { row: r, col: c });
-            };
+            let ((br, lr), (bc, lc)) = (var_pos[r], var_pos[c]);
+            let slot = place(br, lr, bc, lc)
+                .ok_or(StructureError::HessianOutsideLayout { row: r, col: c })?;
             hess_slots.push(slot);
         }
         let mut jac_slots = Vec::with_capacity(jacobian_pattern.len());
@@ -263,26 +265,9 @@ impl StageKkt {
                     col: c,
                 });
             }
-            let (br, lr) = con_pos[r];
-            let (bc, lc) = var_pos[c];
-            let slot = if br == bc {
-                Slot::Diag {
-                    block: br,
-                    row: lr,
-                    col: lc,
-                }
-            } else if br == bc + 1 {
-                match link_index(&blocks, bc, lc) {
-                    Some(li) => Slot::Link {
-                        block: br,
-                        row: lr,
-                        col: li,
-                    },
-                    None => return Err(StructureError::JacobianOutsideLayout { row: r, col: c }),
-                }
-            } else {
-                return Err(StructureError::JacobianOutsideLayout { row: r, col: c });
-            };
+            let ((br, lr), (bc, lc)) = (con_pos[r], var_pos[c]);
+            let slot = place(br, lr, bc, lc)
+                .ok_or(StructureError::JacobianOutsideLayout { row: r, col: c })?;
             jac_slots.push(slot);
         }
         let flatten = |slots: Vec<Slot>, blocks: &[Block]| -> Vec<FlatSlot> {
