@@ -323,6 +323,20 @@ struct Lq {
     z0: [f64; 2],
 }
 impl Lq {
+    /// A damped oscillator `x'' = −2 x − 0.3 x' + u` from `(1, −0.5)`, h = 0.1, `n` intervals.
+    fn damped_oscillator(n: usize) -> Self {
+        Self {
+            a: [[0.0, 1.0], [-2.0, -0.3]],
+            b: [0.0, 1.0],
+            q: 1.0,
+            r: 0.5,
+            p: 10.0,
+            h: 0.1,
+            n,
+            z0: [1.0, -0.5],
+        }
+    }
+
     fn z(&self, x: &[f64], j: usize) -> [f64; 2] {
         if j == 0 {
             self.z0
@@ -504,16 +518,7 @@ fn riccati(lq: &Lq) -> (f64, f64) {
 
 #[test]
 fn linear_quadratic_optimum_matches_riccati() {
-    let mut lq = Lq {
-        a: [[0.0, 1.0], [-2.0, -0.3]],
-        b: [0.0, 1.0],
-        q: 1.0,
-        r: 0.5,
-        p: 10.0,
-        h: 0.1,
-        n: 40,
-        z0: [1.0, -0.5],
-    };
+    let mut lq = Lq::damped_oscillator(40);
     let (cost, u0) = riccati(&lq);
     let mut ipm = Ipm::new(&lq).unwrap();
     ipm.set_start(&vec![0.0; 3 * lq.n]).unwrap();
@@ -533,16 +538,7 @@ fn linear_quadratic_optimum_matches_riccati() {
 
 #[test]
 fn penalty_continuation_reaches_the_constrained_optimum() {
-    let mut lq = Lq {
-        a: [[0.0, 1.0], [-2.0, -0.3]],
-        b: [0.0, 1.0],
-        q: 1.0,
-        r: 0.5,
-        p: 10.0,
-        h: 0.1,
-        n: 30,
-        z0: [1.0, -0.5],
-    };
+    let mut lq = Lq::damped_oscillator(30);
     let (cost, _) = riccati(&lq);
     for (form, hessian) in [
         (PenaltyForm::PrimalDual, PenaltyHessian::Exact),
