@@ -6,6 +6,9 @@
 //! updated; `L`'s columns overwrite the strict lower part (LAPACK `dsytf2` with `uplo = L`, product
 //! form: earlier columns are not interchanged). The block diagonal gives the inertia. Everything works
 //! in place on caller-owned memory: no allocation.
+//!
+//! The stage-wise KKT factorisation uses the packed lower-triangle variants ([`factor_packed`] and
+//! the split solves, further below): same pivoting, half the storage and arithmetic.
 
 use super::kkt::Inertia;
 
@@ -387,6 +390,414 @@ pub fn solve_many(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize)
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Packed lower storage: the kernels of the stage-wise KKT factorisation.
+//
+// Only the lower triangle is stored, column by column: column `j` holds rows `j..n` and starts at
+// `packed_col(n, j)`. This halves the memory and the arithmetic of the full-storage routines above.
+// The solve is split into its three factors, `A = F D Fᵀ` with `F = P₀ L₀ P₁ L₁ …` (product form):
+// [`forward_packed`] applies `F⁻¹`, [`dinv_packed`] `D⁻¹`, [`backward_packed`] `F⁻ᵀ`, so that a
+// Schur complement `Gᵀ A⁻¹ G = Yᵀ D⁻¹ Y` (`Y = F⁻¹ G`) needs only the forward half.
+//
+// Every kernel is written once as an `#[inline(always)]` body taking the sizes as arguments; the
+// public entry points call it with constant sizes for the smooth transcription's blocks (19 × 19,
+// 8 right-hand sides), where the compiler unrolls and vectorises with known trip counts, and with
+// the run-time sizes otherwise. Both paths perform the same operations in the same order, so their
+// results agree bit for bit (tested).
+// ---------------------------------------------------------------------------------------------
+
+/// Block size of the smooth transcription (11 variables + 8 defects) given a fixed-size path.
+pub const FIXED_N: usize = 19;
+/// Number of right-hand sides (the link) given a fixed-size path.
+pub const FIXED_M: usize = 8;
+
+/// Length of the packed lower triangle of an `n × n` matrix.
+#[inline(always)]
+pub fn packed_len(n: usize) -> usize {
+    n * (n + 1) / 2
+}
+
+/// Offset of column `j` (rows `j..n`) in packed lower storage.
+#[inline(always)]
+pub fn packed_col(n: usize, j: usize) -> usize {
+    j * (2 * n + 1 - j) / 2
+}
+
+/// Offset of entry `(i, j)`, `i ≥ j`, in packed lower storage.
+#[inline(always)]
+pub fn packed_at(n: usize, i: usize, j: usize) -> usize {
+    debug_assert!(i >= j && i < n);
+    packed_col(n, j) + i - j
+}
+
+/// Interchanges rows and columns `kk < kp` of the trailing matrix `A[k.., k..]` (lower storage;
+/// for a 2 × 2 pivot, `kk = k + 1` and the entries of column `k` move too).
+#[inline(always)]
+fn swap_lower(a: &mut [f64], n: usize, k: usize, kk: usize, kp: usize) {
+    let (ckk, ckp) = (packed_col(n, kk), packed_col(n, kp));
+    for i in kp + 1..n {
+        a.swap(ckk + i - kk, ckp + i - kp);
+    }
+    for j in kk + 1..kp {
+        a.swap(ckk + j - kk, packed_at(n, kp, j));
+    }
+    a.swap(ckk, ckp);
+    if kk > k {
+        let ck = packed_col(n, k);
+        a.swap(ck + kk - k, ck + kp - k);
+    }
+}
+
+#[inline(always)]
+fn factor_packed_body(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
+    let a = &mut a[..packed_len(n)];
+    let mut inertia = Inertia::default();
+    let mut k = 0;
+    while k < n {
+        let ck = packed_col(n, k);
+        let absakk = a[ck].abs();
+        let (mut imax, mut colmax) = (k, 0.0_f64);
+        for (t, v) in a[ck + 1..ck + n - k].iter().enumerate() {
+            let v = v.abs();
+            if v > colmax {
+                colmax = v;
+                imax = k + 1 + t;
+            }
+        }
+        if absakk.max(colmax) == 0.0 {
+            pivots.piv[k] = k;
+            pivots.kind[k] = 1;
+            inertia.zero += 1;
+            k += 1;
+            continue;
+        }
+        let (kp, kstep) = if absakk >= ALPHA * colmax {
+            (k, 1)
+        } else {
+            // Largest off-diagonal magnitude in row imax of the trailing matrix.
+            let mut rowmax = 0.0_f64;
+            for j in k..imax {
+                rowmax = rowmax.max(a[packed_at(n, imax, j)].abs());
+            }
+            let ci = packed_col(n, imax);
+            for v in &a[ci + 1..ci + n - imax] {
+                rowmax = rowmax.max(v.abs());
+            }
+            if absakk * rowmax >= ALPHA * colmax * colmax {
+                (k, 1)
+            } else if a[ci].abs() >= ALPHA * rowmax {
+                (imax, 1)
+            } else {
+                (imax, 2)
+            }
+        };
+        let kk = k + kstep - 1;
+        if kp != kk {
+            swap_lower(a, n, k, kk, kp);
+        }
+        if kstep == 1 {
+            pivots.piv[k] = kp;
+            pivots.kind[k] = 1;
+            let d = a[ck];
+            if d > 0.0 {
+                inertia.positive += 1;
+            } else if d < 0.0 {
+                inertia.negative += 1;
+            } else {
+                inertia.zero += 1;
+            }
+            let inv = 1.0 / d;
+            // A(k+1.., k+1..) −= c cᵀ / d, c = A(k+1.., k); then c /= d.
+            let (left, right) = a.split_at_mut(packed_col(n, k + 1));
+            let c = &mut left[ck + 1..];
+            let mut off = 0;
+            for jj in 0..c.len() {
+                let len = c.len() - jj;
+                let cj = c[jj];
+                if cj != 0.0 {
+                    let f = cj * inv;
+                    for (x, cv) in right[off..off + len].iter_mut().zip(&c[jj..]) {
+                        *x -= cv * f;
+                    }
+                }
+                off += len;
+            }
+            for v in c.iter_mut() {
+                *v *= inv;
+            }
+        } else {
+            pivots.piv[k] = kp;
+            pivots.piv[k + 1] = kp;
+            pivots.kind[k] = 2;
+            pivots.kind[k + 1] = 0;
+            let c1 = packed_col(n, k + 1);
+            let (d11, d21, d22) = (a[ck], a[ck + 1], a[c1]);
+            let det = d11 * d22 - d21 * d21;
+            if det < 0.0 {
+                inertia.positive += 1;
+                inertia.negative += 1;
+            } else if det > 0.0 {
+                if d11 + d22 > 0.0 {
+                    inertia.positive += 2;
+                } else {
+                    inertia.negative += 2;
+                }
+            } else {
+                inertia.zero += 1;
+                if d11 + d22 > 0.0 {
+                    inertia.positive += 1;
+                } else {
+                    inertia.negative += 1;
+                }
+            }
+            // W = C D⁻¹ overwrites C (rows k+2..), then A22 −= W Cᵀ with C = W D recomputed.
+            let (left, right) = a.split_at_mut(packed_col(n, k + 2));
+            let (w1c, w2c) = left[ck + 2..].split_at_mut(n - k - 2 + 1);
+            let w1c = &mut w1c[..n - k - 2];
+            for (p, q) in w1c.iter_mut().zip(w2c.iter_mut()) {
+                let (x1, x2) = (*p, *q);
+                *p = (d22 * x1 - d21 * x2) / det;
+                *q = (d11 * x2 - d21 * x1) / det;
+            }
+            let (w1c, w2c) = (&*w1c, &*w2c);
+            let mut off = 0;
+            for jj in 0..w1c.len() {
+                let len = w1c.len() - jj;
+                let (w1, w2) = (w1c[jj], w2c[jj]);
+                let (e1, e2) = (d11 * w1 + d21 * w2, d21 * w1 + d22 * w2);
+                for ((x, p), q) in right[off..off + len]
+                    .iter_mut()
+                    .zip(&w1c[jj..])
+                    .zip(&w2c[jj..])
+                {
+                    *x -= p * e1 + q * e2;
+                }
+                off += len;
+            }
+        }
+        k += kstep;
+    }
+    inertia
+}
+
+/// Factorises the `n × n` symmetric matrix `a` (packed lower, [`packed_len`]`(n)` entries) in place
+/// and returns its inertia; [`forward_packed`], [`dinv_packed`] and [`backward_packed`] solve with it.
+pub fn factor_packed(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
+    if n == FIXED_N {
+        factor_packed_body(a, FIXED_N, pivots)
+    } else {
+        factor_packed_body(a, n, pivots)
+    }
+}
+
+/// [`factor_packed`] without the fixed-size path (for tests).
+#[inline(never)]
+pub fn factor_packed_generic(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
+    factor_packed_body(a, n, pivots)
+}
+
+#[inline(always)]
+fn forward_body(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    let b = &mut b[..n];
+    let mut k = 0;
+    while k < n {
+        let ck = packed_col(n, k);
+        if pivots.kind[k] == 1 {
+            b.swap(k, pivots.piv[k]);
+            let bk = b[k];
+            if bk != 0.0 {
+                for (x, c) in b[k + 1..].iter_mut().zip(&a[ck + 1..ck + n - k]) {
+                    *x -= c * bk;
+                }
+            }
+            k += 1;
+        } else {
+            b.swap(k + 1, pivots.piv[k]);
+            let (b1, b2) = (b[k], b[k + 1]);
+            let c1 = packed_col(n, k + 1);
+            let l1 = &a[ck + 2..ck + n - k];
+            let l2 = &a[c1 + 1..c1 + n - k - 1];
+            for ((x, p), q) in b[k + 2..].iter_mut().zip(l1).zip(l2) {
+                *x -= p * b1 + q * b2;
+            }
+            k += 2;
+        }
+    }
+}
+
+#[inline(always)]
+fn dinv_body(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    let mut k = 0;
+    while k < n {
+        let ck = packed_col(n, k);
+        if pivots.kind[k] == 1 {
+            let d = a[ck];
+            b[k] = if d != 0.0 { b[k] / d } else { 0.0 };
+            k += 1;
+        } else {
+            let (d11, d21, d22) = (a[ck], a[ck + 1], a[packed_col(n, k + 1)]);
+            let det = d11 * d22 - d21 * d21;
+            let (b1, b2) = (b[k], b[k + 1]);
+            b[k] = (d22 * b1 - d21 * b2) / det;
+            b[k + 1] = (d11 * b2 - d21 * b1) / det;
+            k += 2;
+        }
+    }
+}
+
+#[inline(always)]
+fn backward_body(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    let b = &mut b[..n];
+    let mut k = n;
+    while k > 0 {
+        let j = k - 1;
+        if pivots.kind[j] == 1 {
+            let cj = packed_col(n, j);
+            let s: f64 = a[cj + 1..cj + n - j]
+                .iter()
+                .zip(&b[j + 1..])
+                .map(|(c, x)| c * x)
+                .sum();
+            b[j] -= s;
+            b.swap(j, pivots.piv[j]);
+            k -= 1;
+        } else {
+            let j0 = j - 1;
+            let (c0, c1) = (packed_col(n, j0), packed_col(n, j));
+            let (mut s0, mut s1) = (0.0, 0.0);
+            for ((p, q), x) in a[c0 + 2..c0 + n - j0]
+                .iter()
+                .zip(&a[c1 + 1..c1 + n - j])
+                .zip(&b[j + 1..])
+            {
+                s0 += p * x;
+                s1 += q * x;
+            }
+            b[j0] -= s0;
+            b[j] -= s1;
+            b.swap(j, pivots.piv[j0]);
+            k -= 2;
+        }
+    }
+}
+
+/// `b ← F⁻¹ b`: the interchanges and unit-lower eliminations of [`factor_packed`], without `D`.
+pub fn forward_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    if n == FIXED_N {
+        forward_body(a, FIXED_N, pivots, b)
+    } else {
+        forward_body(a, n, pivots, b)
+    }
+}
+
+/// `b ← D⁻¹ b` with the block diagonal of [`factor_packed`] (a zero pivot gives zero).
+pub fn dinv_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    dinv_body(a, n, pivots, b)
+}
+
+/// `b ← F⁻ᵀ b`: the back substitution with `Lᵀ`, interchanges undone in reverse order.
+pub fn backward_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    if n == FIXED_N {
+        backward_body(a, FIXED_N, pivots, b)
+    } else {
+        backward_body(a, n, pivots, b)
+    }
+}
+
+/// Solves `A x = b` in place with the factorisation of [`factor_packed`].
+pub fn solve_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
+    forward_packed(a, n, pivots, b);
+    dinv_packed(a, n, pivots, b);
+    backward_packed(a, n, pivots, b);
+}
+
+#[inline(always)]
+fn forward_many_body(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize) {
+    let x = &mut x[..n * m];
+    let mut k = 0;
+    while k < n {
+        let ck = packed_col(n, k);
+        if pivots.kind[k] == 1 {
+            let p = pivots.piv[k];
+            if p != k {
+                let (lo, hi) = x.split_at_mut(p * m);
+                lo[k * m..(k + 1) * m].swap_with_slice(&mut hi[..m]);
+            }
+            let (top, rest) = x.split_at_mut((k + 1) * m);
+            let xk = &top[k * m..];
+            for (row, &l) in rest.chunks_exact_mut(m).zip(&a[ck + 1..ck + n - k]) {
+                if l != 0.0 {
+                    for (r, v) in row.iter_mut().zip(xk) {
+                        *r -= l * v;
+                    }
+                }
+            }
+            k += 1;
+        } else {
+            let p = pivots.piv[k];
+            if p != k + 1 {
+                let (lo, hi) = x.split_at_mut(p * m);
+                lo[(k + 1) * m..(k + 2) * m].swap_with_slice(&mut hi[..m]);
+            }
+            let c1 = packed_col(n, k + 1);
+            let (top, rest) = x.split_at_mut((k + 2) * m);
+            let (x1, x2) = top[k * m..].split_at(m);
+            for ((row, &l1), &l2) in rest
+                .chunks_exact_mut(m)
+                .zip(&a[ck + 2..ck + n - k])
+                .zip(&a[c1 + 1..c1 + n - k - 1])
+            {
+                for ((r, p), q) in row.iter_mut().zip(x1).zip(x2) {
+                    *r -= l1 * p + l2 * q;
+                }
+            }
+            k += 2;
+        }
+    }
+}
+
+/// `X ← F⁻¹ X` for `m` right-hand sides stored **row-major** (`x[i * m + c]`), so that the inner
+/// loops run over the right-hand sides contiguously.
+pub fn forward_many_packed(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize) {
+    if n == FIXED_N && m == FIXED_M {
+        forward_many_body(a, FIXED_N, pivots, x, FIXED_M)
+    } else {
+        forward_many_body(a, n, pivots, x, m)
+    }
+}
+
+/// [`forward_many_packed`] without the fixed-size path (for tests).
+#[inline(never)]
+pub fn forward_many_packed_generic(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize) {
+    forward_many_body(a, n, pivots, x, m)
+}
+
+/// `Z ← D⁻¹ Y` for `m` right-hand sides stored row-major.
+pub fn dinv_many_packed(a: &[f64], n: usize, pivots: &Pivots, y: &[f64], z: &mut [f64], m: usize) {
+    let mut k = 0;
+    while k < n {
+        let ck = packed_col(n, k);
+        if pivots.kind[k] == 1 {
+            let d = a[ck];
+            let inv = if d != 0.0 { 1.0 / d } else { 0.0 };
+            for (zv, yv) in z[k * m..(k + 1) * m].iter_mut().zip(&y[k * m..(k + 1) * m]) {
+                *zv = yv * inv;
+            }
+            k += 1;
+        } else {
+            let (d11, d21, d22) = (a[ck], a[ck + 1], a[packed_col(n, k + 1)]);
+            let det = d11 * d22 - d21 * d21;
+            let (z1, z2) = z[k * m..(k + 2) * m].split_at_mut(m);
+            let (y1, y2) = y[k * m..(k + 2) * m].split_at(m);
+            for (((p, q), &b1), &b2) in z1.iter_mut().zip(z2.iter_mut()).zip(y1).zip(y2) {
+                *p = (d22 * b1 - d21 * b2) / det;
+                *q = (d11 * b2 - d21 * b1) / det;
+            }
+            k += 2;
+        }
+    }
+}
+
 #[cfg(test)]
 mod many_tests {
     use super::*;
@@ -417,6 +828,176 @@ mod many_tests {
             solve(&a, n, &piv, &mut col);
             for i in 0..n {
                 assert!((col[i] - x[i * m + c]).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod packed_tests {
+    use super::*;
+
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    /// Random symmetric test matrices (full, column-major): KKT-shaped `[H Jᵀ; J −δ I]` with an
+    /// indefinite `H` (zero constraint diagonal when `delta == 0`: forces 2 × 2 pivots and
+    /// interchanges), with the expected inertia when it is known by construction.
+    fn kkt_shaped(st: &mut u64, nv: usize, nc: usize, delta: f64) -> Vec<f64> {
+        let n = nv + nc;
+        let mut a = vec![0.0; n * n];
+        for j in 0..n {
+            for i in j..n {
+                let v = if i >= nv && j >= nv {
+                    if i == j {
+                        -delta
+                    } else {
+                        0.0
+                    }
+                } else if i == j {
+                    3.0 * lcg(st)
+                } else if lcg(st) > -0.6 {
+                    lcg(st)
+                } else {
+                    0.0
+                };
+                a[i + j * n] = v;
+                a[j + i * n] = v;
+            }
+        }
+        a
+    }
+
+    fn pack(a: &[f64], n: usize) -> Vec<f64> {
+        let mut p = vec![0.0; packed_len(n)];
+        for j in 0..n {
+            for i in j..n {
+                p[packed_at(n, i, j)] = a[i + j * n];
+            }
+        }
+        p
+    }
+
+    fn cases() -> Vec<(usize, usize, f64)> {
+        let mut v = Vec::new();
+        for (nv, nc) in [
+            (1, 0),
+            (1, 1),
+            (2, 1),
+            (3, 2),
+            (4, 4),
+            (11, 8),
+            (14, 13),
+            (20, 12),
+        ] {
+            for delta in [0.0, 1e-8, 0.3] {
+                v.push((nv, nc, delta));
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn packed_factor_agrees_with_full_storage_in_inertia_and_solution() {
+        let mut st = 5;
+        let mut two_by_two = 0;
+        for (nv, nc, delta) in cases() {
+            let n = nv + nc;
+            for _ in 0..15 {
+                let full = kkt_shaped(&mut st, nv, nc, delta);
+                let mut f = full.clone();
+                let mut pf = Pivots::new(n);
+                let inertia_full = factor(&mut f, n, &mut pf);
+                let mut p = pack(&full, n);
+                let mut pp = Pivots::new(n);
+                let inertia = factor_packed(&mut p, n, &mut pp);
+                assert_eq!(inertia, inertia_full, "n = {n}");
+                assert_eq!(inertia.positive + inertia.negative + inertia.zero, n);
+                two_by_two += pp.kind[..n].iter().filter(|&&k| k == 2).count();
+                if inertia.zero > 0 {
+                    continue;
+                }
+                let b: Vec<f64> = (0..n).map(|_| lcg(&mut st)).collect();
+                let mut x = b.clone();
+                solve_packed(&p, n, &pp, &mut x);
+                let mut xf = b.clone();
+                solve(&f, n, &pf, &mut xf);
+                let scale = 1.0 + x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    let r: f64 = (0..n).map(|j| full[i + j * n] * x[j]).sum::<f64>() - b[i];
+                    assert!(r.abs() < 1e-9 * scale, "n = {n}: residual {r}");
+                    assert!(
+                        (x[i] - xf[i]).abs() < 1e-8 * scale,
+                        "n = {n}: {x:?} vs {xf:?}"
+                    );
+                }
+            }
+        }
+        assert!(
+            two_by_two > 50,
+            "the cases exercise 2 × 2 pivots ({two_by_two})"
+        );
+    }
+
+    #[test]
+    fn fixed_size_path_equals_generic_path_bit_for_bit() {
+        let mut st = 23;
+        let (n, m) = (FIXED_N, FIXED_M);
+        for trial in 0..60 {
+            let delta = [0.0, 1e-8, 0.5][trial % 3];
+            let full = kkt_shaped(&mut st, 11, 8, delta);
+            let mut p1 = pack(&full, n);
+            let mut p2 = p1.clone();
+            let (mut v1, mut v2) = (Pivots::new(n), Pivots::new(n));
+            let i1 = factor_packed(&mut p1, n, &mut v1);
+            let i2 = factor_packed_generic(&mut p2, std::hint::black_box(n), &mut v2);
+            assert_eq!(i1, i2);
+            assert_eq!((&v1.piv, &v1.kind), (&v2.piv, &v2.kind));
+            assert!(p1.iter().zip(&p2).all(|(a, b)| a.to_bits() == b.to_bits()));
+            let y0: Vec<f64> = (0..n * m).map(|_| lcg(&mut st)).collect();
+            let (mut y1, mut y2) = (y0.clone(), y0.clone());
+            forward_many_packed(&p1, n, &v1, &mut y1, m);
+            forward_many_packed_generic(&p1, std::hint::black_box(n), &v1, &mut y2, m);
+            assert!(y1.iter().zip(&y2).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+    }
+
+    #[test]
+    fn split_solves_compose_to_the_inverse_and_the_schur_form() {
+        // Y = F⁻¹ G, Z = D⁻¹ Y: Gᵀ A⁻¹ G = Yᵀ Z and A⁻¹ G = F⁻ᵀ Z.
+        let mut st = 99;
+        for (nv, nc, delta) in cases() {
+            let n = nv + nc;
+            let m = 3;
+            let full = kkt_shaped(&mut st, nv, nc, delta);
+            let mut p = pack(&full, n);
+            let mut piv = Pivots::new(n);
+            if factor_packed(&mut p, n, &mut piv).zero > 0 {
+                continue;
+            }
+            let g: Vec<f64> = (0..n * m).map(|_| lcg(&mut st)).collect();
+            let mut y = g.clone();
+            forward_many_packed(&p, n, &piv, &mut y, m);
+            let mut z = vec![0.0; n * m];
+            dinv_many_packed(&p, n, &piv, &y, &mut z, m);
+            for c in 0..m {
+                let mut col: Vec<f64> = (0..n).map(|i| g[i * m + c]).collect();
+                solve_packed(&p, n, &piv, &mut col);
+                let mut zc: Vec<f64> = (0..n).map(|i| z[i * m + c]).collect();
+                backward_packed(&p, n, &piv, &mut zc);
+                let scale = 1.0 + col.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    assert!((col[i] - zc[i]).abs() < 1e-9 * scale);
+                }
+                for r in 0..m {
+                    let direct: f64 = (0..n).map(|i| g[i * m + r] * col[i]).sum();
+                    let schur: f64 = (0..n).map(|i| y[i * m + r] * z[i * m + c]).sum();
+                    assert!((direct - schur).abs() < 1e-9 * scale * scale);
+                }
             }
         }
     }

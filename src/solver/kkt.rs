@@ -18,9 +18,19 @@
 //! additivity the inertia of `K` is the sum of the blocks' inertias; the interior-point method needs
 //! exactly `n` positive and `m` negative eigenvalues and raises `δw` otherwise.
 //!
+//! With `M_k = F_k D_k F_kᵀ` (`F_k` the permuted unit-lower factor) the update is
+//! `G_kᵀ M_k⁻¹ G_k = Y_kᵀ Z_k` with `Y_k = F_k⁻¹ G_k` and `Z_k = D_k⁻¹ Y_k`: only the forward half of a
+//! many-right-hand-side solve, and only the lower triangle of the (symmetric) update is formed. The
+//! blocks are stored as packed lower triangles; only `Z_k` is kept for [`StageKkt::solve`]:
+//!
+//! ```text
+//! backward: v_k = F_k⁻¹ r̃_k,  r̃_{k−1}[link] −= Z_kᵀ v_k,  u_k = D_k⁻¹ v_k
+//! forward:  x_k = F_k⁻ᵀ (u_k − Z_k x_{k−1}[link])
+//! ```
+//!
 //! All memory is allocated in [`StageKkt::new`]; `factorize` and `solve` do not allocate.
 
-use super::dense::{self, Pivots};
+use super::dense::{self, packed_at, packed_col, packed_len, Pivots};
 use super::problem::StageLayout;
 
 /// Why a KKT structure cannot be built from a problem's patterns.
@@ -67,10 +77,8 @@ pub struct Inertia {
 #[derive(Debug, Clone, Copy)]
 struct FlatSlot {
     block: u32,
-    /// Offset in the diagonal block `S` (or in `G` when `in_g`).
+    /// Offset in the packed lower triangle `a` of the diagonal block (or in `G` when `in_g`).
     off: u32,
-    /// Offset of the mirrored entry in `S`, or `u32::MAX` for none.
-    mirror: u32,
     in_g: bool,
 }
 
@@ -97,15 +105,16 @@ struct Block {
     nc: usize,
     var_start: usize,
     con_start: usize,
-    /// The assembled block (derivatives only), dense s × s, column-major.
+    /// The assembled block (derivatives only): the packed lower triangle's first `nv` columns (the
+    /// constraint × constraint corner holds only the diagonal of [`KktDiagonal`]).
     a: Vec<f64>,
-    /// The block with its diagonal, overwritten by its LDLᵀ factor.
+    /// The block with its diagonal and Schur update (packed lower), overwritten by its LDLᵀ factor.
     s: Vec<f64>,
     pivots: Pivots,
-    /// Coupling G (s × link), column-major; only for blocks ≥ 1.
+    /// Coupling G (s × link), row-major; only for blocks ≥ 1.
     g: Vec<f64>,
-    /// X = M⁻¹ G (s × link), row-major.
-    x: Vec<f64>,
+    /// Z = D⁻¹ F⁻¹ G (s × link), row-major.
+    z: Vec<f64>,
     /// Local right-hand side / solution.
     rhs: Vec<f64>,
 }
@@ -138,10 +147,9 @@ pub struct StageKkt {
     blocks: Vec<Block>,
     hess_slots: Vec<FlatSlot>,
     jac_slots: Vec<FlatSlot>,
-    /// For each variable, (block, local index); for each constraint likewise.
-    var_pos: Vec<(usize, usize)>,
-    con_pos: Vec<(usize, usize)>,
     inertia: Inertia,
+    /// Scratch: Y = F⁻¹ G of the block being eliminated (max block size × link, row-major).
+    y: Vec<f64>,
 }
 
 impl std::fmt::Debug for StageKkt {
@@ -207,11 +215,11 @@ impl StageKkt {
                 nc,
                 var_start: vs,
                 con_start: cs,
-                a: vec![0.0; s * s],
-                s: vec![0.0; s * s],
+                a: vec![0.0; packed_col(s, nv)],
+                s: vec![0.0; packed_len(s)],
                 pivots: Pivots::new(s),
                 g: vec![0.0; if k > 0 { s * link } else { 0 }],
-                x: vec![0.0; if k > 0 { s * link } else { 0 }],
+                z: vec![0.0; if k > 0 { s * link } else { 0 }],
                 rhs: vec![0.0; s],
             });
             vs += nv;
@@ -274,28 +282,18 @@ impl StageKkt {
             slots
                 .into_iter()
                 .map(|slot| match slot {
-                    Slot::Diag { block, row, col } => {
-                        let s = blocks[block].size();
-                        FlatSlot {
-                            block: block as u32,
-                            off: (row + col * s) as u32,
-                            mirror: if row != col {
-                                (col + row * s) as u32
-                            } else {
-                                u32::MAX
-                            },
-                            in_g: false,
-                        }
-                    }
-                    Slot::Link { block, row, col } => {
-                        let s = blocks[block].size();
-                        FlatSlot {
-                            block: block as u32,
-                            off: (row + col * s) as u32,
-                            mirror: u32::MAX,
-                            in_g: true,
-                        }
-                    }
+                    // Rows are never before columns here: Hessian entries are normalised to the
+                    // lower triangle and constraint rows follow the block's variables.
+                    Slot::Diag { block, row, col } => FlatSlot {
+                        block: block as u32,
+                        off: packed_at(blocks[block].size(), row, col) as u32,
+                        in_g: false,
+                    },
+                    Slot::Link { block, row, col } => FlatSlot {
+                        block: block as u32,
+                        off: (row * link + col) as u32,
+                        in_g: true,
+                    },
                 })
                 .collect()
         };
@@ -308,9 +306,8 @@ impl StageKkt {
             blocks,
             hess_slots,
             jac_slots,
-            var_pos,
-            con_pos,
             inertia: Inertia::default(),
+            y: vec![0.0; max_size * link],
         })
     }
 
@@ -336,9 +333,6 @@ impl StageKkt {
             b.g[slot.off as usize] += v;
         } else {
             b.a[slot.off as usize] += v;
-            if slot.mirror != u32::MAX {
-                b.a[slot.mirror as usize] += v;
-            }
         }
     }
 
@@ -373,26 +367,17 @@ impl StageKkt {
 
     /// Factorises the last assembled matrix plus the given diagonal; returns the inertia.
     pub fn refactorize(&mut self, diag: KktDiagonal<'_>) -> Inertia {
-        for b in &mut self.blocks {
-            b.s.copy_from_slice(&b.a);
-        }
-        for (i, &(b, l)) in self.var_pos.iter().enumerate() {
-            let blk = &mut self.blocks[b];
-            let s = blk.size();
-            blk.s[l + l * s] += diag.sigma[i] + diag.delta_w;
-        }
-        for (i, &(b, l)) in self.con_pos.iter().enumerate() {
-            let blk = &mut self.blocks[b];
-            let s = blk.size();
-            blk.s[l + l * s] -= diag.delta_c + diag.dual.get(i).copied().unwrap_or(0.0);
-        }
         let link = self.link;
         let mut inertia = Inertia::default();
-        for k in (0..self.blocks.len()).rev() {
+        let nblocks = self.blocks.len();
+        if let Some(last) = self.blocks.last_mut() {
+            Self::load(last, &diag);
+        }
+        for k in (0..nblocks).rev() {
             let (head, tail) = self.blocks.split_at_mut(k);
             let b = &mut tail[0];
             let s = b.size();
-            let bi = dense::factor(&mut b.s, s, &mut b.pivots);
+            let bi = dense::factor_packed(&mut b.s, s, &mut b.pivots);
             inertia.positive += bi.positive;
             inertia.negative += bi.negative;
             inertia.zero += bi.zero;
@@ -406,36 +391,90 @@ impl StageKkt {
             if k == 0 {
                 continue;
             }
-            // X = M⁻¹ G (row-major s × link, all columns at once), then S_{k−1}[link, link] −= Gᵀ X.
-            for i in 0..s {
-                for c in 0..link {
-                    b.x[i * link + c] = b.g[i + c * s];
-                }
-            }
-            dense::solve_many(&b.s, s, &b.pivots, &mut b.x, link);
+            // Y = F⁻¹ G, Z = D⁻¹ Y (row-major s × link), then S_{k−1}[link, link] −= Yᵀ Z (lower part).
+            let y = &mut self.y[..s * link];
+            y.copy_from_slice(&b.g);
+            dense::forward_many_packed(&b.s, s, &b.pivots, y, link);
+            dense::dinv_many_packed(&b.s, s, &b.pivots, y, &mut b.z, link);
             let prev = &mut head[k - 1];
+            Self::load(prev, &diag);
             let ps = prev.size();
             let off = prev.nv - link;
-            for r in 0..link {
-                let gr = &b.g[r * s..(r + 1) * s];
-                for (i, &g) in gr.iter().enumerate() {
-                    if g != 0.0 {
-                        let xi = &b.x[i * link..(i + 1) * link];
-                        for (c, &xv) in xi.iter().enumerate() {
-                            // Column-major target; the update is symmetric, so (r, c) or (c, r) alike.
-                            prev.s[(off + c) + (off + r) * ps] -= g * xv;
-                        }
-                    }
-                }
-            }
+            Self::schur_update(&mut prev.s, ps, off, y, &b.z, s, link);
         }
         self.inertia = inertia;
         inertia
     }
 
-    fn block_solve(b: &mut Block) {
-        let s = b.size();
-        dense::solve(&b.s, s, &b.pivots, &mut b.rhs);
+    /// `S ← A + diagonal` for one block (before its Schur update and factorisation).
+    #[inline]
+    fn load(b: &mut Block, diag: &KktDiagonal<'_>) {
+        let (nv, s) = (b.nv, b.size());
+        let na = b.a.len();
+        b.s[..na].copy_from_slice(&b.a);
+        b.s[na..].fill(0.0);
+        let (sigma, dual) = (&diag.sigma[b.var_start..b.var_start + nv], diag.dual);
+        for (l, &sg) in sigma.iter().enumerate() {
+            b.s[packed_col(s, l)] += sg + diag.delta_w;
+        }
+        for l in 0..b.nc {
+            let d = dual.get(b.con_start + l).copied().unwrap_or(0.0);
+            b.s[packed_col(s, nv + l)] -= diag.delta_c + d;
+        }
+    }
+
+    /// `S[off + r, off + c] −= Σ_i Y[i, r] Z[i, c]` for `r ≥ c` (packed lower `S` of size `ps`).
+    #[inline(always)]
+    fn schur_update(
+        sp: &mut [f64],
+        ps: usize,
+        off: usize,
+        y: &[f64],
+        z: &[f64],
+        s: usize,
+        link: usize,
+    ) {
+        if link == dense::FIXED_M {
+            Self::schur_body::<{ dense::FIXED_M }>(sp, ps, off, y, z, s);
+        } else {
+            for c in 0..link {
+                let col = packed_col(ps, off + c);
+                for r in c..link {
+                    let mut acc = 0.0;
+                    for i in 0..s {
+                        acc += y[i * link + r] * z[i * link + c];
+                    }
+                    sp[col + r - c] -= acc;
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn schur_body<const L: usize>(
+        sp: &mut [f64],
+        ps: usize,
+        off: usize,
+        y: &[f64],
+        z: &[f64],
+        s: usize,
+    ) {
+        // Full L × L accumulation row by row (contiguous, vectorises), lower part written back.
+        let mut acc = [[0.0_f64; L]; L];
+        for (yi, zi) in y.chunks_exact(L).zip(z.chunks_exact(L)).take(s) {
+            for c in 0..L {
+                let zc = zi[c];
+                for r in 0..L {
+                    acc[c][r] += yi[r] * zc;
+                }
+            }
+        }
+        for c in 0..L {
+            let col = packed_col(ps, off + c);
+            for r in c..L {
+                sp[col + r - c] -= acc[c][r];
+            }
+        }
     }
 
     /// Solves `K [dx; dy] = [rx; ry]` in place with the last factorisation. `rx` has length n and
@@ -448,34 +487,38 @@ impl StageKkt {
             let nc = b.nc;
             b.rhs[nv..].copy_from_slice(&ry[cs..cs + nc]);
         }
-        // Backward sweep: t_k = M_k⁻¹ r_k, r_{k−1}[link] −= G_kᵀ t_k.
+        // Backward sweep: v_k = F_k⁻¹ r̃_k, r̃_{k−1}[link] −= Z_kᵀ v_k, u_k = D_k⁻¹ v_k.
         for k in (0..self.blocks.len()).rev() {
             let (head, tail) = self.blocks.split_at_mut(k);
             let b = &mut tail[0];
-            Self::block_solve(b);
-            if k == 0 {
-                continue;
+            let s = b.size();
+            dense::forward_packed(&b.s, s, &b.pivots, &mut b.rhs);
+            if k > 0 {
+                let prev = &mut head[k - 1];
+                let off = prev.nv - link;
+                let pl = &mut prev.rhs[off..off + link];
+                for (zi, &v) in b.z.chunks_exact(link).zip(&b.rhs) {
+                    for (p, &zv) in pl.iter_mut().zip(zi) {
+                        *p -= zv * v;
+                    }
+                }
+            }
+            dense::dinv_packed(&b.s, s, &b.pivots, &mut b.rhs);
+        }
+        // Forward sweep: x_k = F_k⁻ᵀ (u_k − Z_k x_{k−1}[link]).
+        for k in 0..self.blocks.len() {
+            let (head, tail) = self.blocks.split_at_mut(k);
+            let b = &mut tail[0];
+            if k > 0 {
+                let prev = &head[k - 1];
+                let off = prev.nv - link;
+                let xl = &prev.rhs[off..off + link];
+                for (r, zi) in b.rhs.iter_mut().zip(b.z.chunks_exact(link)) {
+                    *r -= zi.iter().zip(xl).map(|(a, b)| a * b).sum::<f64>();
+                }
             }
             let s = b.size();
-            let prev = &mut head[k - 1];
-            let off = prev.nv - link;
-            for c in 0..link {
-                let gc = &b.g[c * s..(c + 1) * s];
-                let acc: f64 = gc.iter().zip(&b.rhs).map(|(g, t)| g * t).sum();
-                prev.rhs[off + c] -= acc;
-            }
-        }
-        // Forward sweep: x_k = t_k − X_k x_{k−1}[link].
-        for k in 1..self.blocks.len() {
-            let (head, tail) = self.blocks.split_at_mut(k);
-            let prev = &head[k - 1];
-            let b = &mut tail[0];
-            let off = prev.nv - link;
-            let xl = &prev.rhs[off..off + link];
-            for (i, r) in b.rhs.iter_mut().enumerate() {
-                let xi = &b.x[i * link..(i + 1) * link];
-                *r -= xi.iter().zip(xl).map(|(a, b)| a * b).sum::<f64>();
-            }
+            dense::backward_packed(&b.s, s, &b.pivots, &mut b.rhs);
         }
         for b in &self.blocks {
             let (nv, vs, cs, nc) = (b.nv, b.var_start, b.con_start, b.nc);
