@@ -224,7 +224,7 @@ fn continuation_stages_do_not_allocate_per_iteration() {
         let mut obs = Snapshots::new();
         let (result, _) = count(|| scheme.solve(&mut nlp, &x0, &settings, &mut obs).unwrap());
         assert_eq!(result.stages.len(), settings.schedule.len() + 1);
-        assert!(obs.iterations_seen() > 50, "{form:?}");
+        assert!(obs.iterations_seen() > 20, "{form:?}");
         assert_eq!(
             obs.allocating_iterations(),
             vec![],

@@ -101,3 +101,58 @@ fn paper_task_constructors_match_the_scenario_files() {
         assert_eq!(slipmpc::jobs::ocp_config(&s), cfg, "{file}");
     }
 }
+
+/// Measurement behind the penalty stages' default tolerance (`continuation.rs`): 30 cold solves from
+/// initial states of tasks 1 and 2 perturbed by up to 30 %, with the default tolerance and with 1e-4.
+/// Prints one line per start; asserts only that both settings converge mostly.
+#[test]
+#[ignore = "measurement (about 10 s); run with --ignored --nocapture"]
+fn perturbed_starts_penalty_tolerance() {
+    let tight = {
+        let mut s = PlannerSettings::default();
+        s.scheme.penalty = slipmpc::solver::Settings {
+            max_iterations: s.scheme.penalty.max_iterations,
+            ..slipmpc::solver::Settings::loose(1e-4)
+        };
+        s
+    };
+    let default = PlannerSettings::default();
+    let mut seed = 12345u64;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut totals = [(0.0, 0usize, 0usize); 2];
+    for trial in 0..30 {
+        let mut cfg = if trial % 2 == 0 {
+            OcpConfig::paper_task1()
+        } else {
+            task2()
+        };
+        for v in cfg.initial_state.iter_mut() {
+            *v += 0.3 * uniform() * v.abs().max(0.3);
+        }
+        let mut line = format!("start {trial:2}:");
+        for (k, settings) in [&default, &tight].into_iter().enumerate() {
+            let plan = solve(cfg, settings);
+            let ok = plan.status() == SolverStatus::Converged;
+            totals[k].0 += plan.objective;
+            totals[k].1 += plan.result.iterations;
+            totals[k].2 += usize::from(ok);
+            line += &format!(
+                "  J = {:9.4} in {:3} iterations ({})",
+                plan.objective,
+                plan.result.iterations,
+                plan.status().name()
+            );
+        }
+        println!("{line}   [default | penalty tol 1e-4]");
+    }
+    for (k, name) in ["default", "penalty tol 1e-4"].iter().enumerate() {
+        let (j, it, ok) = totals[k];
+        println!("{name}: sum J = {j:.3}, {it} iterations, {ok}/30 converged");
+        assert!(ok >= 27, "{name}: {ok}/30 converged");
+    }
+}

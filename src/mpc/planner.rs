@@ -241,8 +241,11 @@ impl Planner {
         let mut duals: Option<(Vec<f64>, Vec<f64>, Vec<f64>)> = None;
         for &tau in &self.taus {
             self.transcription.set_relaxation(tau);
+            // The barrier starts below the relaxation (μ₀ = min(1e-4, τ/10)): a barrier larger than τ
+            // pushes the complementarity products away from the τ they must reach (measured with
+            // μ₀ = 1e-4: task 2's τ = 1e-6 solve took 451 iterations or stalled; with τ/10, 52).
             let warm = Settings {
-                mu_init: 1e-4,
+                mu_init: (0.1 * tau).min(1e-4),
                 bound_push: 1e-8,
                 ..scheme.hard.clone()
             };

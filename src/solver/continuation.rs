@@ -46,26 +46,36 @@ pub struct ContinuationResult {
     pub time: Duration,
 }
 
-/// Default tolerance of the penalty stages (overridable through `PENALTY_TOL` in tests only).
-const PENALTY_TOL: f64 = 1e-4;
+/// Default tolerance of the penalty stages (scaled optimality error; the barrier of a penalty stage
+/// then stops at `μ = tol/10 = 1e-2`).
+///
+/// Each penalty solution only warm-starts the next stage, so tracking the penalty path loosely is
+/// enough. Measured (`slipmpc solve`, and 30 cold solves from initial states of tasks 1 and 2
+/// perturbed by up to 30 %, `cargo test --release --test ocp_solve perturbed -- --ignored`): with 1e-1 instead of 1e-4 the scheme needs 28 instead of
+/// 121 iterations on task 1 and 39 instead of 157 on task 2, reaching the same optima (89.146829,
+/// 99.274911); over the 30 perturbed starts it used 1102 instead of 2933 iterations, reached an equal
+/// or lower objective from every start (sum of objectives 4245.8 instead of 4249.9), and converged in all
+/// (1e-4: one stalled). In the closed loops of both paper tasks every step's plan is the same.
+const PENALTY_TOL: f64 = 1e-1;
 
 /// Settings of the scheme.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContinuationSettings {
     /// Penalty weights `c4`, increasing. Default `[1, 10, 100, 1e3, 1e4]` (the paper's).
     pub schedule: Vec<f64>,
-    /// Settings of each penalty stage. Default: loose, tolerance 1e-6 (MODEL.md: the c4 = 1e4 stage
-    /// is ill-conditioned), 200 iterations.
+    /// Settings of each penalty stage. Default: [`Settings::loose`] with tolerance 1e-1 (a warm start
+    /// for the next stage, no more; see `PENALTY_TOL`), 200 iterations.
     pub penalty: Settings,
     /// Settings of the hard stage. Default: [`Settings::default`].
     pub hard: Settings,
     /// Iteration limit of the last (stiffest) penalty stage, whose solution only warm-starts the hard
     /// stage. Default 30: the `c4 = 1e4` stage is ill-conditioned (MODEL.md §3) and the hard stage
     /// finishes from its partial solution in a few iterations; cutting the middle stages instead
-    /// leads the scheme into worse local optima (measured: task 1 J 90.6–92.2 instead of 89.15).
+    /// leads the scheme into worse local optima (measured with penalty tolerance 1e-4: task 1 J 90.6–92.2
+    /// instead of 89.15).
     pub last_stage_max_iterations: usize,
     /// Initial barrier parameter of every stage after the first. Default 0.1 (measured on task 1 and
-    /// six perturbed starts: smaller values keep the iterates near the previous stage's active set and
+    /// six perturbed starts, penalty tolerance 1e-4: smaller values keep the iterates near the previous stage's active set and
     /// more often end in worse local optima).
     pub warm_mu: f64,
     /// How the penalty stages are solved. Default primal-dual.

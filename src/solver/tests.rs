@@ -546,6 +546,7 @@ fn penalty_continuation_reaches_the_constrained_optimum() {
         (PenaltyForm::Primal, PenaltyHessian::GaussNewton),
     ] {
         let mut cont = Continuation::new(&mut lq, hessian).unwrap();
+        // With the default (loose) penalty stages the scheme reaches the constrained optimum.
         let settings = ContinuationSettings {
             form,
             hessian,
@@ -562,6 +563,15 @@ fn penalty_continuation_reaches_the_constrained_optimum() {
             "{} vs {cost}",
             hard.objective
         );
+        // With tight penalty stages each stage reaches its penalty optimum.
+        let tight = ContinuationSettings {
+            penalty: crate::solver::Settings::loose(1e-8),
+            ..settings
+        };
+        let res = cont
+            .solve(&mut lq, &vec![0.0; 90], &tight, &mut Silent)
+            .unwrap();
+        assert_eq!(res.status, SolverStatus::Converged);
         // Each penalty stage's optimum lies below the constrained optimum and rises with c4 (the last
         // stage is iteration-limited by design, so it is excluded).
         let pen: Vec<f64> = res.stages[..4].iter().map(|s| s.info.objective).collect();
