@@ -73,15 +73,6 @@ pub struct Inertia {
     pub zero: usize,
 }
 
-/// Where a pattern entry lands, as offsets into one block's storage (precomputed once).
-#[derive(Debug, Clone, Copy)]
-struct FlatSlot {
-    block: u32,
-    /// Offset in the packed lower triangle `a` of the diagonal block (or in `G` when `in_g`).
-    off: u32,
-    in_g: bool,
-}
-
 /// Where a pattern entry lands in the block storage.
 #[derive(Debug, Clone, Copy)]
 enum Slot {
@@ -105,14 +96,15 @@ struct Block {
     nc: usize,
     var_start: usize,
     con_start: usize,
-    /// The assembled block (derivatives only): the packed lower triangle's first `nv` columns (the
-    /// constraint × constraint corner holds only the diagonal of [`KktDiagonal`]).
-    a: Vec<f64>,
+    /// Where the assembled block lies in [`StageKkt::assembled`]: the packed lower triangle's first
+    /// `nv` columns (the constraint × constraint corner holds only the diagonal of [`KktDiagonal`]),
+    /// then the coupling G (s × link, row-major; empty for block 0).
+    a_start: usize,
+    a_len: usize,
+    g_start: usize,
     /// The block with its diagonal and Schur update (packed lower), overwritten by its LDLᵀ factor.
     s: Vec<f64>,
     pivots: Pivots,
-    /// Coupling G (s × link), row-major; only for blocks ≥ 1.
-    g: Vec<f64>,
     /// Z = D⁻¹ F⁻¹ G (s × link), row-major.
     z: Vec<f64>,
     /// Local right-hand side / solution.
@@ -145,8 +137,11 @@ pub struct StageKkt {
     m: usize,
     link: usize,
     blocks: Vec<Block>,
-    hess_slots: Vec<FlatSlot>,
-    jac_slots: Vec<FlatSlot>,
+    /// The assembled derivative values of all blocks, block after block (see [`Block::a_start`]).
+    assembled: Vec<f64>,
+    /// For each Hessian / Jacobian pattern entry, its offset in `assembled` (precomputed once).
+    hess_slots: Vec<u32>,
+    jac_slots: Vec<u32>,
     inertia: Inertia,
     /// Scratch: Y = F⁻¹ G of the block being eliminated (max block size × link, row-major).
     y: Vec<f64>,
@@ -194,6 +189,7 @@ impl StageKkt {
         let mut con_pos = vec![(0, 0); m];
         let (mut vs, mut cs) = (0, 0);
         let mut max_size = 1;
+        let mut asm_len = 0;
         for (k, (&nv, &nc)) in layout.variables.iter().zip(&layout.constraints).enumerate() {
             if k + 1 < layout.variables.len() && nv < link {
                 return Err(StructureError::LinkTooLong {
@@ -215,15 +211,17 @@ impl StageKkt {
                 nc,
                 var_start: vs,
                 con_start: cs,
-                a: vec![0.0; packed_col(s, nv)],
+                a_start: asm_len,
+                a_len: packed_col(s, nv),
+                g_start: asm_len + packed_col(s, nv),
                 s: vec![0.0; packed_len(s)],
                 pivots: Pivots::new(s),
-                g: vec![0.0; if k > 0 { s * link } else { 0 }],
                 z: vec![0.0; if k > 0 { s * link } else { 0 }],
                 rhs: vec![0.0; s],
             });
             vs += nv;
             cs += nc;
+            asm_len += packed_col(s, nv) + if k > 0 { s * link } else { 0 };
         }
         // Local link index of variable v of block b (b's trailing `link` variables).
         let link_index = |blocks: &[Block], b: usize, local: usize| -> Option<usize> {
@@ -278,22 +276,19 @@ impl StageKkt {
                 .ok_or(StructureError::JacobianOutsideLayout { row: r, col: c })?;
             jac_slots.push(slot);
         }
-        let flatten = |slots: Vec<Slot>, blocks: &[Block]| -> Vec<FlatSlot> {
+        let flatten = |slots: Vec<Slot>, blocks: &[Block]| -> Vec<u32> {
             slots
                 .into_iter()
                 .map(|slot| match slot {
                     // Rows are never before columns here: Hessian entries are normalised to the
                     // lower triangle and constraint rows follow the block's variables.
-                    Slot::Diag { block, row, col } => FlatSlot {
-                        block: block as u32,
-                        off: packed_at(blocks[block].size(), row, col) as u32,
-                        in_g: false,
-                    },
-                    Slot::Link { block, row, col } => FlatSlot {
-                        block: block as u32,
-                        off: (row * link + col) as u32,
-                        in_g: true,
-                    },
+                    Slot::Diag { block, row, col } => {
+                        let b = &blocks[block];
+                        (b.a_start + packed_at(b.size(), row, col)) as u32
+                    }
+                    Slot::Link { block, row, col } => {
+                        (blocks[block].g_start + row * link + col) as u32
+                    }
                 })
                 .collect()
         };
@@ -304,6 +299,7 @@ impl StageKkt {
             m,
             link,
             blocks,
+            assembled: vec![0.0; asm_len],
             hess_slots,
             jac_slots,
             inertia: Inertia::default(),
@@ -326,16 +322,6 @@ impl StageKkt {
         self.inertia
     }
 
-    #[inline]
-    fn add(blocks: &mut [Block], slot: FlatSlot, v: f64) {
-        let b = &mut blocks[slot.block as usize];
-        if slot.in_g {
-            b.g[slot.off as usize] += v;
-        } else {
-            b.a[slot.off as usize] += v;
-        }
-    }
-
     /// Assembles and factorises `K` for the given derivative values; returns the inertia.
     ///
     /// When a block shows the wrong inertia the factorisation stops there and the partial inertia
@@ -353,15 +339,13 @@ impl StageKkt {
     /// Scatters the derivative values into the blocks (once per iteration); [`StageKkt::refactorize`]
     /// then factorises with any diagonal, as often as the inertia correction needs.
     pub fn assemble(&mut self, hessian: &[f64], jacobian: &[f64]) {
-        for b in &mut self.blocks {
-            b.a.fill(0.0);
-            b.g.fill(0.0);
+        let asm = &mut self.assembled;
+        asm.fill(0.0);
+        for (&slot, &v) in self.hess_slots.iter().zip(hessian) {
+            asm[slot as usize] += v;
         }
-        for (slot, &v) in self.hess_slots.iter().zip(hessian) {
-            Self::add(&mut self.blocks, *slot, v);
-        }
-        for (slot, &v) in self.jac_slots.iter().zip(jacobian) {
-            Self::add(&mut self.blocks, *slot, v);
+        for (&slot, &v) in self.jac_slots.iter().zip(jacobian) {
+            asm[slot as usize] += v;
         }
     }
 
@@ -370,8 +354,9 @@ impl StageKkt {
         let link = self.link;
         let mut inertia = Inertia::default();
         let nblocks = self.blocks.len();
+        let asm = &self.assembled;
         if let Some(last) = self.blocks.last_mut() {
-            Self::load(last, &diag);
+            Self::load(last, asm, &diag);
         }
         for k in (0..nblocks).rev() {
             let (head, tail) = self.blocks.split_at_mut(k);
@@ -393,11 +378,11 @@ impl StageKkt {
             }
             // Y = F⁻¹ G, Z = D⁻¹ Y (row-major s × link), then S_{k−1}[link, link] −= Yᵀ Z (lower part).
             let y = &mut self.y[..s * link];
-            y.copy_from_slice(&b.g);
+            y.copy_from_slice(&asm[b.g_start..b.g_start + s * link]);
             dense::forward_many_packed(&b.s, s, &b.pivots, y, link);
             dense::dinv_many_packed(&b.s, s, &b.pivots, y, &mut b.z, link);
             let prev = &mut head[k - 1];
-            Self::load(prev, &diag);
+            Self::load(prev, asm, &diag);
             let ps = prev.size();
             let off = prev.nv - link;
             Self::schur_update(&mut prev.s, ps, off, y, &b.z, s, link);
@@ -408,10 +393,10 @@ impl StageKkt {
 
     /// `S ← A + diagonal` for one block (before its Schur update and factorisation).
     #[inline]
-    fn load(b: &mut Block, diag: &KktDiagonal<'_>) {
+    fn load(b: &mut Block, assembled: &[f64], diag: &KktDiagonal<'_>) {
         let (nv, s) = (b.nv, b.size());
-        let na = b.a.len();
-        b.s[..na].copy_from_slice(&b.a);
+        let na = b.a_len;
+        b.s[..na].copy_from_slice(&assembled[b.a_start..b.a_start + na]);
         b.s[na..].fill(0.0);
         let (sigma, dual) = (&diag.sigma[b.var_start..b.var_start + nv], diag.dual);
         for (l, &sg) in sigma.iter().enumerate() {
