@@ -8,7 +8,7 @@
 //!    `dz_L = μ/(x − l) − z_L − Σ_L dx`, `dz_U = μ/(u − x) − z_U + Σ_U dx`.
 //!    The KKT matrix must have inertia `(n, m, 0)`; otherwise `δw` is raised (inertia correction),
 //!    and `δc` is raised when it is singular. The factorisation exploits the stage structure
-//!    ([`super::kkt`]); two steps of iterative refinement follow each solve.
+//!    ([`super::kkt`]); up to two steps of iterative refinement follow each solve.
 //! 2. Fraction-to-the-boundary rule `τ = max(0.99, 1 − μ)` for primal and dual step sizes.
 //! 3. Filter line search on `(θ = ‖c‖₁, φ_μ)` with the switching condition and Armijo rule; the
 //!    filter is reset when μ changes. There is no restoration phase: when no step is acceptable the
@@ -589,7 +589,7 @@ impl Ipm {
                     res = res.max(self.ey[i].abs());
                     scale = scale.max(self.ry[i].abs());
                 }
-                if res <= 1e-14 * scale.max(1.0) {
+                if res <= settings.refinement_tol * scale.max(1.0) {
                     break;
                 }
                 self.kkt.solve(&mut self.ex, &mut self.ey);

@@ -51,6 +51,10 @@ pub struct Settings {
     pub max_regularization: f64,
     /// Steps of iterative refinement of each KKT solve. Default 2.
     pub refinement_steps: usize,
+    /// Iterative refinement stops once the KKT residual is at most this times
+    /// `max(‖rhs‖∞, 1)`. Default 1e-10 (IPOPT's `residual_ratio_max`; measured on both paper tasks:
+    /// the same iterates and closed-loop plans as 1e-14, 14 % fewer instructions per cold solve).
+    pub refinement_tol: f64,
     /// Iterations without progress (step below 1e-14 relative) before the solve is called stalled.
     /// Default 10.
     pub stall_iterations: usize,
@@ -73,6 +77,7 @@ impl Default for Settings {
             first_regularization: 1e-4,
             max_regularization: 1e40,
             refinement_steps: 2,
+            refinement_tol: 1e-10,
             stall_iterations: 10,
         }
     }
@@ -101,6 +106,7 @@ impl Settings {
             ("mu_min", self.mu_min),
             ("first_regularization", self.first_regularization),
             ("max_regularization", self.max_regularization),
+            ("refinement_tol", self.refinement_tol),
         ];
         for (field, value) in pos {
             if value.is_nan() || value <= 0.0 {
