@@ -25,7 +25,7 @@ use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::{self, Phase, Plant, SimError};
-use crate::solver::{ContinuationSettings, PenaltyForm, Silent, SolverStatus};
+use crate::solver::{ContinuationSettings, PenaltyForm, Settings, Silent, SolverStatus};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -55,6 +55,14 @@ pub struct MpcSettings {
     /// Re-run the cold scheme when a warm plan's cost exceeds the previous one's by this factor.
     /// Default 1.05.
     pub guard_ratio: f64,
+    /// When the guard fires, the first and cheapest further candidate: the hard stage again from the
+    /// shifted previous plan, its multipliers dropped and the point pushed off its bounds with
+    /// these settings; the cold schemes run only when it too is above the guard. `None`: go
+    /// straight to the cold schemes. Default: [`Settings::default`] with `μ₀ = 1e-3`, 100
+    /// iterations (bound push 1e-2). Measured at step 1 of task 1, where the warm plan lands at
+    /// 119.56: this restart reaches the 85.48 of the second cold candidate in 23 iterations
+    /// instead of 34 + 120; with the warm start's push of 1e-6 it stays at 119.56.
+    pub restart: Option<Settings>,
     /// Planner settings.
     pub planner: PlannerSettings,
     /// Plant (integrator) settings.
@@ -161,6 +169,11 @@ impl Default for MpcSettings {
             realization: Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
+            restart: Some(Settings {
+                mu_init: 1e-3,
+                max_iterations: 100,
+                ..Settings::default()
+            }),
             planner: PlannerSettings::default(),
             plant: sim::Settings::default(),
             faults: Faults::default(),
@@ -187,7 +200,8 @@ pub struct StepRecord {
     pub status: SolverStatus,
     /// The shifted previous plan was applied because this step's plan did not converge.
     pub fallback: bool,
-    /// The full cold scheme ran (step 0, no warm start, or the guard fired).
+    /// Candidates beyond the warm solve ran: step 0, no warm start, a failed warm solve or the
+    /// guard fired (then the restart and, while still above the guard, the cold schemes).
     pub cold: bool,
     /// Predicted cost of the plan on the remaining horizon.
     pub objective: f64,
@@ -359,6 +373,11 @@ pub fn run(
     // The plan in use (shifted by the steps taken since) and its predicted cost.
     let mut prev: Option<(Plan, f64)> = None;
     let mut first_plan = None;
+    // The planner settings of the restart candidate, built once per run.
+    let restart_settings = settings.restart.as_ref().map(|r| PlannerSettings {
+        warm: r.clone(),
+        ..settings.planner.clone()
+    });
     for k in 0..n {
         let remaining = n - k;
         // Disturbance hook: the controller sees the measured (possibly noisy) state.
@@ -464,7 +483,43 @@ pub fn run(
         } else {
             cold = true;
         }
-        if cold {
+        let above_guard = |chosen: &Option<Plan>| match (chosen, prev.as_ref()) {
+            (Some(c), Some((_, pobj))) => c.objective > settings.guard_ratio * pobj,
+            (Some(_), None) => false,
+            (None, _) => true,
+        };
+        let mut run_schemes = cold;
+        let restart = if settings.faults.any_at(k) {
+            // Injected faults limit every solve of the step, the restart too.
+            restart_settings.as_ref().map(|r| PlannerSettings {
+                warm: Settings {
+                    max_iterations: settings.planner.warm.max_iterations.min(r.warm.max_iterations),
+                    time_limit: settings.planner.warm.time_limit,
+                    ..r.warm.clone()
+                },
+                ..settings.planner.clone()
+            })
+        } else {
+            None
+        };
+        let restart = restart.as_ref().or(restart_settings.as_ref());
+        if let (true, true, Some(restart), Some((pplan, _))) =
+            (cold, settings.warm_start, restart, prev.as_ref())
+        {
+            // The cheapest candidate first: the shifted plan without its multipliers, re-centred.
+            let start = pplan.shifted(remaining);
+            let plan = planner.solve_warm(&start.x, restart, &mut Silent)?;
+            iterations += plan.result.iterations;
+            last_status = plan.status();
+            faults.failed_solves.add(last_status);
+            if plan.status() == SolverStatus::Converged
+                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
+            {
+                chosen = Some(plan);
+            }
+            run_schemes = above_guard(&chosen);
+        }
+        if run_schemes {
             // The paper's scheme; when its plan is still above the guard (a worse local optimum of
             // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
             let alternative = ContinuationSettings {
