@@ -451,7 +451,7 @@ impl Nlp for ComplementarityTranscription {
     }
 
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        self.jacobian.pattern().to_vec()
+        self.jacobian.pattern()
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -512,7 +512,7 @@ impl Nlp for ComplementarityTranscription {
     }
 
     fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        self.hessian.pattern().to_vec()
+        self.hessian.pattern()
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
@@ -549,6 +549,25 @@ impl Nlp for ComplementarityTranscription {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hessian_slots_are_those_of_the_search() {
+        for intervals in [1, 2, 7, 80] {
+            let t = ComplementarityTranscription::new(
+                OcpConfig {
+                    intervals,
+                    ..OcpConfig::default()
+                },
+                1e-6,
+            )
+            .unwrap();
+            assert_eq!(
+                t.hessian.spelled_out(),
+                crate::ocp::assembly::hessian_by_search(t.layout(), &hessian_pairs()),
+                "{intervals} intervals"
+            );
+        }
+    }
 
     #[test]
     fn sizes_and_bounds() {

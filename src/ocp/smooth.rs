@@ -299,7 +299,7 @@ impl Nlp for SmoothTranscription {
     }
 
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        self.jacobian.pattern().to_vec()
+        self.jacobian.pattern()
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -331,7 +331,7 @@ impl Nlp for SmoothTranscription {
     }
 
     fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        self.hessian.pattern().to_vec()
+        self.hessian.pattern()
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
@@ -366,6 +366,22 @@ impl Nlp for SmoothTranscription {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hessian_slots_are_those_of_the_search() {
+        for intervals in [1, 2, 7, 80] {
+            let t = SmoothTranscription::new(OcpConfig {
+                intervals,
+                ..OcpConfig::default()
+            })
+            .unwrap();
+            assert_eq!(
+                t.hessian.spelled_out(),
+                crate::ocp::assembly::hessian_by_search(t.layout(), &hessian_pairs()),
+                "{intervals} intervals"
+            );
+        }
+    }
 
     #[test]
     fn patterns_have_the_documented_size() {
