@@ -145,3 +145,40 @@ fn a_failing_solve_falls_back_and_the_loop_completes() {
     let sum = summarize(&s, &run);
     assert!(sum.final_error <= 0.05, "final error {}", sum.final_error);
 }
+
+#[test]
+fn closed_loops_match_the_independent_implementation() {
+    // MODEL.md §4 (an independent implementation of the same loop): task 1 ends 0.0037 from the
+    // target with both wheels first rolling at 0.102 / 0.104 s and motor effort ≈ 290; task 2 ends
+    // ≈ 0.009 away, rolling at 0.160 / 0.161 s. Solver heuristics (tolerances, warm starts, the
+    // guard's candidates) must not move the loop to another local optimum.
+    for (name, error, roll, energy) in [
+        ("paper-point", 0.0037, [0.102, 0.104], Some(290.0)),
+        ("paper-line", 0.009, [0.160, 0.161], None),
+    ] {
+        let s = load(name);
+        let run = run_closed_loop(&s, &mut Silent).unwrap();
+        let sum = summarize(&s, &run);
+        assert!(
+            (sum.final_error - error).abs() <= 0.15 * error,
+            "{name}: final error {} (MODEL.md {error})",
+            sum.final_error
+        );
+        for w in 0..2 {
+            let t = sum.first_rolling_time[w].expect("wheel rolls");
+            assert!(
+                (t - roll[w]).abs() <= 0.002,
+                "{name}: wheel {} first rolls at {t} (MODEL.md {})",
+                w + 1,
+                roll[w]
+            );
+        }
+        if let Some(e) = energy {
+            assert!(
+                (sum.motor_energy - e).abs() <= 0.01 * e,
+                "{name}: motor energy {} (MODEL.md ≈ {e})",
+                sum.motor_energy
+            );
+        }
+    }
+}
