@@ -36,12 +36,22 @@ impl LocalBlock {
         self.data.fill(0.0);
     }
 
+    /// Sets entry `(r, c)` to `v`.
+    #[inline]
+    pub(crate) fn set(&mut self, r: usize, c: usize, v: f64) {
+        self.data[r * self.cols + c] = v;
+    }
+
     /// Adds `v` to entry `(r, c)`.
     #[inline]
     pub(crate) fn add(&mut self, r: usize, c: usize, v: f64) {
         self.data[r * self.cols + c] += v;
     }
 }
+
+/// Marks an entry of [`Scatter::entries`] whose slot an earlier entry (of this or an earlier
+/// interval) already writes: [`Scatter::assign`] adds to it instead of overwriting it.
+const SHARED: u32 = 1 << 31;
 
 /// The global pattern of a sum of per-interval blocks and, per interval, where each structural
 /// local entry goes.
@@ -53,7 +63,8 @@ impl LocalBlock {
 pub(crate) struct Scatter {
     /// `(row, col)` of each value slot of the stored intervals, grouped per interval.
     pattern: Vec<(usize, usize)>,
-    /// `entries[starts[j]..starts[j + 1]]` are stored interval `j`'s `(local flat index, slot)` pairs.
+    /// `entries[starts[j]..starts[j + 1]]` are stored interval `j`'s `(local flat index, slot)` pairs,
+    /// the slot flagged with [`SHARED`] when an earlier entry already has it.
     starts: Vec<usize>,
     entries: Vec<(u32, u32)>,
     /// Number of intervals `N`.
@@ -62,6 +73,22 @@ pub(crate) struct Scatter {
     period: usize,
     /// `(rows, cols)` by which moving one interval shifts a pattern entry.
     shift: (usize, usize),
+    /// The same entries split for [`Scatter::assign`], per stored interval.
+    plans: Vec<Plan>,
+    /// Local flat indices of the entries that are the first to reach their slot, per stored
+    /// interval in slot order (their slots are consecutive, from [`Plan::base`]).
+    own: Vec<u32>,
+    /// The `(local flat index, slot)` entries whose slot an earlier entry reaches.
+    shared: Vec<(u32, u32)>,
+}
+
+/// Where stored interval `j`'s entries sit in [`Scatter::own`] and [`Scatter::shared`].
+#[derive(Debug, Clone, Copy)]
+struct Plan {
+    /// The slot of the first own entry.
+    base: usize,
+    own: (usize, usize),
+    shared: (usize, usize),
 }
 
 impl Scatter {
@@ -79,6 +106,10 @@ impl Scatter {
         const NONE: u32 = u32::MAX;
         let nl = layout.locals();
         let stride = layout.stride();
+        assert!(
+            pairs.len() * layout.intervals().min(3) < SHARED as usize,
+            "Scatter: too many entries"
+        );
         // The first occurrence of each pair, and for pairs inside z_j the previous interval's pair
         // on the same globals.
         let mut first_of = vec![NONE; nl * nl];
@@ -111,23 +142,24 @@ impl Scatter {
                 else {
                     continue;
                 };
-                let s = if first[p] != p {
-                    slot[first[p]]
+                let (s, flag) = if first[p] != p {
+                    (slot[first[p]], SHARED)
                 } else if j > 0 && previous[p] != NONE {
                     let s = prev_slot[previous[p] as usize];
                     debug_assert_eq!(scatter.pattern[s as usize], (r, c));
-                    s
+                    (s, SHARED)
                 } else {
                     scatter.pattern.push((r, c));
-                    (scatter.pattern.len() - 1) as u32
+                    ((scatter.pattern.len() - 1) as u32, 0)
                 };
                 slot[p] = s;
-                scatter.entries.push(((a * nl + b) as u32, s));
+                scatter.entries.push(((a * nl + b) as u32, s | flag));
             }
             scatter.starts.push(scatter.entries.len());
             scatter.period = scatter.pattern.len() - new_from;
             std::mem::swap(&mut prev_slot, &mut slot);
         }
+        scatter.make_plans();
         scatter
     }
 
@@ -157,7 +189,37 @@ impl Scatter {
             scatter.starts.push(scatter.entries.len());
             scatter.period = scatter.pattern.len() - new_from;
         }
+        scatter.make_plans();
         scatter
+    }
+
+    /// Splits every stored interval's entries into the own ones (first to reach their slot, which
+    /// are then consecutive) and the shared ones, for [`Scatter::assign`].
+    fn make_plans(&mut self) {
+        for j in 0..self.explicit() {
+            let entries = &self.entries[self.starts[j]..self.starts[j + 1]];
+            let own_from = self.own.len();
+            let shared_from = self.shared.len();
+            let mut base = None;
+            for &(local, slot) in entries {
+                if slot & SHARED == 0 {
+                    let b = *base.get_or_insert(slot as usize);
+                    assert_eq!(
+                        slot as usize,
+                        b + self.own.len() - own_from,
+                        "Scatter: own slots are consecutive"
+                    );
+                    self.own.push(local);
+                } else {
+                    self.shared.push((local, slot & !SHARED));
+                }
+            }
+            self.plans.push(Plan {
+                base: base.unwrap_or(0),
+                own: (own_from, self.own.len()),
+                shared: (shared_from, self.shared.len()),
+            });
+        }
     }
 
     /// No stored interval yet, room for `explicit` of them.
@@ -171,6 +233,9 @@ impl Scatter {
             intervals: layout.intervals(),
             period: 0,
             shift,
+            plans: Vec::with_capacity(explicit),
+            own: Vec::new(),
+            shared: Vec::new(),
         }
     }
 
@@ -206,6 +271,26 @@ impl Scatter {
         let stored = j.min(self.explicit() - 1);
         let advance = (j - stored) * self.period;
         for &(local, slot) in &self.entries[self.starts[stored]..self.starts[stored + 1]] {
+            values[(slot & !SHARED) as usize + advance] += block.data[local as usize];
+        }
+    }
+
+    /// Writes interval `j`'s structural entries of `block` into `values`: the slots the interval
+    /// is the first to reach are overwritten, the ones an earlier interval (or entry) reaches are
+    /// added to. Called for `j = 0, 1, …, N − 1` in order, it fills every slot with the sum of the
+    /// blocks without clearing `values` first.
+    #[inline]
+    pub(crate) fn assign(&self, j: usize, block: &LocalBlock, values: &mut [f64]) {
+        debug_assert!(j < self.intervals);
+        let stored = j.min(self.explicit() - 1);
+        let advance = (j - stored) * self.period;
+        let plan = self.plans[stored];
+        let own = &self.own[plan.own.0..plan.own.1];
+        let base = plan.base + advance;
+        for (v, &local) in values[base..base + own.len()].iter_mut().zip(own) {
+            *v = block.data[local as usize];
+        }
+        for &(local, slot) in &self.shared[plan.shared.0..plan.shared.1] {
             values[slot as usize + advance] += block.data[local as usize];
         }
     }
@@ -217,7 +302,7 @@ impl Scatter {
         let advance = ((j - stored) * self.period) as u32;
         self.entries[self.starts[stored]..self.starts[stored + 1]]
             .iter()
-            .map(|&(local, slot)| (local, slot + advance))
+            .map(|&(local, slot)| (local, (slot & !SHARED) + advance))
             .collect()
     }
 
@@ -337,5 +422,48 @@ mod tests {
         s.add(0, &block, &mut values);
         s.add(1, &block, &mut values);
         assert_eq!(values, [3.0, 2.0, 0.0]);
+        let mut assigned = vec![f64::NAN; s.len()];
+        s.assign(0, &block, &mut assigned);
+        s.assign(1, &block, &mut assigned);
+        assert_eq!(assigned, values);
+    }
+
+    #[test]
+    fn assign_in_order_equals_add_onto_zeros() {
+        for algebraic in [0, 10] {
+            let nl = Layout::new(1, algebraic).locals();
+            let mut pairs: Vec<(usize, usize)> = (0..nl)
+                .rev()
+                .flat_map(|a| (0..=a).map(move |b| (a, b)))
+                .filter(|&(a, b)| (a * 7 + b * 3) % 5 != 0)
+                .collect();
+            pairs.extend([(0, 0), (nl - 1, nl - 1), (nl - 1, 2)]);
+            let jac_pairs: Vec<(usize, usize)> = (0..4)
+                .flat_map(|r| {
+                    (0..nl)
+                        .filter(move |a| (a + r) % 3 != 0)
+                        .map(move |a| (r, a))
+                })
+                .collect();
+            for intervals in [1, 2, 3, 4, 7] {
+                let layout = Layout::new(intervals, algebraic);
+                for (s, rows) in [
+                    (Scatter::hessian(&layout, &pairs), nl),
+                    (Scatter::jacobian(&layout, 4, &jac_pairs), 4),
+                ] {
+                    let mut block = LocalBlock::new(rows, nl);
+                    let mut added = vec![0.0; s.len()];
+                    let mut assigned = vec![f64::NAN; s.len()];
+                    for j in 0..intervals {
+                        for (k, d) in block.data.iter_mut().enumerate() {
+                            *d = (k * 31 + j * 17) as f64 * 0.01;
+                        }
+                        s.add(j, &block, &mut added);
+                        s.assign(j, &block, &mut assigned);
+                    }
+                    assert_eq!(assigned, added, "{intervals} intervals");
+                }
+            }
+        }
     }
 }

@@ -4,9 +4,10 @@
 //! `c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j)` with `f` = [`model::smooth_dynamics`] at
 //! `z_mid = (z_j + z_{j+1})/2`. See the [module docs](super) for the whole formulation.
 //!
-//! Derivatives: per interval, the vector field is evaluated once with first-order duals (Jacobian) or
-//! second-order duals of `Σ_r λ_r f_r` (Hessian) over its 9 inputs `(z_mid[ACTIVE], α, u1, u2)`, and
-//! the chain rule through `z_mid` spreads the result onto `z_j` and `z_{j+1}` with factors ½.
+//! Derivatives: per interval, the vector field is evaluated once with first-order duals over its 9
+//! inputs `(z_mid[ACTIVE], α, u1, u2)` (Jacobian), `∇²(Σ_r λ_r f_r)` over the same inputs comes from
+//! [`vector_field_hessian`] (Hessian), and the chain rule through `z_mid` spreads the result onto
+//! `z_j` and `z_{j+1}` with factors ½.
 
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
@@ -303,7 +304,7 @@ impl Nlp for SmoothTranscription {
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        values.fill(0.0);
+        // `Scatter::assign` over all intervals in order writes every value.
         let cfg = self.stages.config;
         let inv_h = 1.0 / cfg.step();
         let map = midpoint_inputs(NEXT);
@@ -317,16 +318,23 @@ impl Nlp for SmoothTranscription {
                 &[d[6], d[7], d[8]],
                 cfg.friction_smoothing,
             );
+            // Every structural entry of the block (see `jacobian_pairs`) is written here, so the
+            // block needs no clearing: the vector field's columns, then the difference quotient.
             let block = &mut self.jacobian_block;
-            block.clear();
             for (r, fr) in f.iter().enumerate() {
-                block.add(r, r, -inv_h);
-                block.add(r, NEXT + r, inv_h);
+                let df: [f64; 9] = std::array::from_fn(|k| first_derivative(fr, k));
                 for &(a, k, da) in &map {
-                    block.add(r, a, -da * first_derivative(fr, k));
+                    block.set(r, a, -da * df[k]);
+                }
+                if is_active(r) {
+                    block.add(r, r, -inv_h);
+                    block.add(r, NEXT + r, inv_h);
+                } else {
+                    block.set(r, r, -inv_h);
+                    block.set(r, NEXT + r, inv_h);
                 }
             }
-            self.jacobian.add(j, block, values);
+            self.jacobian.assign(j, block, values);
         }
     }
 
@@ -335,7 +343,7 @@ impl Nlp for SmoothTranscription {
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
-        values.fill(0.0);
+        // `Scatter::assign` over all intervals in order writes every value.
         let cfg = self.stages.config;
         let friction = Friction::Smooth(cfg.friction_smoothing);
         let map = midpoint_inputs(NEXT);
@@ -350,15 +358,21 @@ impl Nlp for SmoothTranscription {
                 friction,
                 &lambda[NX * j..NX * (j + 1)],
             );
+            // Every structural entry of the block (see `hessian_pairs`) is written here, so the
+            // block needs no clearing: the pairs of vector-field inputs, then the diagonal of the
+            // position, which only the terminal cost touches.
             let block = &mut self.hessian_block;
-            block.clear();
             for (ia, &(a, ka, da)) in map.iter().enumerate() {
                 for &(b, kb, db) in &map[..=ia] {
-                    block.add(a, b, -da * db * hf[ka][kb]);
+                    block.set(a, b, -da * db * hf[ka][kb]);
                 }
             }
+            for i in (0..NX).filter(|&i| !is_active(i)) {
+                block.set(i, i, 0.0);
+                block.set(NEXT + i, NEXT + i, 0.0);
+            }
             self.stages.add_cost_hessian(x, j, sigma, NEXT, block);
-            self.hessian.add(j, block, values);
+            self.hessian.assign(j, block, values);
         }
     }
 }
