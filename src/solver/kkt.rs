@@ -30,7 +30,7 @@
 //!
 //! All memory is allocated in [`StageKkt::new`]; `factorize` and `solve` do not allocate.
 
-use super::dense::{self, packed_at, packed_col, packed_len, Pivots};
+use super::dense::{self, packed_col, packed_len, Pivots};
 use super::problem::StageLayout;
 
 /// Why a KKT structure cannot be built from a problem's patterns.
@@ -73,21 +73,48 @@ pub struct Inertia {
     pub zero: usize,
 }
 
-/// Where a pattern entry lands in the block storage.
+/// Where the pattern entries of one variable land, precomputed once per variable so that placing a
+/// pattern entry is two table look-ups and an addition.
 #[derive(Debug, Clone, Copy)]
-enum Slot {
-    /// Diagonal block `b`, local (row, col); mirrored when off the diagonal.
-    Diag {
-        block: usize,
-        row: usize,
-        col: usize,
-    },
-    /// Coupling block `G_b` (rows of block b, columns = link variables of block b − 1).
-    Link {
-        block: usize,
-        row: usize,
-        col: usize,
-    },
+struct VarPlace {
+    /// The variable's stage.
+    block: u32,
+    /// As a row: its local index in the block (the row offset within a packed column).
+    row: u32,
+    /// As a row of a coupling block `G`: the offset of its row in `assembled`.
+    g_row: u32,
+    /// As a column of the diagonal block: `a_start + packed_col(s, local) − local`, to which the
+    /// local row index is added.
+    diag_col: u32,
+    /// As a column of the next stage's coupling block: its link index, or [`NOT_LINK`].
+    link_col: u32,
+}
+
+/// Like [`VarPlace`] for a constraint (always a row).
+#[derive(Debug, Clone, Copy)]
+struct ConPlace {
+    block: u32,
+    /// Local index in the block (after the block's variables).
+    row: u32,
+    g_row: u32,
+}
+
+const NOT_LINK: u32 = u32::MAX;
+
+/// The slot of a pattern entry that lies outside the layout (never a valid offset).
+const OUTSIDE: u32 = u32::MAX;
+
+/// The offset in [`StageKkt::assembled`] of the entry in a row (of block `block`, local index `row`,
+/// coupling-row offset `g_row`) and the column `pc`, or [`OUTSIDE`].
+#[inline(always)]
+fn place(block: u32, row: u32, g_row: u32, pc: &VarPlace) -> u32 {
+    if block == pc.block {
+        pc.diag_col + row
+    } else if block == pc.block.wrapping_add(1) && pc.link_col != NOT_LINK {
+        g_row + pc.link_col
+    } else {
+        OUTSIDE
+    }
 }
 
 #[derive(Debug)]
@@ -102,13 +129,14 @@ struct Block {
     a_start: usize,
     a_len: usize,
     g_start: usize,
-    /// The block with its diagonal and Schur update (packed lower), overwritten by its LDLᵀ factor.
-    s: Vec<f64>,
+    /// Where the block's packed lower `S` (with its diagonal and Schur update, overwritten by its
+    /// LDLᵀ factor) lies in [`StageKkt::factors`].
+    s_start: usize,
+    /// Where `Z = D⁻¹ F⁻¹ G` (s × link, row-major; empty for block 0) lies in [`StageKkt::z`].
+    z_start: usize,
+    /// Where the block's local right-hand side / solution lies in [`StageKkt::rhs`].
+    r_start: usize,
     pivots: Pivots,
-    /// Z = D⁻¹ F⁻¹ G (s × link), row-major.
-    z: Vec<f64>,
-    /// Local right-hand side / solution.
-    rhs: Vec<f64>,
 }
 
 impl Block {
@@ -137,8 +165,19 @@ pub struct StageKkt {
     m: usize,
     link: usize,
     blocks: Vec<Block>,
-    /// The assembled derivative values of all blocks, block after block (see [`Block::a_start`]).
+    /// The assembled derivative values of all blocks, block after block (see [`Block::a_start`]);
+    /// allocated in [`StageKkt::new`] and first written (zeroed) by [`StageKkt::assemble`].
     assembled: Vec<f64>,
+    asm_len: usize,
+    /// The blocks' packed `S` / factors, the last block first (the order in which `refactorize`
+    /// loads them): allocated in [`StageKkt::new`] and filled by the first factorisation, so that
+    /// nothing is written twice.
+    factors: Vec<f64>,
+    factors_len: usize,
+    /// The blocks' `Z` one after another (see [`Block::z_start`]).
+    z: Vec<f64>,
+    /// The blocks' local right-hand sides / solutions one after another (length n + m).
+    rhs: Vec<f64>,
     /// For each Hessian / Jacobian pattern entry, its offset in `assembled` (precomputed once).
     hess_slots: Vec<u32>,
     jac_slots: Vec<u32>,
@@ -184,14 +223,12 @@ impl StageKkt {
             });
         }
         let link = layout.link;
-        let mut blocks = Vec::with_capacity(layout.variables.len());
-        let mut var_pos = vec![(0, 0); n];
-        let mut con_pos = vec![(0, 0); m];
+        let nblocks = layout.variables.len();
+        let mut blocks = Vec::with_capacity(nblocks);
         let (mut vs, mut cs) = (0, 0);
-        let mut max_size = 1;
-        let mut asm_len = 0;
+        let (mut max_size, mut asm_len, mut z_len) = (1, 0, 0);
         for (k, (&nv, &nc)) in layout.variables.iter().zip(&layout.constraints).enumerate() {
-            if k + 1 < layout.variables.len() && nv < link {
+            if k + 1 < nblocks && nv < link {
                 return Err(StructureError::LinkTooLong {
                     stage: k,
                     vars: nv,
@@ -200,55 +237,88 @@ impl StageKkt {
             }
             let s = nv + nc;
             max_size = max_size.max(s);
-            for i in 0..nv {
-                var_pos[vs + i] = (k, i);
-            }
-            for i in 0..nc {
-                con_pos[cs + i] = (k, nv + i);
-            }
+            let a_len = packed_col(s, nv);
+            let g_len = if k > 0 { s * link } else { 0 };
             blocks.push(Block {
                 nv,
                 nc,
                 var_start: vs,
                 con_start: cs,
                 a_start: asm_len,
-                a_len: packed_col(s, nv),
-                g_start: asm_len + packed_col(s, nv),
-                s: vec![0.0; packed_len(s)],
+                a_len,
+                g_start: asm_len + a_len,
+                s_start: 0,
+                z_start: z_len,
+                r_start: vs + cs,
                 pivots: Pivots::new(s),
-                z: vec![0.0; if k > 0 { s * link } else { 0 }],
-                rhs: vec![0.0; s],
             });
             vs += nv;
             cs += nc;
-            asm_len += packed_col(s, nv) + if k > 0 { s * link } else { 0 };
+            asm_len += a_len + g_len;
+            z_len += g_len;
         }
-        // Local link index of variable v of block b (b's trailing `link` variables).
-        let link_index = |blocks: &[Block], b: usize, local: usize| -> Option<usize> {
-            let nv = blocks[b].nv;
-            (local + link >= nv && local < nv).then(|| local + link - nv)
-        };
-        // Where entry (row in block `br` at local `lr`, column variable in block `bc` at local `lc`)
-        // lands: the diagonal block, or the coupling block of the next stage's link columns.
-        let place = |br: usize, lr: usize, bc: usize, lc: usize| -> Option<Slot> {
-            if br == bc {
-                Some(Slot::Diag {
-                    block: br,
-                    row: lr,
-                    col: lc,
-                })
-            } else if br == bc + 1 {
-                link_index(&blocks, bc, lc).map(|li| Slot::Link {
-                    block: br,
-                    row: lr,
-                    col: li,
-                })
-            } else {
-                None
+        // The factors are stored last block first.
+        let mut factors_len = 0;
+        for b in blocks.iter_mut().rev() {
+            b.s_start = factors_len;
+            factors_len += packed_len(b.size());
+        }
+        // Offsets are stored as u32, with `OUTSIDE` (u32::MAX) reserved.
+        assert!(
+            asm_len.max(n + m) < OUTSIDE as usize,
+            "KKT storage beyond 2³² entries"
+        );
+        // Placement tables: entry (row in block br at local lr, column in block bc at local lc)
+        // lands at diag_col[c] + lr when br = bc (packed lower, lr ≥ lc), or at g_row[r] +
+        // link_col[c] when br = bc + 1 and c is a link variable; anywhere else it is outside the
+        // layout.
+        let mut vars = Vec::with_capacity(n);
+        let mut cons = Vec::with_capacity(m);
+        for (k, b) in blocks.iter().enumerate() {
+            let s = b.size();
+            for l in 0..b.nv {
+                vars.push(VarPlace {
+                    block: k as u32,
+                    row: l as u32,
+                    g_row: (b.g_start + l * link) as u32,
+                    diag_col: (b.a_start + packed_col(s, l) - l) as u32,
+                    link_col: if l + link >= b.nv {
+                        (l + link - b.nv) as u32
+                    } else {
+                        NOT_LINK
+                    },
+                });
+            }
+            for l in b.nv..s {
+                cons.push(ConPlace {
+                    block: k as u32,
+                    row: l as u32,
+                    g_row: (b.g_start + l * link) as u32,
+                });
+            }
+        }
+        // One tight pass per pattern (no bounds-check branches, no capacity checks); an entry that
+        // cannot be placed gets `OUTSIDE`, and only then a second pass finds the first such entry.
+        let hess_place = |&(r, c): &(usize, usize)| -> u32 {
+            let (r, c) = if r >= c { (r, c) } else { (c, r) };
+            match (vars.get(r), vars.get(c)) {
+                (Some(pr), Some(pc)) => place(pr.block, pr.row, pr.g_row, pc),
+                _ => OUTSIDE,
             }
         };
         let mut hess_slots = Vec::with_capacity(hessian_pattern.len());
-        for &(r, c) in hessian_pattern {
+        let mut worst = 0;
+        hess_slots.extend(hessian_pattern.iter().map(|e| {
+            let slot = hess_place(e);
+            worst = worst.max(slot);
+            slot
+        }));
+        if worst == OUTSIDE {
+            let k = hess_slots
+                .iter()
+                .position(|&slot| slot == OUTSIDE)
+                .unwrap_or(0);
+            let (r, c) = hessian_pattern[k];
             if r >= n || c >= n {
                 return Err(StructureError::OutOfRange {
                     what: "Hessian",
@@ -257,13 +327,27 @@ impl StageKkt {
                 });
             }
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
-            let ((br, lr), (bc, lc)) = (var_pos[r], var_pos[c]);
-            let slot = place(br, lr, bc, lc)
-                .ok_or(StructureError::HessianOutsideLayout { row: r, col: c })?;
-            hess_slots.push(slot);
+            return Err(StructureError::HessianOutsideLayout { row: r, col: c });
         }
+        let jac_place = |&(r, c): &(usize, usize)| -> u32 {
+            match (cons.get(r), vars.get(c)) {
+                (Some(pr), Some(pc)) => place(pr.block, pr.row, pr.g_row, pc),
+                _ => OUTSIDE,
+            }
+        };
         let mut jac_slots = Vec::with_capacity(jacobian_pattern.len());
-        for &(r, c) in jacobian_pattern {
+        let mut worst = 0;
+        jac_slots.extend(jacobian_pattern.iter().map(|e| {
+            let slot = jac_place(e);
+            worst = worst.max(slot);
+            slot
+        }));
+        if worst == OUTSIDE {
+            let k = jac_slots
+                .iter()
+                .position(|&slot| slot == OUTSIDE)
+                .unwrap_or(0);
+            let (r, c) = jacobian_pattern[k];
             if r >= m || c >= n {
                 return Err(StructureError::OutOfRange {
                     what: "Jacobian",
@@ -271,35 +355,19 @@ impl StageKkt {
                     col: c,
                 });
             }
-            let ((br, lr), (bc, lc)) = (con_pos[r], var_pos[c]);
-            let slot = place(br, lr, bc, lc)
-                .ok_or(StructureError::JacobianOutsideLayout { row: r, col: c })?;
-            jac_slots.push(slot);
+            return Err(StructureError::JacobianOutsideLayout { row: r, col: c });
         }
-        let flatten = |slots: Vec<Slot>, blocks: &[Block]| -> Vec<u32> {
-            slots
-                .into_iter()
-                .map(|slot| match slot {
-                    // Rows are never before columns here: Hessian entries are normalised to the
-                    // lower triangle and constraint rows follow the block's variables.
-                    Slot::Diag { block, row, col } => {
-                        let b = &blocks[block];
-                        (b.a_start + packed_at(b.size(), row, col)) as u32
-                    }
-                    Slot::Link { block, row, col } => {
-                        (blocks[block].g_start + row * link + col) as u32
-                    }
-                })
-                .collect()
-        };
-        let hess_slots = flatten(hess_slots, &blocks);
-        let jac_slots = flatten(jac_slots, &blocks);
         Ok(Self {
             n,
             m,
             link,
             blocks,
-            assembled: vec![0.0; asm_len],
+            assembled: Vec::with_capacity(asm_len),
+            asm_len,
+            factors: Vec::with_capacity(factors_len),
+            factors_len,
+            z: vec![0.0; z_len],
+            rhs: vec![0.0; n + m],
             hess_slots,
             jac_slots,
             inertia: Inertia::default(),
@@ -340,7 +408,8 @@ impl StageKkt {
     /// then factorises with any diagonal, as often as the inertia correction needs.
     pub fn assemble(&mut self, hessian: &[f64], jacobian: &[f64]) {
         let asm = &mut self.assembled;
-        asm.fill(0.0);
+        asm.clear();
+        asm.resize(self.asm_len, 0.0);
         for (&slot, &v) in self.hess_slots.iter().zip(hessian) {
             asm[slot as usize] += v;
         }
@@ -351,18 +420,23 @@ impl StageKkt {
 
     /// Factorises the last assembled matrix plus the given diagonal; returns the inertia.
     pub fn refactorize(&mut self, diag: KktDiagonal<'_>) -> Inertia {
+        if self.assembled.len() != self.asm_len {
+            // Nothing assembled yet: all derivative values zero.
+            self.assembled.resize(self.asm_len, 0.0);
+        }
         let link = self.link;
         let mut inertia = Inertia::default();
         let nblocks = self.blocks.len();
         let asm = &self.assembled;
-        if let Some(last) = self.blocks.last_mut() {
-            Self::load(last, asm, &diag);
+        let factors = &mut self.factors;
+        if let Some(last) = self.blocks.last() {
+            Self::load(last, factors, asm, &diag);
         }
         for k in (0..nblocks).rev() {
-            let (head, tail) = self.blocks.split_at_mut(k);
-            let b = &mut tail[0];
+            let b = &mut self.blocks[k];
             let s = b.size();
-            let bi = dense::factor_packed(&mut b.s, s, &mut b.pivots);
+            let sb = &mut factors[b.s_start..b.s_start + packed_len(s)];
+            let bi = dense::factor_packed(sb, s, &mut b.pivots);
             inertia.positive += bi.positive;
             inertia.negative += bi.negative;
             inertia.zero += bi.zero;
@@ -379,32 +453,46 @@ impl StageKkt {
             // Y = F⁻¹ G, Z = D⁻¹ Y (row-major s × link), then S_{k−1}[link, link] −= Yᵀ Z (lower part).
             let y = &mut self.y[..s * link];
             y.copy_from_slice(&asm[b.g_start..b.g_start + s * link]);
-            dense::forward_many_packed(&b.s, s, &b.pivots, y, link);
-            dense::dinv_many_packed(&b.s, s, &b.pivots, y, &mut b.z, link);
-            let prev = &mut head[k - 1];
-            Self::load(prev, asm, &diag);
+            dense::forward_many_packed(sb, s, &b.pivots, y, link);
+            let z = &mut self.z[b.z_start..b.z_start + s * link];
+            dense::dinv_many_packed(sb, s, &b.pivots, y, z, link);
+            let prev = &self.blocks[k - 1];
+            Self::load(prev, factors, asm, &diag);
             let ps = prev.size();
             let off = prev.nv - link;
-            Self::schur_update(&mut prev.s, ps, off, y, &b.z, s, link);
+            let sp = &mut factors[prev.s_start..prev.s_start + packed_len(ps)];
+            Self::schur_update(sp, ps, off, y, z, s, link);
         }
         self.inertia = inertia;
         inertia
     }
 
-    /// `S ← A + diagonal` for one block (before its Schur update and factorisation).
+    /// `S ← A + diagonal` for one block (before its Schur update and factorisation). The blocks are
+    /// loaded last first, in the order of `factors`, so a block not loaded before lies at its end
+    /// and is appended (the first factorisation initialises the storage).
     #[inline]
-    fn load(b: &mut Block, assembled: &[f64], diag: &KktDiagonal<'_>) {
+    fn load(b: &Block, factors: &mut Vec<f64>, assembled: &[f64], diag: &KktDiagonal<'_>) {
         let (nv, s) = (b.nv, b.size());
         let na = b.a_len;
-        b.s[..na].copy_from_slice(&assembled[b.a_start..b.a_start + na]);
-        b.s[na..].fill(0.0);
+        let a = &assembled[b.a_start..b.a_start + na];
+        let end = b.s_start + packed_len(s);
+        if factors.len() >= end {
+            let sb = &mut factors[b.s_start..end];
+            sb[..na].copy_from_slice(a);
+            sb[na..].fill(0.0);
+        } else {
+            debug_assert_eq!(factors.len(), b.s_start);
+            factors.extend_from_slice(a);
+            factors.resize(end, 0.0);
+        }
+        let sb = &mut factors[b.s_start..end];
         let (sigma, dual) = (&diag.sigma[b.var_start..b.var_start + nv], diag.dual);
         for (l, &sg) in sigma.iter().enumerate() {
-            b.s[packed_col(s, l)] += sg + diag.delta_w;
+            sb[packed_col(s, l)] += sg + diag.delta_w;
         }
         for l in 0..b.nc {
             let d = dual.get(b.con_start + l).copied().unwrap_or(0.0);
-            b.s[packed_col(s, nv + l)] -= diag.delta_c + d;
+            sb[packed_col(s, nv + l)] -= diag.delta_c + d;
         }
     }
 
@@ -465,50 +553,60 @@ impl StageKkt {
     /// Solves `K [dx; dy] = [rx; ry]` in place with the last factorisation. `rx` has length n and
     /// `ry` length m; on return they hold `dx` and `dy`.
     pub fn solve(&mut self, rx: &mut [f64], ry: &mut [f64]) {
+        if self.factors.len() != self.factors_len {
+            // Not (completely) factorised yet: the result is meaningless, but defined.
+            self.factors.resize(self.factors_len, 0.0);
+        }
         let link = self.link;
-        for b in &mut self.blocks {
-            let (nv, vs, cs) = (b.nv, b.var_start, b.con_start);
-            b.rhs[..nv].copy_from_slice(&rx[vs..vs + nv]);
-            let nc = b.nc;
-            b.rhs[nv..].copy_from_slice(&ry[cs..cs + nc]);
+        let (factors, zs, rhs) = (&self.factors, &self.z, &mut self.rhs);
+        for b in &self.blocks {
+            let (nv, vs, cs, rs) = (b.nv, b.var_start, b.con_start, b.r_start);
+            rhs[rs..rs + nv].copy_from_slice(&rx[vs..vs + nv]);
+            rhs[rs + nv..rs + b.size()].copy_from_slice(&ry[cs..cs + b.nc]);
         }
         // Backward sweep: v_k = F_k⁻¹ r̃_k, r̃_{k−1}[link] −= Z_kᵀ v_k, u_k = D_k⁻¹ v_k.
         for k in (0..self.blocks.len()).rev() {
-            let (head, tail) = self.blocks.split_at_mut(k);
-            let b = &mut tail[0];
+            let b = &self.blocks[k];
             let s = b.size();
-            dense::forward_packed(&b.s, s, &b.pivots, &mut b.rhs);
+            let sb = &factors[b.s_start..b.s_start + packed_len(s)];
+            let (head, tail) = rhs.split_at_mut(b.r_start);
+            let br = &mut tail[..s];
+            dense::forward_packed(sb, s, &b.pivots, br);
             if k > 0 {
-                let prev = &mut head[k - 1];
-                let off = prev.nv - link;
-                let pl = &mut prev.rhs[off..off + link];
-                for (zi, &v) in b.z.chunks_exact(link).zip(&b.rhs) {
+                let prev = &self.blocks[k - 1];
+                let off = prev.r_start + prev.nv - link;
+                let pl = &mut head[off..off + link];
+                let z = &zs[b.z_start..b.z_start + s * link];
+                for (zi, &v) in z.chunks_exact(link).zip(&*br) {
                     for (p, &zv) in pl.iter_mut().zip(zi) {
                         *p -= zv * v;
                     }
                 }
             }
-            dense::dinv_packed(&b.s, s, &b.pivots, &mut b.rhs);
+            dense::dinv_packed(sb, s, &b.pivots, br);
         }
         // Forward sweep: x_k = F_k⁻ᵀ (u_k − Z_k x_{k−1}[link]).
         for k in 0..self.blocks.len() {
-            let (head, tail) = self.blocks.split_at_mut(k);
-            let b = &mut tail[0];
+            let b = &self.blocks[k];
+            let s = b.size();
+            let (head, tail) = rhs.split_at_mut(b.r_start);
+            let br = &mut tail[..s];
             if k > 0 {
-                let prev = &head[k - 1];
-                let off = prev.nv - link;
-                let xl = &prev.rhs[off..off + link];
-                for (r, zi) in b.rhs.iter_mut().zip(b.z.chunks_exact(link)) {
+                let prev = &self.blocks[k - 1];
+                let off = prev.r_start + prev.nv - link;
+                let xl = &head[off..off + link];
+                let z = &zs[b.z_start..b.z_start + s * link];
+                for (r, zi) in br.iter_mut().zip(z.chunks_exact(link)) {
                     *r -= zi.iter().zip(xl).map(|(a, b)| a * b).sum::<f64>();
                 }
             }
-            let s = b.size();
-            dense::backward_packed(&b.s, s, &b.pivots, &mut b.rhs);
+            let sb = &factors[b.s_start..b.s_start + packed_len(s)];
+            dense::backward_packed(sb, s, &b.pivots, br);
         }
         for b in &self.blocks {
-            let (nv, vs, cs, nc) = (b.nv, b.var_start, b.con_start, b.nc);
-            rx[vs..vs + nv].copy_from_slice(&b.rhs[..nv]);
-            ry[cs..cs + nc].copy_from_slice(&b.rhs[nv..]);
+            let (nv, vs, cs, rs) = (b.nv, b.var_start, b.con_start, b.r_start);
+            rx[vs..vs + nv].copy_from_slice(&rhs[rs..rs + nv]);
+            ry[cs..cs + b.nc].copy_from_slice(&rhs[rs + nv..rs + b.size()]);
         }
     }
 }
