@@ -93,8 +93,9 @@ pub struct IterationRecord {
 pub struct Ipm {
     n: usize,
     m: usize,
-    hess_pattern: Vec<(usize, usize)>,
-    jac_pattern: Vec<(usize, usize)>,
+    /// The patterns as `u32` pairs (half the memory traffic of the per-iteration pattern loops).
+    hess_pattern: Vec<(u32, u32)>,
+    jac_pattern: Vec<(u32, u32)>,
     kkt: StageKkt,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -121,6 +122,8 @@ pub struct Ipm {
     xt: Vec<f64>,
     ct: Vec<f64>,
     dual_res: Vec<f64>,
+    /// `Jᵀλ` at the current iterate (shared by the dual residual and the right-hand side).
+    jtl: Vec<f64>,
     filter: Vec<(f64, f64)>,
     last_delta_w: f64,
     weights: Vec<f64>,
@@ -135,6 +138,22 @@ impl Ipm {
         let hess_pattern = nlp.hessian_pattern();
         let jac_pattern = nlp.jacobian_pattern();
         let kkt = StageKkt::new(&nlp.stage_layout(), n, m, &hess_pattern, &jac_pattern)?;
+        // StageKkt::new checked every index against n and m.
+        let narrow =
+            |what: &'static str, p: Vec<(usize, usize)>| -> Result<Vec<(u32, u32)>, SolverError> {
+                p.into_iter()
+                    .map(|(r, c)| match (u32::try_from(r), u32::try_from(c)) {
+                        (Ok(r), Ok(c)) => Ok((r, c)),
+                        _ => Err(SolverError::Structure(StructureError::OutOfRange {
+                            what,
+                            row: r,
+                            col: c,
+                        })),
+                    })
+                    .collect()
+            };
+        let hess_pattern = narrow("Hessian", hess_pattern)?;
+        let jac_pattern = narrow("Jacobian", jac_pattern)?;
         let v = |k: usize| vec![0.0; k];
         Ok(Self {
             n,
@@ -167,6 +186,7 @@ impl Ipm {
             xt: v(n),
             ct: v(m),
             dual_res: v(n),
+            jtl: v(n),
             filter: Vec::with_capacity(256),
             last_delta_w: 0.0,
             weights: v(m),
@@ -273,8 +293,8 @@ impl Ipm {
         for i in 0..self.n {
             kx[i] = (self.sigma[i] + delta_w) * vx[i];
         }
-        for (k, &(r, c)) in self.hess_pattern.iter().enumerate() {
-            let h = self.hess[k];
+        for (&(r, c), &h) in self.hess_pattern.iter().zip(&self.hess) {
+            let (r, c) = (r as usize, c as usize);
             kx[r] += h * vx[c];
             if r != c {
                 kx[c] += h * vx[r];
@@ -283,8 +303,8 @@ impl Ipm {
         for i in 0..self.m {
             ky[i] = -(delta_c + self.dpen[i]) * vy[i];
         }
-        for (k, &(r, c)) in self.jac_pattern.iter().enumerate() {
-            let a = self.jac[k];
+        for (&(r, c), &a) in self.jac_pattern.iter().zip(&self.jac) {
+            let (r, c) = (r as usize, c as usize);
             kx[c] += a * vy[r];
             ky[r] += a * vx[c];
         }
@@ -440,11 +460,12 @@ impl Ipm {
                 break;
             }
             // Dual residual ∇f + Jᵀλ − z_L + z_U.
-            for i in 0..n {
-                self.dual_res[i] = self.grad[i] - self.zl[i] + self.zu[i];
+            self.jtl.fill(0.0);
+            for (&(r, c), &a) in self.jac_pattern.iter().zip(&self.jac) {
+                self.jtl[c as usize] += a * self.lambda[r as usize];
             }
-            for (k, &(r, c)) in self.jac_pattern.iter().enumerate() {
-                self.dual_res[c] += self.jac[k] * self.lambda[r];
+            for i in 0..n {
+                self.dual_res[i] = self.grad[i] + self.jtl[i] - self.zl[i] + self.zu[i];
             }
             let dual_inf = self.dual_res.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
             let primal_inf = (0..m).fold(0.0_f64, |a, i| {
@@ -561,10 +582,7 @@ impl Ipm {
             }
             // Right-hand side: −(∇φ_μ + Jᵀλ), −c.
             for i in 0..n {
-                self.rx[i] = -self.barrier_gradient(i, mu);
-            }
-            for (k, &(r, c)) in self.jac_pattern.iter().enumerate() {
-                self.rx[c] -= self.jac[k] * self.lambda[r];
+                self.rx[i] = -self.barrier_gradient(i, mu) - self.jtl[i];
             }
             for i in 0..m {
                 self.ry[i] = -(self.c[i] - self.dpen[i] * self.lambda[i]);
@@ -652,8 +670,9 @@ impl Ipm {
             }
             if let Some(c4) = penalty {
                 // + 2 c4 (Jᵀ W c)·dx
-                for (k, &(r, col)) in self.jac_pattern.iter().enumerate() {
-                    gphi_dx += 2.0 * c4 * self.weights[r] * self.c[r] * self.jac[k] * self.dx[col];
+                for (&(r, col), &a) in self.jac_pattern.iter().zip(&self.jac) {
+                    let (r, col) = (r as usize, col as usize);
+                    gphi_dx += 2.0 * c4 * self.weights[r] * self.c[r] * a * self.dx[col];
                 }
             }
             let tiny_step = (0..n).all(|i| self.dx[i].abs() <= 1e-15 * (1.0 + self.x[i].abs()));
