@@ -454,11 +454,6 @@ impl Ipm {
         let s_max: f64 = 100.0;
 
         for iter in 0..=settings.max_iterations {
-            nlp.hessian_values(&self.x, 1.0, &self.lambda, &mut self.hess);
-            if !finite(&self.hess) {
-                info.status = SolverStatus::NumericalFailure;
-                break;
-            }
             // Dual residual ∇f + Jᵀλ − z_L + z_U.
             self.jtl.fill(0.0);
             for (&(r, c), &a) in self.jac_pattern.iter().zip(&self.jac) {
@@ -537,6 +532,12 @@ impl Ipm {
                     s += self.zu[i] / (self.upper[i] - self.x[i]);
                 }
                 self.sigma[i] = s;
+            }
+            // The Lagrangian Hessian, only now that a step is needed (not at the converged point).
+            nlp.hessian_values(&self.x, 1.0, &self.lambda, &mut self.hess);
+            if !finite(&self.hess) {
+                info.status = SolverStatus::NumericalFailure;
+                break;
             }
             // Factorise with inertia correction.
             let mut delta_w = 0.0;
