@@ -383,17 +383,23 @@ mod tests {
         }
     }
 
+    /// Most lower-triangular pairs of `nl` local variables, in an order that visits z_{j+1} before
+    /// z_j, with repeats.
+    fn template_pairs(nl: usize) -> Vec<(usize, usize)> {
+        let mut pairs: Vec<(usize, usize)> = (0..nl)
+            .rev()
+            .flat_map(|a| (0..=a).map(move |b| (a, b)))
+            .filter(|&(a, b)| (a * 7 + b * 3) % 5 != 0)
+            .collect();
+        pairs.extend([(0, 0), (nl - 1, nl - 1), (nl - 1, 2)]);
+        pairs
+    }
+
     #[test]
     fn hessian_matches_the_search_on_dense_and_repeated_templates() {
         for algebraic in [0, 10] {
             let nl = Layout::new(1, algebraic).locals();
-            // Most lower-triangular pairs, in an order that visits z_{j+1} before z_j, with repeats.
-            let mut pairs: Vec<(usize, usize)> = (0..nl)
-                .rev()
-                .flat_map(|a| (0..=a).map(move |b| (a, b)))
-                .filter(|&(a, b)| (a * 7 + b * 3) % 5 != 0)
-                .collect();
-            pairs.extend([(0, 0), (nl - 1, nl - 1), (nl - 1, 2)]);
+            let pairs = template_pairs(nl);
             for intervals in [1, 2, 3, 4, 7] {
                 let layout = Layout::new(intervals, algebraic);
                 let s = Scatter::hessian(&layout, &pairs);
@@ -432,12 +438,7 @@ mod tests {
     fn assign_in_order_equals_add_onto_zeros() {
         for algebraic in [0, 10] {
             let nl = Layout::new(1, algebraic).locals();
-            let mut pairs: Vec<(usize, usize)> = (0..nl)
-                .rev()
-                .flat_map(|a| (0..=a).map(move |b| (a, b)))
-                .filter(|&(a, b)| (a * 7 + b * 3) % 5 != 0)
-                .collect();
-            pairs.extend([(0, 0), (nl - 1, nl - 1), (nl - 1, 2)]);
+            let pairs = template_pairs(nl);
             let jac_pairs: Vec<(usize, usize)> = (0..4)
                 .flat_map(|r| {
                     (0..nl)

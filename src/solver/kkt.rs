@@ -197,6 +197,25 @@ impl std::fmt::Debug for StageKkt {
     }
 }
 
+/// The slot of every pattern entry in one tight pass (no bounds-check branches, no capacity
+/// checks); `Err(k)` names the first entry that `place` marks `OUTSIDE`.
+fn place_all(
+    pattern: &[(usize, usize)],
+    place: impl Fn(&(usize, usize)) -> u32,
+) -> Result<Vec<u32>, usize> {
+    let mut slots = Vec::with_capacity(pattern.len());
+    let mut worst = 0;
+    slots.extend(pattern.iter().map(|e| {
+        let slot = place(e);
+        worst = worst.max(slot);
+        slot
+    }));
+    if worst == OUTSIDE {
+        return Err(slots.iter().position(|&s| s == OUTSIDE).unwrap_or(0));
+    }
+    Ok(slots)
+}
+
 impl StageKkt {
     /// Builds the block structure from the problem's layout and patterns.
     pub fn new(
@@ -306,57 +325,35 @@ impl StageKkt {
                 _ => OUTSIDE,
             }
         };
-        let mut hess_slots = Vec::with_capacity(hessian_pattern.len());
-        let mut worst = 0;
-        hess_slots.extend(hessian_pattern.iter().map(|e| {
-            let slot = hess_place(e);
-            worst = worst.max(slot);
-            slot
-        }));
-        if worst == OUTSIDE {
-            let k = hess_slots
-                .iter()
-                .position(|&slot| slot == OUTSIDE)
-                .unwrap_or(0);
+        let hess_slots = place_all(hessian_pattern, hess_place).map_err(|k| {
             let (r, c) = hessian_pattern[k];
             if r >= n || c >= n {
-                return Err(StructureError::OutOfRange {
+                return StructureError::OutOfRange {
                     what: "Hessian",
                     row: r,
                     col: c,
-                });
+                };
             }
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
-            return Err(StructureError::HessianOutsideLayout { row: r, col: c });
-        }
+            StructureError::HessianOutsideLayout { row: r, col: c }
+        })?;
         let jac_place = |&(r, c): &(usize, usize)| -> u32 {
             match (cons.get(r), vars.get(c)) {
                 (Some(pr), Some(pc)) => place(pr.block, pr.row, pr.g_row, pc),
                 _ => OUTSIDE,
             }
         };
-        let mut jac_slots = Vec::with_capacity(jacobian_pattern.len());
-        let mut worst = 0;
-        jac_slots.extend(jacobian_pattern.iter().map(|e| {
-            let slot = jac_place(e);
-            worst = worst.max(slot);
-            slot
-        }));
-        if worst == OUTSIDE {
-            let k = jac_slots
-                .iter()
-                .position(|&slot| slot == OUTSIDE)
-                .unwrap_or(0);
+        let jac_slots = place_all(jacobian_pattern, jac_place).map_err(|k| {
             let (r, c) = jacobian_pattern[k];
             if r >= m || c >= n {
-                return Err(StructureError::OutOfRange {
+                return StructureError::OutOfRange {
                     what: "Jacobian",
                     row: r,
                     col: c,
-                });
+                };
             }
-            return Err(StructureError::JacobianOutsideLayout { row: r, col: c });
-        }
+            StructureError::JacobianOutsideLayout { row: r, col: c }
+        })?;
         Ok(Self {
             n,
             m,
