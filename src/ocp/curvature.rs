@@ -236,6 +236,35 @@ mod tests {
         );
     }
 
+    /// `h` against the Hessian of `λᵀ g(z, u)` by one second-order dual evaluation of `g` over the
+    /// active states and the controls at `(zmid, u)`.
+    fn assert_matches_full_duals<H: AsRef<[R]>, R: AsRef<[f64]>>(
+        h: &H,
+        zmid: &[f64; NX],
+        u: &[f64; NU],
+        g: impl Fn(&[Dual2SVec64<9>; NX], &[Dual2SVec64<9>; NU]) -> [Dual2SVec64<9>; NX],
+    ) {
+        let mut w = [0.0; INPUTS];
+        for (k, &i) in ACTIVE.iter().enumerate() {
+            w[k] = zmid[i];
+        }
+        w[ALPHA..].copy_from_slice(u);
+        let d = seed_second(w);
+        let z = state_with_active(zmid, &d[..6]);
+        let f = g(&z, &[d[6], d[7], d[8]]);
+        let l = f
+            .iter()
+            .zip(&LAMBDA)
+            .fold(Dual2SVec64::<9>::from_re(0.0), |acc, (fr, &l)| {
+                acc + *fr * l
+            });
+        for (k, row) in h.as_ref().iter().enumerate() {
+            for (m, &e) in row.as_ref().iter().enumerate() {
+                assert_close(e, hessian_entry(&l, k, m), &format!("({k}, {m})"));
+            }
+        }
+    }
+
     /// The decomposition equals one second-order evaluation of the whole vector field.
     #[test]
     fn chain_rule_matches_the_full_dual_evaluation() {
@@ -243,25 +272,7 @@ mod tests {
         for (zmid, u) in points() {
             for eps in [0.05, 1e-3] {
                 let h = vector_field_hessian(&p, &zmid, &u, Friction::Smooth(eps), &LAMBDA);
-                let mut w = [0.0; INPUTS];
-                for (k, &i) in ACTIVE.iter().enumerate() {
-                    w[k] = zmid[i];
-                }
-                w[ALPHA..].copy_from_slice(&u);
-                let d = seed_second(w);
-                let z = state_with_active(&zmid, &d[..6]);
-                let f = smooth_dynamics(&p, &z, &[d[6], d[7], d[8]], eps);
-                let l = f
-                    .iter()
-                    .zip(&LAMBDA)
-                    .fold(Dual2SVec64::<9>::from_re(0.0), |acc, (fr, &l)| {
-                        acc + *fr * l
-                    });
-                for (k, row) in h.iter().enumerate() {
-                    for (m, &e) in row.iter().enumerate() {
-                        assert_close(e, hessian_entry(&l, k, m), &format!("({k}, {m})"));
-                    }
-                }
+                assert_matches_full_duals(&h, &zmid, &u, |z, u| smooth_dynamics(&p, z, u, eps));
             }
         }
     }
@@ -273,26 +284,10 @@ mod tests {
         let forces = [[1.3, -0.4], [-2.2, 0.9]];
         for (zmid, u) in points() {
             let h = vector_field_hessian(&p, &zmid, &u, Friction::Given(forces), &LAMBDA);
-            let mut w = [0.0; INPUTS];
-            for (k, &i) in ACTIVE.iter().enumerate() {
-                w[k] = zmid[i];
-            }
-            w[ALPHA..].copy_from_slice(&u);
-            let d = seed_second(w);
-            let z = state_with_active(&zmid, &d[..6]);
             let fc = forces.map(|f| f.map(Dual2SVec64::<9>::from_re));
-            let f = state_derivative(&p, &z, torques(&p, &z, [d[6], d[7], d[8]]), fc);
-            let l = f
-                .iter()
-                .zip(&LAMBDA)
-                .fold(Dual2SVec64::<9>::from_re(0.0), |acc, (fr, &l)| {
-                    acc + *fr * l
-                });
-            for (k, row) in h.iter().enumerate() {
-                for (m, &e) in row.iter().enumerate() {
-                    assert_close(e, hessian_entry(&l, k, m), &format!("({k}, {m})"));
-                }
-            }
+            assert_matches_full_duals(&h, &zmid, &u, |z, u| {
+                state_derivative(&p, z, torques(&p, z, *u), fc)
+            });
         }
     }
 
