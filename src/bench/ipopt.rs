@@ -50,7 +50,7 @@ pub enum IpoptError {
     Parse(#[from] serde_json::Error),
 }
 
-/// Wall times of one reference case [ms].
+/// Wall times of one reference case (ms).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IpoptTiming {
     /// Median.
@@ -184,9 +184,9 @@ pub struct ComparisonRow {
     pub slipmpc_iterations: Option<usize>,
     /// IPOPT's iterations.
     pub ipopt_iterations: usize,
-    /// slipmpc's median [ms].
+    /// slipmpc's median (ms).
     pub slipmpc_ms: f64,
-    /// IPOPT's median [ms].
+    /// IPOPT's median (ms).
     pub ipopt_ms: f64,
     /// `ipopt_ms / slipmpc_ms`: how many times faster slipmpc is.
     pub speedup: f64,

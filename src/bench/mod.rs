@@ -100,14 +100,14 @@ impl BenchSettings {
     }
 }
 
-/// Median, min and max of a sample of wall times [ms].
+/// Median, min and max of a sample of wall times (ms).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Timing {
-    /// Median [ms] (the mean of the two middle values for an even count).
+    /// Median (ms) (the mean of the two middle values for an even count).
     pub median: f64,
-    /// Smallest [ms].
+    /// Smallest (ms).
     pub min: f64,
-    /// Largest [ms].
+    /// Largest (ms).
     pub max: f64,
     /// Number of timed samples.
     pub samples: usize,
@@ -133,7 +133,7 @@ impl Timing {
     }
 }
 
-/// Runs `f` once untimed (warm-up), then `repeat` times timed; the wall times [ms].
+/// Runs `f` once untimed (warm-up), then `repeat` times timed; the wall times (ms).
 pub fn time_repeated<F: FnMut()>(repeat: usize, mut f: F) -> Vec<f64> {
     f();
     (0..repeat)
@@ -148,7 +148,7 @@ pub fn time_repeated<F: FnMut()>(repeat: usize, mut f: F) -> Vec<f64> {
 /// Like [`time_repeated`] for cases of well under a millisecond: each of the `repeat` samples is
 /// the mean over a batch of calls that lasts at least `min_sample_ms` (the batch size is calibrated
 /// on the warm-up call), so that timer resolution and single interruptions matter less. Returns the
-/// per-call times [ms] and the batch size.
+/// per-call times (ms) and the batch size.
 pub fn time_batched<F: FnMut()>(repeat: usize, min_sample_ms: f64, mut f: F) -> (Vec<f64>, usize) {
     let t = Instant::now();
     f();
@@ -170,7 +170,7 @@ pub fn time_batched<F: FnMut()>(repeat: usize, min_sample_ms: f64, mut f: F) -> 
     (ms, batch)
 }
 
-/// Shortest sample of the small cases [ms] (see [`time_batched`]).
+/// Shortest sample of the small cases (ms) (see [`time_batched`]).
 pub const MIN_SAMPLE_MS: f64 = 2.0;
 
 /// One row of the table.
@@ -218,13 +218,13 @@ pub struct ClosedLoopBench {
     pub cold_steps: usize,
     /// Fallback steps of the last loop.
     pub fallbacks: usize,
-    /// Cold-step solve times [ms] over all loops.
+    /// Cold-step solve times (ms) over all loops.
     pub cold_step_ms: Timing,
-    /// Warm-step solve times [ms] over all warm steps of all loops.
+    /// Warm-step solve times (ms) over all warm steps of all loops.
     pub warm_step_ms: Timing,
     /// Median warm-step iterations.
     pub warm_step_iterations: usize,
-    /// Whole-loop wall time [ms] (`ClosedLoop::wall`: planning and plant simulation, no output
+    /// Whole-loop wall time (ms) (`ClosedLoop::wall`: planning and plant simulation, no output
     /// files).
     pub wall_ms: Timing,
     /// Final error `|z(T) − z_f|` of the last loop.
