@@ -14,7 +14,7 @@
 //! * [`scenario`]: TOML scenario files, validated;
 //! * [`report`]: CSV, JSON and figures from records;
 //! * [`compare`]: embedding against combinatorial search (sum-up rounding, enumeration, B&B);
-//! * [`sweep`]: Monte Carlo sweeps; [`bench`]: speed measurements;
+//! * [`sweep`]: Monte Carlo sweeps; [`bench`](mod@bench): speed measurements;
 //! * [`jobs`]: the library side of each command of the `slipmpc` binary.
 
 // Index loops over small fixed-size vectors and matrices read like the equations they implement.

@@ -202,7 +202,7 @@ pub struct ScalingPoint {
     pub ms: Timing,
     /// Calls per timed sample.
     pub batch: usize,
-    /// Median time per interval [µs].
+    /// Median time per interval (µs).
     pub us_per_interval: f64,
 }
 

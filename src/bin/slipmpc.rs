@@ -88,7 +88,7 @@ enum Command {
     /// Measure the solver's speed (release build only); optionally side by side with CasADi + IPOPT.
     ///
     /// Times, over repeated runs after one untimed warm-up, and prints median, min and max wall time
-    /// [ms] with iteration counts: one evaluation of all derivatives of the task-1 NLP (N = 80); one
+    /// (ms) with iteration counts: one evaluation of all derivatives of the task-1 NLP (N = 80); one
     /// KKT factorisation plus solve (N = 80); the cold scheme (five penalty stages and the hard stage)
     /// of task 1 (N = 80) and task 2 (N = 50); the warm hard-stage solve of task 1 shifted by one
     /// interval; the warm steps of task-1 closed loops (from the steps' records, cold steps
@@ -206,7 +206,7 @@ struct SimulateArgs {
     /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).
     #[arg(long)]
     brake: bool,
-    /// Simulated time [s], positive.
+    /// Simulated time (s), positive.
     #[arg(long, value_name = "T", value_parser = parse_duration)]
     duration: f64,
     /// Output folder (created if needed) [default: out/<scenario name>/].

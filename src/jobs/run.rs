@@ -62,7 +62,7 @@ impl From<&StepRecord> for StepSummary {
     }
 }
 
-/// Median and maximum of the per-step solve times [ms].
+/// Median and maximum of the per-step solve times (ms).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct SolveTimes {
     pub median: f64,
@@ -85,7 +85,7 @@ pub struct RunSummary {
     pub final_state: [f64; 8],
     /// 2-norm of `z(T) − z_f` over the non-free components.
     pub final_error: f64,
-    /// First time each wheel rolls [s] (`null` for a wheel that never rolls).
+    /// First time each wheel rolls (s) (`null` for a wheel that never rolls).
     pub first_rolling_time: [Option<f64>; 2],
     /// `∫ u1² + u2² dt` over the motor phases on the plant.
     pub motor_energy: f64,

@@ -21,13 +21,13 @@ pub struct ParamError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
-    /// Body mass `m_b` [kg]. Default 1.
+    /// Body mass `m_b` (kg). Default 1.
     pub body_mass: f64,
-    /// Mass of one wheel `m_w` [kg]. Default 0.5.
+    /// Mass of one wheel `m_w` (kg). Default 0.5.
     pub wheel_mass: f64,
-    /// Half the track width `L` [m]: wheel 1 sits at body `y = −L`, wheel 2 at `y = +L`. Default 1.
+    /// Half the track width `L` (m): wheel 1 sits at body `y = −L`, wheel 2 at `y = +L`. Default 1.
     pub half_track: f64,
-    /// Wheel radius `r` [m]. Default 4.
+    /// Wheel radius `r` (m). Default 4.
     pub wheel_radius: f64,
     /// Body yaw inertia `I_b` [kg m²]. Default 0.5.
     pub body_inertia: f64,

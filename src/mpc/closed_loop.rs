@@ -84,7 +84,7 @@ pub struct MpcSettings {
 /// The friction estimate after a step, as recorded in `summary.json`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FrictionRecord {
-    /// Time at which the estimate was used [s] (the start of the step that planned with it).
+    /// Time at which the estimate was used (s) (the start of the step that planned with it).
     pub t: f64,
     /// Estimated μ_d (the prior while no sliding has been observed).
     pub mu_dynamic: f64,
@@ -190,9 +190,9 @@ impl Default for MpcSettings {
 pub struct StepRecord {
     /// Step index (0-based), solving on `[k h, T]`.
     pub k: usize,
-    /// Time at the start of the step [s].
+    /// Time at the start of the step (s).
     pub t: f64,
-    /// Wall time of all solves of this step [ms].
+    /// Wall time of all solves of this step (ms).
     pub solve_ms: f64,
     /// Solver iterations of this step (all stages and re-runs).
     pub iterations: usize,

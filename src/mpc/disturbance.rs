@@ -103,7 +103,7 @@ impl Rng {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Push {
-    /// When [s], in `[0, T)`.
+    /// When (s), in `[0, T)`.
     pub time: f64,
     /// Change of `vy` (body frame, positive to the robot's left) [m/s].
     pub lateral: f64,
@@ -203,7 +203,7 @@ impl Disturbance {
 /// What the disturbances did in one run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct DisturbanceLog {
-    /// Time the push was applied [s] (`None`: no push, or the run ended first).
+    /// Time the push was applied (s) (`None`: no push, or the run ended first).
     pub push_applied_at: Option<f64>,
     /// Noisy measurements fed to the controller.
     pub noisy_measurements: usize,

@@ -11,7 +11,7 @@ use crate::model::{Params, NX};
 pub struct OcpConfig {
     /// Physical parameters of the robot.
     pub params: Params,
-    /// Horizon length `T` [s].
+    /// Horizon length `T` (s).
     pub horizon: f64,
     /// Number of collocation intervals `N`; the step is `h = T / N`.
     pub intervals: usize,

@@ -6,7 +6,7 @@
 //!
 //! Derivatives: per interval, the vector field is evaluated once with first-order duals over its 9
 //! inputs `(z_mid[ACTIVE], α, u1, u2)` (Jacobian), `∇²(Σ_r λ_r f_r)` over the same inputs comes from
-//! [`vector_field_hessian`] (Hessian), and the chain rule through `z_mid` spreads the result onto
+//! `curvature::vector_field_hessian` (Hessian), and the chain rule through `z_mid` spreads the result onto
 //! `z_j` and `z_{j+1}` with factors ½.
 
 use super::assembly::{LocalBlock, Scatter};

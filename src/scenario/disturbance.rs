@@ -5,11 +5,11 @@
 //! seed = 7                                        # noise seed, integer ≥ 0; default 0
 //! noise = [0.01, 0.01, 0.005, 0.0, 0.0, 0.0, 0.0, 0.0]   # σ per state x y θ vx vy ω w1 w2; default 0
 //! [disturbance.push]                              # optional: a lateral velocity impulse
-//! time = 2.0                                      # [s], in [0, horizon)
+//! time = 2.0                                      # (s), in [0, horizon)
 //! lateral = 0.5                                   # Δvy (body frame, + to the left) [m/s]
 //! [disturbance.patch]                             # optional: a friction patch
-//! x = [-1.0, 1.0]                                 # [x_min, x_max] [m]
-//! y = [1.0, 2.0]                                  # [y_min, y_max] [m]
+//! x = [-1.0, 1.0]                                 # [x_min, x_max] (m)
+//! y = [1.0, 2.0]                                  # [y_min, y_max] (m)
 //! scale = 0.5                                     # μ_s and μ_d multiplied by this inside
 //! ```
 //!

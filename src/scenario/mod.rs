@@ -8,7 +8,7 @@
 //! initial_state = [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]   # x y theta vx vy omega w1 w2
 //! target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 //! free = []                       # names among x y theta vx vy omega w1 w2; default []
-//! horizon = 8.0                   # T [s]
+//! horizon = 8.0                   # T (s)
 //! intervals = 80                  # N
 //! tolerance = 0.05                # success: |z(T) − z_f| over non-free components; default 0.05
 //! [cost]                          # optional; defaults in MODEL.md §3
@@ -200,7 +200,7 @@ pub struct Task {
     pub target: [f64; NX],
     /// Components of the target left free (excluded from the terminal cost and the success test).
     pub free: [bool; NX],
-    /// Horizon `T` [s].
+    /// Horizon `T` (s).
     pub horizon: f64,
     /// Number of intervals `N`.
     pub intervals: usize,
@@ -209,7 +209,7 @@ pub struct Task {
 }
 
 impl Task {
-    /// Interval length `h = T / N` [s].
+    /// Interval length `h = T / N` (s).
     pub fn step(&self) -> f64 {
         self.horizon / self.intervals as f64
     }

@@ -67,7 +67,7 @@ pub struct Tolerances {
     pub rtol: f64,
     /// Absolute tolerance of the local error (per component).
     pub atol: f64,
-    /// Largest step size [s].
+    /// Largest step size (s).
     pub max_step: f64,
 }
 

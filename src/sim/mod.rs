@@ -36,9 +36,9 @@ pub struct Settings {
     pub rtol: f64,
     /// Absolute tolerance of the integrator. Default `1e-12`.
     pub atol: f64,
-    /// Largest integration step [s]; also bounds how long a witness can go unobserved. Default `0.05`.
+    /// Largest integration step (s); also bounds how long a witness can go unobserved. Default `0.05`.
     pub max_step: f64,
-    /// Interval of the trajectory samples [s] (on the global grid `k · sample_interval`). Default `0.01`.
+    /// Interval of the trajectory samples (s) (on the global grid `k · sample_interval`). Default `0.01`.
     pub sample_interval: f64,
     /// Keep trajectory samples at all. Default `true`.
     pub record_samples: bool,
@@ -55,7 +55,7 @@ pub struct Settings {
     /// projected onto `v_r = 0` before the cone test) [m/s]. Must exceed `stick_delta`; a wheel
     /// whose stick witness fired is a candidate anyway. Default `1e-8`.
     pub stick_tol: f64,
-    /// Event localisation tolerance [s]. Default `1e-12`.
+    /// Event localisation tolerance (s). Default `1e-12`.
     pub event_time_tol: f64,
     /// Stop on the kink of the saturating brake law (`|w| = u_max / K_b`) while braking. Default `true`.
     pub brake_breakpoints: bool,
@@ -148,9 +148,9 @@ impl Settings {
 /// cone starts to slide there).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrictionPatch {
-    /// `[x_min, x_max]` [m].
+    /// `[x_min, x_max]` (m).
     pub x: [f64; 2],
-    /// `[y_min, y_max]` [m].
+    /// `[y_min, y_max]` (m).
     pub y: [f64; 2],
     /// Factor on `μ_s` and `μ_d` inside (positive, so `μ_s ≥ μ_d` still holds).
     pub scale: f64,
@@ -201,7 +201,7 @@ impl FrictionPatch {
 /// the current wheel speeds and `torque` is ignored). PWM of the brake is a sequence of phases.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Phase {
-    /// Length of the phase [s], `≥ 0`.
+    /// Length of the phase (s), `≥ 0`.
     pub duration: f64,
     /// Regenerative brake on (α = 0) instead of the motors (α = 1).
     pub brake_on: bool,
@@ -232,7 +232,7 @@ impl Phase {
 /// A change of one wheel's contact mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
-    /// Time of the change [s].
+    /// Time of the change (s).
     pub t: f64,
     /// The wheel, numbered as in the paper: 1 or 2.
     pub wheel: usize,
@@ -245,7 +245,7 @@ pub struct Event {
 /// One row of the trajectory log.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Time [s].
+    /// Time (s).
     pub t: f64,
     /// State `[x, y, θ, vx, vy, ω, w1, w2]`.
     pub z: [f64; NX],

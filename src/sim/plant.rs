@@ -11,22 +11,22 @@ use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX,
 /// Running integrals over the whole run, integrated with the state.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Quadratures {
-    /// Work of the wheel torques `∫ u1 w1 + u2 w2 dt` (motor and brake) [J].
+    /// Work of the wheel torques `∫ u1 w1 + u2 w2 dt` (motor and brake) (J).
     pub work_torque: f64,
-    /// Work of the contact forces `∫ F1·v_r1 + F2·v_r2 dt` (≤ 0: sliding friction) [J].
+    /// Work of the contact forces `∫ F1·v_r1 + F2·v_r2 dt` (≤ 0: sliding friction) (J).
     pub work_friction: f64,
     /// Motor effort `[∫ u1² dt, ∫ u2² dt]` over the phases with the brake off [N² m² s].
     pub motor_effort: [f64; 2],
     /// `∫ |v_r1|² + |v_r2|² dt` [m² s⁻¹].
     pub slip: f64,
-    /// Work of the motors `∫ u·w dt` over the phases with the brake off [J].
+    /// Work of the motors `∫ u·w dt` over the phases with the brake off (J).
     pub motor_work: f64,
 }
 
 /// The robot's reference point crossed the boundary of the friction patch.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PatchCrossing {
-    /// Time of the crossing [s].
+    /// Time of the crossing (s).
     pub t: f64,
     /// `true` on entering the patch, `false` on leaving it.
     pub entered: bool,
@@ -125,7 +125,7 @@ impl Plant {
         Ok(plant)
     }
 
-    /// Current time [s].
+    /// Current time (s).
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -253,17 +253,17 @@ impl Plant {
         }
     }
 
-    /// Kinetic energy of the current state under the current parameters [J].
+    /// Kinetic energy of the current state under the current parameters (J).
     pub fn kinetic_energy(&self) -> f64 {
         kinetic_energy(&self.params, &self.state())
     }
 
-    /// Kinetic energy at time 0 [J].
+    /// Kinetic energy at time 0 (J).
     pub fn initial_kinetic_energy(&self) -> f64 {
         self.ke0
     }
 
-    /// Kinetic-energy jumps imposed from outside (velocity changes, parameter changes) so far [J].
+    /// Kinetic-energy jumps imposed from outside (velocity changes, parameter changes) so far (J).
     pub fn external_energy(&self) -> f64 {
         self.external_energy
     }

@@ -66,7 +66,7 @@ pub fn events_csv(events: &[Event]) -> String {
 /// An event as it appears in `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EventRecord {
-    /// Time [s].
+    /// Time (s).
     pub t: f64,
     /// Wheel 1 or 2.
     pub wheel: usize,
@@ -94,7 +94,7 @@ pub struct Summary {
     pub scenario: String,
     /// Description of the input (e.g. `"torque 0,0"` or `"brake"`).
     pub input: String,
-    /// Final time [s].
+    /// Final time (s).
     pub final_time: f64,
     /// Names of the state components, in the order of `final_state`.
     pub state_names: [&'static str; NX],
@@ -104,9 +104,9 @@ pub struct Summary {
     pub final_modes: [&'static str; 2],
     /// Mode changes.
     pub events: Vec<EventRecord>,
-    /// `ΔKE − (W_torque + W_friction)` (minus external jumps) [J].
+    /// `ΔKE − (W_torque + W_friction)` (minus external jumps) (J).
     pub energy_residual: f64,
-    /// Kinetic energy at the start and at the end [J].
+    /// Kinetic energy at the start and at the end (J).
     pub kinetic_energy: [f64; 2],
     /// Running integrals.
     pub quadratures: Quadratures,

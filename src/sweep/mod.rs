@@ -9,7 +9,7 @@
 //! runs = 200
 //! seed = 1                                      # every draw derives from (seed, run index)
 //! [initial]                                     # optional
-//! position_radius = 1.0                         # (x, y) uniform in this disc around the base's [m]
+//! position_radius = 1.0                         # (x, y) uniform in this disc around the base's (m)
 //! around = { theta = 0.5 }                      # uniform in base ± half-width, by state name
 //! range = { w1 = [-2.0, 2.0], w2 = [-2.0, 2.0] } # uniform in [lo, hi], replacing the base value
 //! [friction]                                    # optional: the plant's (the model keeps [robot])
@@ -183,7 +183,7 @@ pub struct RunRow {
     pub success: bool,
     /// `|z(T) − z_f|` over the non-free components.
     pub final_error: Option<f64>,
-    /// First time each wheel rolls [s] (empty: never, or the run failed).
+    /// First time each wheel rolls (s) (empty: never, or the run failed).
     pub first_rolling_1: Option<f64>,
     pub first_rolling_2: Option<f64>,
     /// `∫ u1² + u2² dt` on the plant.
@@ -200,10 +200,10 @@ pub struct RunRow {
     pub cold_steps: Option<usize>,
     /// Why the run failed with an error (empty otherwise).
     pub error: String,
-    /// Median and maximum solve time per step [ms] (timing).
+    /// Median and maximum solve time per step (ms) (timing).
     pub solve_ms_median: Option<f64>,
     pub solve_ms_max: Option<f64>,
-    /// Wall time of the run [ms] (timing).
+    /// Wall time of the run (ms) (timing).
     pub wall_ms: f64,
 }
 
@@ -296,7 +296,7 @@ pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
 pub struct SweepRun {
     /// One row per run of the shard, by index.
     pub rows: Vec<RunRow>,
-    /// Wall time of the whole sweep [ms].
+    /// Wall time of the whole sweep (ms).
     pub wall_ms: f64,
     /// Worker threads used.
     pub jobs: usize,
@@ -435,13 +435,13 @@ pub struct FallbackTotals {
 /// Timings (everything in `sweep.json` that changes from one execution to the next).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
-    /// Quantiles over the runs of their median solve time per step [ms].
+    /// Quantiles over the runs of their median solve time per step (ms).
     pub solve_ms_median: Quantiles,
-    /// Quantiles over the runs of their largest solve time per step [ms].
+    /// Quantiles over the runs of their largest solve time per step (ms).
     pub solve_ms_max: Quantiles,
-    /// Sum of the runs' wall times [ms].
+    /// Sum of the runs' wall times (ms).
     pub run_wall_ms_total: f64,
-    /// Wall time of the sweep [ms] (merged: the sum over the shards).
+    /// Wall time of the sweep (ms) (merged: the sum over the shards).
     pub sweep_wall_ms: f64,
     /// Worker threads (merged: `null`).
     pub jobs: Option<usize>,

@@ -15,7 +15,7 @@ pub const MAX_RUNS: i64 = 1_000_000;
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialRanges {
-    /// `(x, y)` uniform in the disc of this radius around the base's [m]. Default 0.
+    /// `(x, y)` uniform in the disc of this radius around the base's (m). Default 0.
     pub position_radius: f64,
     /// Per state name: uniform in base ± this half-width.
     pub around: BTreeMap<String, f64>,
