@@ -493,7 +493,11 @@ pub fn run(
             // Injected faults limit every solve of the step, the restart too.
             restart_settings.as_ref().map(|r| PlannerSettings {
                 warm: Settings {
-                    max_iterations: settings.planner.warm.max_iterations.min(r.warm.max_iterations),
+                    max_iterations: settings
+                        .planner
+                        .warm
+                        .max_iterations
+                        .min(r.warm.max_iterations),
                     time_limit: settings.planner.warm.time_limit,
                     ..r.warm.clone()
                 },
