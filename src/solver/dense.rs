@@ -41,6 +41,27 @@ impl Pivots {
     }
 }
 
+/// Adds the inertia of a 2 × 2 pivot block with determinant `det` and trace `trace`.
+#[inline]
+fn add_2x2_inertia(inertia: &mut Inertia, det: f64, trace: f64) {
+    let toward = |inertia: &mut Inertia, k: usize| {
+        if trace > 0.0 {
+            inertia.positive += k;
+        } else {
+            inertia.negative += k;
+        }
+    };
+    if det < 0.0 {
+        inertia.positive += 1;
+        inertia.negative += 1;
+    } else if det > 0.0 {
+        toward(inertia, 2);
+    } else {
+        inertia.zero += 1;
+        toward(inertia, 1);
+    }
+}
+
 #[inline]
 fn at(n: usize, i: usize, j: usize) -> usize {
     i + j * n
@@ -134,23 +155,7 @@ pub fn factor(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
             pivots.kind[k + 1] = 0;
             let (d11, d21, d22) = (a[at(n, k, k)], a[at(n, k + 1, k)], a[at(n, k + 1, k + 1)]);
             let det = d11 * d22 - d21 * d21;
-            if det < 0.0 {
-                inertia.positive += 1;
-                inertia.negative += 1;
-            } else if det > 0.0 {
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 2;
-                } else {
-                    inertia.negative += 2;
-                }
-            } else {
-                inertia.zero += 1;
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 1;
-                } else {
-                    inertia.negative += 1;
-                }
-            }
+            add_2x2_inertia(&mut inertia, det, d11 + d22);
             // W = C D⁻¹ (rows k+2..), then A22 −= W Cᵀ; W overwrites C.
             for i in k + 2..n {
                 let (c1, c2) = (a[at(n, i, k)], a[at(n, i, k + 1)]);
@@ -541,23 +546,7 @@ fn factor_packed_body(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
             let c1 = packed_col(n, k + 1);
             let (d11, d21, d22) = (a[ck], a[ck + 1], a[c1]);
             let det = d11 * d22 - d21 * d21;
-            if det < 0.0 {
-                inertia.positive += 1;
-                inertia.negative += 1;
-            } else if det > 0.0 {
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 2;
-                } else {
-                    inertia.negative += 2;
-                }
-            } else {
-                inertia.zero += 1;
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 1;
-                } else {
-                    inertia.negative += 1;
-                }
-            }
+            add_2x2_inertia(&mut inertia, det, d11 + d22);
             // W = C D⁻¹ overwrites C (rows k+2..), then A22 −= W Cᵀ with C = W D recomputed.
             let (left, right) = a.split_at_mut(packed_col(n, k + 2));
             let (w1c, w2c) = left[ck + 2..].split_at_mut(n - k - 2 + 1);
@@ -817,23 +806,7 @@ fn factor_fixed(a: &mut [f64], pivots: &mut Pivots) -> Inertia {
             kind[k + 1] = 0;
             let (d11, d21, d22) = (buf[ck], buf[ck + 1], buf[at(k + 1, k + 1)]);
             let det = d11 * d22 - d21 * d21;
-            if det < 0.0 {
-                inertia.positive += 1;
-                inertia.negative += 1;
-            } else if det > 0.0 {
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 2;
-                } else {
-                    inertia.negative += 2;
-                }
-            } else {
-                inertia.zero += 1;
-                if d11 + d22 > 0.0 {
-                    inertia.positive += 1;
-                } else {
-                    inertia.negative += 1;
-                }
-            }
+            add_2x2_inertia(&mut inertia, det, d11 + d22);
             fixed_rank2(buf, k, (d11, d21, d22));
         }
         k += kstep;
