@@ -1,14 +1,15 @@
 //! Dense symmetric indefinite `LDLᵀ` with Bunch–Kaufman partial pivoting, for the small blocks of the
 //! stage-wise KKT factorisation (typically 19 × 19).
 //!
-//! The matrix is stored in full, column-major. At step `k` the pivot is a 1 × 1 or 2 × 2 block chosen
-//! by the Bunch–Kaufman test (`α = (1 + √17)/8`), the trailing rows and columns are interchanged and
-//! updated; `L`'s columns overwrite the strict lower part (LAPACK `dsytf2` with `uplo = L`, product
+//! At step `k` the pivot is a 1 × 1 or 2 × 2 block chosen by the Bunch–Kaufman test
+//! (`α = (1 + √17)/8`), the trailing rows and columns are interchanged and updated; `L`'s columns overwrite the strict lower part (LAPACK `dsytf2` with `uplo = L`, product
 //! form: earlier columns are not interchanged). The block diagonal gives the inertia. Everything works
 //! in place on caller-owned memory: no allocation.
 //!
-//! The stage-wise KKT factorisation uses the packed lower-triangle variants ([`factor_packed`] and
-//! the split solves, further below): same pivoting, half the storage and arithmetic.
+//! The full-storage kernels (`factor`, `solve`, `solve_many`) are compiled for tests only: they are
+//! the reference the tests hold the product kernels to. The stage-wise KKT factorisation uses the
+//! packed lower-triangle variants ([`factor_packed`] and the split solves, further below): same
+//! pivoting, half the storage and arithmetic, and a fixed-size path for 19 × 19 blocks.
 
 use super::kkt::Inertia;
 
@@ -62,12 +63,14 @@ fn add_2x2_inertia(inertia: &mut Inertia, det: f64, trace: f64) {
     }
 }
 
+#[cfg(test)]
 #[inline]
 fn at(n: usize, i: usize, j: usize) -> usize {
     i + j * n
 }
 
 /// Interchanges rows and columns `p` and `q` of the trailing matrix `A[k.., k..]` (full storage).
+#[cfg(test)]
 fn swap_trailing(a: &mut [f64], n: usize, k: usize, p: usize, q: usize) {
     if p == q {
         return;
@@ -81,6 +84,7 @@ fn swap_trailing(a: &mut [f64], n: usize, k: usize, p: usize, q: usize) {
 }
 
 /// Factorises the `n × n` symmetric matrix `a` in place and returns its inertia.
+#[cfg(test)]
 pub fn factor(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
     let mut inertia = Inertia::default();
     let mut k = 0;
@@ -180,6 +184,7 @@ pub fn factor(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
 }
 
 /// Solves `A x = b` in place with the factorisation of [`factor`].
+#[cfg(test)]
 pub fn solve(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
     // Forward: L D y = P b, interchanges applied as they occurred.
     let mut k = 0;
@@ -322,6 +327,7 @@ mod tests {
 
 /// Solves `A X = B` in place for `m` right-hand sides stored **row-major** (`x[i * m + c]`), so the
 /// inner loops run over the right-hand sides contiguously.
+#[cfg(test)]
 pub fn solve_many(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize) {
     let swap_rows = |x: &mut [f64], p: usize, q: usize| {
         if p != q {
