@@ -1,11 +1,15 @@
 //! Witness functions with a direction, and their localisation on the dense output.
 //!
 //! * A rolling wheel: `|F_i| − μ_s N` ([`cone_margin`]); fires **rising** through zero (slip onset).
-//! * A sliding wheel: `|v_ri| − δ`; fires **falling** through zero (the slip has stopped). A 2-D slip
-//!   speed touches zero without changing sign, hence the offset `δ`. Within a step `[a, b]` the witness
-//!   is evaluated as `v_ri(t)·d − δ` with `d = v_ri(a)/|v_ri(a)|`, the slip direction at the step start:
-//!   equal to `|v_ri| − δ` at `a`, smooth, and negative at `b` if the slip passed through zero inside
-//!   the step (where `|v_ri|` would show only a V that both step ends see as positive).
+//! * A sliding wheel outside the δ-ball (`|v_ri| > δ` at the step start): `|v_ri| − δ`; fires
+//!   **falling** through zero (the slip has stopped). A 2-D slip speed touches zero without changing
+//!   sign, hence the offset `δ`. Within a step `[a, b]` the witness is evaluated as `v_ri(t)·d − δ`
+//!   with `d = v_ri(a)/|v_ri(a)|`, the slip direction at the step start: equal to `|v_ri| − δ` at `a`,
+//!   smooth, and negative at `b` if the slip passed through zero inside the step (where `|v_ri|` would
+//!   show only a V that both step ends see as positive).
+//! * A sliding wheel inside the δ-ball (`|v_ri| ≤ δ` at the step start): the hold margin of the mode in
+//!   which the wheels in the ball roll ([`ball_margin`]); fires **falling** through zero (static
+//!   friction can hold the wheel again). See "Sticking inside the δ-ball" below.
 //! * While braking, each wheel's `|w_i| − u_max/K_b`, **either** direction: the kink where the brake
 //!   law saturates, a breakpoint so that no step straddles it (no mode change).
 //!
@@ -14,10 +18,53 @@
 //! step *disarmed* (its previous value is taken as zero), so a value that is exactly zero, or a hair on
 //! the wrong side by roundoff, at a restart does not fire again at once. A rolling wheel whose margin is
 //! exactly zero at a restart and positive at the end of the first step fires at the step start.
+//!
+//! # Sticking inside the δ-ball
+//!
+//! The plant treats a slip of at most `δ` as zero slip: the slip witness fires when `|v_r|` falls to
+//! `δ`, the wheel is projected onto `v_r = 0` and the mode map tests the static cone. The converse
+//! must hold too, or a slip that *starts* inside the ball is never looked at again: after a slip onset
+//! (the hold force just left the cone `μ_s N`) the slip grows from zero at a rate ∝ `|F_hold| − μ_d N`.
+//! If the hold force falls back below `μ_s N` while the slip is still below `δ` (a short torque pulse,
+//! a grazing demand), the slip witness `|v_r| − δ` starts negative and never arms, and the wheel slides
+//! on at a slip of order `δ` or less, where the 2-D friction direction turns at a rate ∝ `1/|v_r|` and
+//! the integrator's steps collapse (on ice, `μ_s/μ_d = 0.11/0.105`, the circle-tracking run died this way
+//! after 10⁶ steps of 1e-11 s, at a slip of 3e-8 m/s).
+//!
+//! So the stick set of a sliding wheel is `S = {|v_r| ≤ δ and the hold force of the mode with the
+//! wheels in the ball rolling lies in the static cone}`, and the stick event is the state *entering*
+//! `S`. It is entered in one of two ways, watched by the witness that matches where the slip is at
+//! the step start:
+//!
+//! 1. through the sphere `|v_r| = δ` from outside: the slip witness (as before); the mode map then
+//!    decides whether the wheel sticks (if the cone rejects it, the wheel slides on from zero slip
+//!    along its hold force, inside the ball with a positive hold margin, so case 2 is armed);
+//! 2. through the cone boundary from inside the ball: the hold margin `m(z) = |F_hold| − μ_s N`
+//!    ([`cone_margin`], or for both wheels rolling [`pair_margin`], the best split of the lateral force,
+//!    the same tests as the mode map) falling through zero, with `F_hold` the constraint force of the
+//!    candidate mode at the current state projected M-orthogonally onto that mode's `v_r = 0` (the
+//!    state just after the stick impulse, the one the mode map tests: at the unprojected state the
+//!    margin is off by `O(δ)` and the mode map could reject the stick the witness announced).
+//!
+//! The ball's radius can jump: a 1-D slip (`δ`) turns 2-D (`δ₂ ≫ δ`) as the lateral slip leaves
+//! exactly zero. A wheel that a grown ball finds inside the stick set at a step start entered it
+//! without a crossing; it sticks there ([`WitnessSet::rebase`]). And at every restart (a phase
+//! start, an event) a sliding wheel inside its ball is a rolling candidate of the mode map
+//! (`Plant`'s reselection), which is the same test at a single instant.
+//!
+//! Physically this is Coulomb friction with a stiction band of half-width `δ`, as in Drake's
+//! regularised point contact (below the stiction tolerance the contact can supply up to `μ_s N` and
+//! holds the wheel if that suffices). It differs from the exact law only for a slip that never leaves
+//! the ball: a hold force in `(μ_d N, μ_s N]` makes the exact slip grow (sliding friction cannot hold
+//! it), while here it sticks; the velocity removed by the projection is below `δ` and the kinetic
+//! energy it dissipates (a plastic friction impulse, `½ v_rᵀ (J M⁻¹ Jᵀ)⁻¹ v_r = O(δ²)`) is booked as
+//! friction work. A wheel whose slip decays from inside the ball (hold below `μ_d N`) sticks at the
+//! first instant its hold fits, instead of `|v_r| / |a|` later: the same error in time as the offset
+//! `δ` of case 1.
 
 use super::field::{robot_state, Field, NA};
 use super::modes::pair_margin;
-use crate::model::contact::{cone_margin, ZERO_SLIP};
+use crate::model::contact::{cone_margin, project_onto_rolling, slip_speed, ZERO_SLIP};
 use crate::model::{slip_velocities, Mode, Params, Vec2, NX};
 
 /// Unit slip directions of both wheels at `z` (zero vector for a wheel with slip below `ZERO_SLIP`).
@@ -38,7 +85,7 @@ pub enum Witness {
     /// Rolling wheel `i` (0-based): friction-cone margin, rising. With both wheels rolling a single
     /// witness `Cone(0)` watches the pair ([`pair_margin`]: the best split of the lateral force).
     Cone(usize),
-    /// Sliding wheel `i`: slip speed minus δ, falling.
+    /// Sliding wheel `i`: slip speed minus δ outside the δ-ball, the hold margin inside it; falling.
     Stick(usize),
     /// Braking wheel `i`: `|w_i|` minus the brake saturation speed, either direction.
     BrakeKink(usize),
@@ -52,29 +99,17 @@ impl Witness {
         }
     }
 
-    /// Value of the witness on the augmented state `y`; `dirs` are the slip directions at the step
-    /// start and `offs` the slip offsets δ of the wheels (used by [`Witness::Stick`]).
-    pub fn value(
-        self,
-        field: &Field<'_>,
-        y: &[f64; NA],
-        offs: &[f64; 2],
-        dirs: &[Vec2<f64>; 2],
-    ) -> f64 {
+    /// Value of the witness on the augmented state `y`, in the frame of the current step (used by
+    /// [`Witness::Stick`]).
+    pub fn value(self, field: &Field<'_>, y: &[f64; NA], frame: &StepFrame) -> f64 {
         let z = robot_state(y);
         let p: &Params = field.params;
         match self {
-            Witness::Cone(i) => {
-                let f = field.forces(&z).forces;
-                if field.modes == [Mode::Rolling; 2] {
-                    pair_margin(p, &f)
-                } else {
-                    cone_margin(p, f[i])
-                }
-            }
+            Witness::Cone(i) => hold_margin(field, &z, i),
+            Witness::Stick(i) if frame.ball[i] => ball_margin(field, &z, frame.ball, i),
             Witness::Stick(i) => {
-                let v = slip_velocities(p, &z)[i];
-                v[0] * dirs[i][0] + v[1] * dirs[i][1] - offs[i]
+                let (v, d) = (slip_velocities(p, &z)[i], frame.dirs[i]);
+                v[0] * d[0] + v[1] * d[1] - frame.offs[i]
             }
             Witness::BrakeKink(i) => z[6 + i].abs() - p.brake_saturation_speed(),
         }
@@ -99,6 +134,62 @@ impl Witness {
     }
 }
 
+/// Friction-cone margin of wheel `i` in `field`'s modes at `z`: of the pair (best split of the
+/// lateral force, [`pair_margin`]) when both wheels roll.
+fn hold_margin(field: &Field<'_>, z: &[f64; NX], i: usize) -> f64 {
+    let f = field.forces(z).forces;
+    if field.modes == [Mode::Rolling; 2] {
+        pair_margin(field.params, &f)
+    } else {
+        cone_margin(field.params, f[i])
+    }
+}
+
+/// Hold margin of sliding wheel `i` inside its δ-ball (module docs, "Sticking inside the δ-ball"):
+/// the cone margin of the mode in which the wheels in `ball` roll, the others keeping their modes
+/// (and a sliding one its friction), at `z` projected onto that mode's constraints (the state just
+/// after the stick impulse). Non-positive iff the mode map would stick them.
+pub fn ball_margin(field: &Field<'_>, z: &[f64; NX], ball: [bool; 2], i: usize) -> f64 {
+    let mut modes = field.modes;
+    for k in 0..2 {
+        if ball[k] {
+            modes[k] = Mode::Rolling;
+        }
+    }
+    let mut zp = *z;
+    project_onto_rolling(field.params, &mut zp, modes);
+    hold_margin(&Field { modes, ..*field }, &zp, i)
+}
+
+/// What a step's witnesses are measured against, fixed at the step start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepFrame {
+    /// Slip directions at the step start.
+    pub dirs: [Vec2<f64>; 2],
+    /// Offsets δ of the stick witnesses.
+    pub offs: [f64; 2],
+    /// Sliding wheels whose slip is inside their δ-ball at the step start (their stick witness is
+    /// the hold margin).
+    pub ball: [bool; 2],
+}
+
+impl StepFrame {
+    /// The frame at state `z` under `field`'s modes.
+    pub fn at(field: &Field<'_>, z: &[f64; NX], deltas: Deltas) -> Self {
+        let offs = deltas.at(field, z);
+        Self {
+            dirs: slip_directions(field.params, z),
+            offs,
+            ball: in_ball(field, z, &offs),
+        }
+    }
+}
+
+/// Sliding wheels whose slip speed at `z` is at most their offset `offs`.
+fn in_ball(field: &Field<'_>, z: &[f64; NX], offs: &[f64; 2]) -> [bool; 2] {
+    [0, 1].map(|i| field.modes[i] == Mode::Sliding && slip_speed(field.params, z, i) <= offs[i])
+}
+
 /// The active witnesses of one mode and input, with their values at the current step start.
 #[derive(Debug, Clone, Copy)]
 pub struct WitnessSet {
@@ -106,10 +197,8 @@ pub struct WitnessSet {
     pub list: [Option<Witness>; 4],
     /// Their values at the start of the current step (0: disarmed).
     pub prev: [f64; 4],
-    /// Slip directions at the start of the current step.
-    pub dirs: [Vec2<f64>; 2],
-    /// Offsets δ of the stick witnesses in the current step.
-    pub offs: [f64; 2],
+    /// Slip directions, offsets and δ-balls of the current step.
+    pub frame: StepFrame,
     /// The offsets for a 1-D and a 2-D slip.
     deltas: Deltas,
 }
@@ -127,7 +216,7 @@ pub struct Deltas {
 
 impl Deltas {
     /// Offsets of both wheels at state `z` under `field`'s modes.
-    fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; 2] {
+    pub fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; 2] {
         let lateral_free = !field.modes.contains(&Mode::Rolling);
         if lateral_free && z[crate::model::idx::VY] != 0.0 {
             [self.two_d; 2]
@@ -167,51 +256,67 @@ impl WitnessSet {
                 list[2 + i] = Some(Witness::BrakeKink(i));
             }
         }
-        let z = robot_state(y);
-        let dirs = slip_directions(field.params, &z);
-        let offs = deltas.at(field, &z);
+        let frame = StepFrame::at(field, &robot_state(y), deltas);
         let mut prev = [0.0; 4];
         for k in 0..4 {
             if let Some(w) = list[k] {
                 prev[k] = if disarm.contains(&w) {
                     0.0
                 } else {
-                    w.value(field, y, &offs, &dirs)
+                    w.value(field, y, &frame)
                 };
             }
         }
         Self {
             list,
             prev,
-            dirs,
-            offs,
+            frame,
             deltas,
         }
     }
 
-    /// Values of all witnesses at `y` (0 for absent ones), with the current step's slip directions.
+    /// Values of all witnesses at `y` (0 for absent ones), in the current step's frame.
     pub fn values(&self, field: &Field<'_>, y: &[f64; NA]) -> [f64; 4] {
         let mut out = [0.0; 4];
         for k in 0..4 {
             if let Some(w) = self.list[k] {
-                out[k] = w.value(field, y, &self.offs, &self.dirs);
+                out[k] = w.value(field, y, &self.frame);
             }
         }
         out
     }
 
-    /// Moves on to the next step, which starts at `y`, where the witnesses took the values `cur`
-    /// (with the old slip directions). The slip witnesses are re-based on the new slip directions.
-    pub fn rebase(&mut self, field: &Field<'_>, y: &[f64; NA], cur: &[f64; 4]) {
-        let z = robot_state(y);
-        self.dirs = slip_directions(field.params, &z);
-        self.offs = self.deltas.at(field, &z);
+    /// Moves on to the next step, which starts at `y` at time `t`, where the witnesses took the
+    /// values `cur` (in the old frame). The stick witnesses are re-based on the new frame (slip
+    /// directions, and which wheels are inside their δ-ball).
+    ///
+    /// Returns the stick witnesses of wheels that are inside their ball now but were not at the
+    /// previous step start, and whose hold margin is already non-positive: they entered the stick
+    /// set without crossing a witness (the ball grew, δ turning from 1-D to 2-D as the lateral slip
+    /// left zero), so they fire at `t`.
+    pub fn rebase(
+        &mut self,
+        field: &Field<'_>,
+        y: &[f64; NA],
+        cur: &[f64; 4],
+        t: f64,
+    ) -> [Option<Crossing>; 4] {
+        let was = self.frame.ball;
+        self.frame = StepFrame::at(field, &robot_state(y), self.deltas);
+        let mut entered = [None; 4];
         for k in 0..4 {
             self.prev[k] = match self.list[k] {
-                Some(w @ Witness::Stick(_)) => w.value(field, y, &self.offs, &self.dirs),
+                Some(w @ Witness::Stick(i)) => {
+                    let v = w.value(field, y, &self.frame);
+                    if self.frame.ball[i] && !was[i] && v <= 0.0 {
+                        entered[k] = Some(Crossing { witness: w, t });
+                    }
+                    v
+                }
                 _ => cur[k],
             };
         }
+        entered
     }
 
     /// Witnesses that cross on the step whose start values are `self.prev` and end values `cur`,
@@ -248,7 +353,7 @@ impl WitnessSet {
             let g = |t: f64| {
                 let mut y = [0.0; NA];
                 interp(t, &mut y);
-                sign * w.value(field, &y, &self.offs, &self.dirs)
+                sign * w.value(field, &y, &self.frame)
             };
             out[k] = Some(Crossing {
                 witness: w,

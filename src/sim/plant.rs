@@ -1,9 +1,9 @@
 //! The stateful plant: the robot advanced exactly over piecewise-constant input phases.
 
-use super::events::{illinois, slip_directions, Crossing, Deltas, Witness, WitnessSet};
+use super::events::{illinois, slip_directions, Crossing, Deltas, StepFrame, Witness, WitnessSet};
 use super::field::{q, robot_state, Field, NA};
 use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
-use super::modes::{candidates, select};
+use super::modes::{candidates, select, Selection};
 use super::{Event, FrictionPatch, Phase, Sample, Settings, SimError};
 use crate::model::contact::{cone_margin, project_onto_rolling};
 use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
@@ -13,7 +13,9 @@ use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX,
 pub struct Quadratures {
     /// Work of the wheel torques `∫ u1 w1 + u2 w2 dt` (motor and brake) (J).
     pub work_torque: f64,
-    /// Work of the contact forces `∫ F1·v_r1 + F2·v_r2 dt` (≤ 0: sliding friction) (J).
+    /// Work of the contact forces `∫ F1·v_r1 + F2·v_r2 dt` (≤ 0: sliding friction), including the
+    /// plastic friction impulses of the sticks (the kinetic energy the projections onto `v_r = 0`
+    /// remove, `O(δ²)` each) (J).
     pub work_friction: f64,
     /// Motor effort `[∫ u1² dt, ∫ u2² dt]` over the phases with the brake off [N² m² s].
     pub motor_effort: [f64; 2],
@@ -65,6 +67,9 @@ pub struct Plant {
     input: Phase,
     ke0: f64,
     external_energy: f64,
+    /// Kinetic-energy change of the projections onto `v_r = 0` at the sticks since time 0 (≤ 0; kept
+    /// out of the integrated state so that booking it does not touch the step-size control).
+    stick_work: f64,
     events: Vec<Event>,
     samples: Vec<Sample>,
     integ: Dopri5<NA>,
@@ -116,6 +121,7 @@ impl Plant {
             input: Phase::motor(0.0, [0.0; 2]),
             ke0: 0.0,
             external_energy: 0.0,
+            stick_work: 0.0,
             events: Vec::new(),
             samples: Vec::new(),
             integ: Dopri5::new(tol),
@@ -127,6 +133,8 @@ impl Plant {
         let sel = plant.select_memoryless();
         plant.modes = sel.0;
         plant.hints = sel.1;
+        // The initial projection is part of the initial state, not work.
+        plant.stick_work = 0.0;
         plant.ke0 = plant.kinetic_energy();
         Ok(plant)
     }
@@ -252,7 +260,7 @@ impl Plant {
     pub fn quadratures(&self) -> Quadratures {
         Quadratures {
             work_torque: self.y[q::WORK_TORQUE],
-            work_friction: self.y[q::WORK_FRICTION],
+            work_friction: self.y[q::WORK_FRICTION] + self.stick_work,
             motor_effort: [self.y[q::EFFORT1], self.y[q::EFFORT2]],
             slip: self.y[q::SLIP],
             motor_work: self.y[q::MOTOR_WORK],
@@ -304,8 +312,8 @@ impl Plant {
         let before = self.kinetic_energy();
         self.base = params;
         self.params = self.effective_params();
-        self.reselect_memoryless();
         self.external_energy += self.kinetic_energy() - before;
+        self.reselect_memoryless();
         Ok(())
     }
 
@@ -321,8 +329,8 @@ impl Plant {
         for (k, d) in dnu.iter().enumerate() {
             self.y[3 + k] += d;
         }
-        self.reselect_memoryless();
         self.external_energy += self.kinetic_energy() - before;
+        self.reselect_memoryless();
         Ok(())
     }
 
@@ -343,14 +351,39 @@ impl Plant {
         }
     }
 
-    /// Mode map with candidates by slip speed; projects the candidates. Returns modes and hints.
+    /// The stick offsets δ of the settings.
+    fn deltas(&self) -> Deltas {
+        Deltas {
+            one_d: self.settings.stick_delta,
+            two_d: self.settings.stick_delta_2d,
+        }
+    }
+
+    /// Mode map with candidates by slip speed: up to `stick_tol`, and a sliding wheel inside its
+    /// δ-ball (see `events`, "Sticking inside the δ-ball"). Projects the candidates. Returns modes
+    /// and hints.
     fn select_memoryless(&mut self) -> (Modes, [Vec2<f64>; 2]) {
-        let mut z = self.state();
-        let cand = candidates(&self.params, &z, self.settings.stick_tol);
-        let field = self.field();
-        let sel = select(&self.params, &mut z, |z| field.torques(z), cand, [None; 2]);
-        self.y[..NX].copy_from_slice(&z);
+        let z = self.state();
+        let mut cand = candidates(&self.params, &z, self.settings.stick_tol);
+        let ball = StepFrame::at(&self.field(), &z, self.deltas()).ball;
+        for i in 0..2 {
+            cand[i] |= ball[i];
+        }
+        let sel = self.select_booked(cand, [None; 2]);
         (sel.modes, sel.hints)
+    }
+
+    /// The mode map at the current state with these candidates and forced wheels; the candidates'
+    /// projection onto `v_r = 0` is applied to the state and its kinetic-energy change booked as
+    /// the work of the stick impulses.
+    fn select_booked(&mut self, cand: [bool; 2], forced: [Option<Vec2<f64>>; 2]) -> Selection {
+        let before = self.kinetic_energy();
+        let mut z = self.state();
+        let field = self.field();
+        let sel = select(&self.params, &mut z, |z| field.torques(z), cand, forced);
+        self.y[..NX].copy_from_slice(&z);
+        self.stick_work += self.kinetic_energy() - before;
+        sel
     }
 
     /// Reselects the modes memorylessly and logs the changes.
@@ -471,10 +504,7 @@ impl Plant {
         self.reselect_memoryless();
         self.push_sample_now();
         let t_end = self.t + phase.duration;
-        let delta = Deltas {
-            one_d: self.settings.stick_delta,
-            two_d: self.settings.stick_delta_2d,
-        };
+        let delta = self.deltas();
         let kinks = self.settings.brake_breakpoints;
         let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
         let mut steps = 0u64;
@@ -487,7 +517,7 @@ impl Plant {
             let params = self.params;
             let field = Field {
                 params: &params,
-                dirs: witnesses.dirs,
+                dirs: witnesses.frame.dirs,
                 ..self.field()
             };
             let mut rhs = |_t: f64, y: &[f64; NA], dy: &mut [f64; NA]| field.eval(y, dy);
@@ -570,12 +600,15 @@ impl Plant {
                 self.cross_patch()?;
                 witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
                 patch_prev = 0.0;
-            } else if fired.iter().any(Option::is_some) {
-                let disarm = self.handle_event(&fired)?;
-                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &disarm);
-                patch_prev = self.patch_value(&self.y);
             } else {
-                witnesses.rebase(&field, &self.y, &cur);
+                if !fired.iter().any(Option::is_some) {
+                    // The next step; a wheel its grown δ-ball finds in the stick set sticks here.
+                    fired = witnesses.rebase(&field, &self.y, &cur, t1);
+                }
+                if fired.iter().any(Option::is_some) {
+                    let disarm = self.handle_event(&fired, witnesses.frame.ball)?;
+                    witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &disarm);
+                }
                 patch_prev = self.patch_value(&self.y);
             }
             if patch_prev > 0.0 {
@@ -616,8 +649,14 @@ impl Plant {
         atol
     }
 
-    /// Handles the witnesses that fired at the current time. Returns the witnesses to disarm.
-    fn handle_event(&mut self, fired: &[Option<Crossing>; 4]) -> Result<Vec<Witness>, SimError> {
+    /// Handles the witnesses that fired at the current time; `ball` are the sliding wheels that were
+    /// inside their δ-ball at the step start (a stick witness of one of them is their common hold
+    /// margin: all of them are rolling candidates). Returns the witnesses to disarm.
+    fn handle_event(
+        &mut self,
+        fired: &[Option<Crossing>; 4],
+        ball: [bool; 2],
+    ) -> Result<Vec<Witness>, SimError> {
         self.check_zeno()?;
         let mut disarm = Vec::new();
         let mut mode_event = false;
@@ -640,13 +679,15 @@ impl Plant {
                 }
                 Witness::Stick(i) => {
                     stuck[i] = true;
+                    if ball[i] {
+                        stuck = [0, 1].map(|k| stuck[k] || ball[k]);
+                    }
                     mode_event = true;
                 }
                 Witness::BrakeKink(_) => disarm.push(c.witness),
             }
         }
         if mode_event {
-            let mut z = z0;
             // Both sliding (2-D slips): a wheel whose slip is within 10 δ₂ of zero when the other one
             // sticks is tried as rolling too. Otherwise the pair can end up sliding at a slip below δ₂
             // where the coupled friction directions chatter (the first wheel released at zero slip,
@@ -658,13 +699,11 @@ impl Plant {
             } else {
                 self.settings.stick_tol
             };
-            let mut cand = candidates(&self.params, &z, tol);
+            let mut cand = candidates(&self.params, &z0, tol);
             for i in 0..2 {
                 cand[i] |= stuck[i];
             }
-            let field = self.field();
-            let sel = select(&self.params, &mut z, |z| field.torques(z), cand, forced);
-            self.y[..NX].copy_from_slice(&z);
+            let sel = self.select_booked(cand, forced);
             self.set_modes(sel.modes, sel.hints);
         } else {
             self.integ.restart(0.0);
