@@ -138,10 +138,17 @@ fn a_reachable_reference_is_tracked_to_a_millimetre() {
     assert_eq!(s.mpc.horizon_for(&s.task), Horizon::Receding);
     let run = run_closed_loop(&s, &mut Silent).unwrap();
     assert_eq!(run.steps.len(), 100);
-    let t = summarize(&s, &run).tracking.expect("tracking metrics");
+    let summary = summarize(&s, &run);
+    let t = summary.tracking.expect("tracking metrics");
     eprintln!("reachable reference: {t:?}");
     assert!(t.max_lateral_error <= 1e-3, "{t:?}");
     assert_eq!(t.fallbacks, 0);
+    // A tracking run's success is the tracking criterion, its final error the position error
+    // against the reference at the end (not the unused `[task] target`).
+    assert!(t.success && summary.success, "{t:?}");
+    assert_eq!(summary.final_error, t.final_position_error);
+    assert!(t.final_position_error <= 1e-3, "{t:?}");
+    assert_eq!(summary.tolerance, s.task.band);
     std::fs::remove_dir_all(dir).ok();
 }
 
@@ -187,6 +194,11 @@ fn bad_references_are_errors_naming_the_file_the_row_and_the_column() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("radius"), "{e}");
+    for share in ["0.0", "1.5", "nan"] {
+        let text = scenario("{ shape = \"circle\" }") + &format!("min_in_band = {share}\n");
+        let e = Scenario::from_toml(&text, &dir.join("s.toml")).unwrap_err();
+        assert_eq!(e.key(), Some("task.min_in_band"), "{e}");
+    }
     // A receding horizon needs a duration.
     let text = "[task]\ninitial_state = [0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0]\ntarget = [0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0]\nhorizon = 2.0\nintervals = 40\n[mpc]\nhorizon = \"receding\"\n";
     let e = Scenario::from_toml(text, &dir.join("s.toml")).unwrap_err();

@@ -448,17 +448,33 @@ fn run(args: &RunArgs) -> CliResult {
         slipmpc::report::html::write_run_report(&dir, &dir.join("report.html"))?;
     }
     let roll = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
-    outln!(
-        "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
-        s.scenario,
-        if s.success { "success" } else { "FAILED to reach the target" },
-        s.final_error,
-        s.tolerance,
-        roll(s.first_rolling_time[0]),
-        roll(s.first_rolling_time[1]),
-        s.motor_energy,
-        s.closed_loop_cost
-    );
+    if let Some(t) = &s.tracking {
+        outln!(
+            "{}: {}; in band (±{} m) {:.1} % of the time (needs {:.1} %), {} fallbacks; RMS lateral error {:.4} m, max {:.4} m; sliding {:.2} s; motor energy {:.1}",
+            s.scenario,
+            if s.success { "tracked the reference" } else { "FAILED to track the reference" },
+            t.band,
+            100.0 * t.in_band_fraction,
+            100.0 * t.min_in_band,
+            t.fallbacks,
+            t.rms_lateral_error,
+            t.max_lateral_error,
+            t.sliding_time,
+            s.motor_energy
+        );
+    } else {
+        outln!(
+            "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
+            s.scenario,
+            if s.success { "success" } else { "FAILED to reach the target" },
+            s.final_error,
+            s.tolerance,
+            roll(s.first_rolling_time[0]),
+            roll(s.first_rolling_time[1]),
+            s.motor_energy,
+            s.closed_loop_cost
+        );
+    }
     outln!(
         "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
         s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms

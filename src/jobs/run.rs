@@ -87,7 +87,8 @@ pub struct RunSummary {
     /// it to scale from `half_track` and `wheel_radius`).
     pub plant: crate::model::Params,
     pub final_state: [f64; 8],
-    /// 2-norm of `z(T) − z_f` over the non-free components.
+    /// 2-norm of `z(T) − z_f` over the non-free components; in a tracking run the final position
+    /// error `|p(T) − p_r(T)|` against the reference (m).
     pub final_error: f64,
     /// First time each wheel rolls (s) (`null` for a wheel that never rolls).
     pub first_rolling_time: [Option<f64>; 2],
@@ -95,7 +96,10 @@ pub struct RunSummary {
     pub motor_energy: f64,
     /// Eq. 25 on the plant trajectory, integrals in continuous time.
     pub closed_loop_cost: f64,
+    /// `final_error ≤ tolerance`; in a tracking run the tracking criterion
+    /// ([`crate::mpc::tracking`]: in band long enough, no fallback).
     pub success: bool,
+    /// `[task] tolerance`; in a tracking run the band (m).
     pub tolerance: f64,
     pub steps: Vec<StepSummary>,
     pub solve_ms: SolveTimes,
@@ -147,6 +151,12 @@ pub struct TrackingSummary {
     pub peak_lateral_acceleration: f64,
     /// The plant floor's grip `μ_s g` (m/s²).
     pub grip: f64,
+    /// `[task] min_in_band`: the share of the time within the band that success needs.
+    pub min_in_band: f64,
+    /// In band for at least `min_in_band` of the time and no fallback ([`crate::mpc::tracking`]).
+    pub success: bool,
+    /// `|p(T) − p_r(T)|` (m).
+    pub final_position_error: f64,
 }
 
 /// The tracking metrics of a run against `reference`.
@@ -155,46 +165,34 @@ pub fn tracking_summary(
     run: &ClosedLoop,
     reference: &crate::mpc::reference::Reference,
 ) -> TrackingSummary {
-    use crate::mpc::reference::{heading_error, lateral_error};
-    let samples = monotone_samples(run);
-    let err = |s: &Sample| {
-        let q = reference.at(s.t);
-        (lateral_error(s.z[0], s.z[1], &q), heading_error(s.z[2], &q))
-    };
+    use crate::mpc::tracking::{TrackingCriterion, TrackingErrors};
     let band = scenario.task.band;
-    let (mut e2, mut h2, mut inside, mut sliding, mut total, mut max) =
-        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0_f64);
-    for w in samples.windows(2) {
-        let dt = w[1].t - w[0].t;
-        let ((la, ha), (lb, hb)) = (err(&w[0]), err(&w[1]));
-        e2 += 0.5 * dt * (la * la + lb * lb);
-        h2 += 0.5 * dt * (ha * ha + hb * hb);
-        inside += 0.5
-            * dt
-            * (f64::from(u8::from(la.abs() <= band)) + f64::from(u8::from(lb.abs() <= band)));
-        if w[0].modes.contains(&Mode::Sliding) {
-            sliding += dt;
-        }
-        total += dt;
-        max = max.max(la.abs()).max(lb.abs());
-    }
+    let e = TrackingErrors::of(&monotone_samples(run), reference, band);
+    let criterion = TrackingCriterion {
+        band,
+        min_in_band: scenario.task.min_in_band,
+    };
+    let fallbacks = run.steps.iter().filter(|s| s.fallback).count();
     let q = run.plant.quadratures();
     let times: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
     TrackingSummary {
-        rms_lateral_error: (e2 / total).sqrt(),
-        max_lateral_error: max,
-        rms_heading_error: (h2 / total).sqrt(),
-        in_band_fraction: inside / total,
+        rms_lateral_error: e.rms_lateral,
+        max_lateral_error: e.max_lateral,
+        rms_heading_error: e.rms_heading,
+        in_band_fraction: e.in_band_fraction,
         band,
-        sliding_time: sliding,
+        sliding_time: e.sliding_time,
         motor_energy: q.motor_effort[0] + q.motor_effort[1],
         solve_ms: SolveTimes {
             median: median(&times),
             max: times.iter().copied().fold(f64::NAN, f64::max),
         },
-        fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
+        fallbacks,
         peak_lateral_acceleration: reference.peak_lateral_acceleration(),
         grip: scenario.plant.mu_static * scenario.plant.gravity,
+        min_in_band: criterion.min_in_band,
+        success: criterion.met(&e, fallbacks),
+        final_position_error: e.final_position_error,
     }
 }
 
@@ -202,7 +200,18 @@ pub fn tracking_summary(
 pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
     let plant = &run.plant;
     let z = plant.state();
-    let final_error = scenario.task.terminal_error(&z);
+    let tracking = scenario
+        .task
+        .reference
+        .as_ref()
+        .map(|r| tracking_summary(scenario, run, r));
+    let (final_error, success, tolerance) = match &tracking {
+        Some(t) => (t.final_position_error, t.success, t.band),
+        None => {
+            let e = scenario.task.terminal_error(&z);
+            (e, e <= scenario.task.tolerance, scenario.task.tolerance)
+        }
+    };
     let initial_modes = plant
         .samples()
         .first()
@@ -235,8 +244,8 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         first_rolling_time,
         motor_energy: q.motor_effort[0] + q.motor_effort[1],
         closed_loop_cost,
-        success: final_error <= scenario.task.tolerance,
-        tolerance: scenario.task.tolerance,
+        success,
+        tolerance,
         steps: run.steps.iter().map(StepSummary::from).collect(),
         solve_ms: SolveTimes {
             median: median(&times),
@@ -260,11 +269,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
             .collect(),
         energy_residual: plant.energy_residual(),
         friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
-        tracking: scenario
-            .task
-            .reference
-            .as_ref()
-            .map(|r| tracking_summary(scenario, run, r)),
+        tracking,
     }
 }
 

@@ -108,6 +108,7 @@ impl ZooTask {
                 reference: None,
                 duration: None,
                 band: 0.05,
+                min_in_band: 0.9,
             },
             ZooTask::Line => {
                 let mut free = [false; NX];
@@ -124,6 +125,7 @@ impl ZooTask {
                     reference: None,
                     duration: None,
                     band: 0.05,
+                    min_in_band: 0.9,
                 }
             }
         }

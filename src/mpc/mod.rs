@@ -7,6 +7,7 @@ pub mod disturbance;
 pub mod friction;
 pub mod planner;
 pub mod reference;
+pub mod tracking;
 
 pub use closed_loop::{
     run, snap_alpha, ClosedLoop, ClosedLoopProblem, FaultCounts, Faults, FrictionRecord, MpcError,

@@ -18,6 +18,7 @@
 //! # reference = { shape = "circle", radius = 2.0, speed = 1.0 }   # or figure8, lane_change
 //! # duration = 60.0               # run length (s) of a receding horizon
 //! # band = 0.05                   # in-band threshold on the lateral error (m); default 0.05
+//! # min_in_band = 0.9             # success: share of the time within the band; default 0.9
 //! [cost]                          # optional; a key left out is the paper's value (MODEL.md §3) in the
 //!                                 # robot's own units (see `Cost`); a key given is SI
 //! terminal = 1e4                  # c0
@@ -201,6 +202,8 @@ pub struct RawTask {
     duration: Option<f64>,
     #[serde(default)]
     band: Option<f64>,
+    #[serde(default)]
+    min_in_band: Option<f64>,
 }
 
 /// `[task] reference` as written: a CSV file (relative to the scenario) or a built-in shape.
@@ -243,6 +246,9 @@ pub struct Task {
     pub duration: Option<f64>,
     /// In-band threshold on the lateral tracking error (m). Default 0.05.
     pub band: f64,
+    /// Success of a tracking run: the smallest share of the time within `band`
+    /// (`[task] min_in_band`, in `(0, 1]`). Default 0.9. See [`crate::mpc::tracking`].
+    pub min_in_band: f64,
 }
 
 impl Task {
@@ -314,11 +320,20 @@ impl RawTask {
         }
         let band = self.band.unwrap_or(0.05);
         positive("task.band", band)?;
+        let min_in_band = self.min_in_band.unwrap_or(0.9);
+        if !(min_in_band > 0.0 && min_in_band <= 1.0) {
+            return Err(Invalid::new(
+                "task.min_in_band",
+                min_in_band,
+                "must be a share in (0, 1]",
+            ));
+        }
         Ok(Task {
             reference_source: self.reference.clone(),
             reference: None,
             duration: self.duration,
             band,
+            min_in_band,
             initial_state,
             target,
             free,
