@@ -222,3 +222,32 @@ fn a_receding_controller_keeps_its_window() {
         plant.run(cmd.phases()).unwrap();
     }
 }
+
+/// The ice targets on the paper's robot (`scenarios/track-eight-ice-offset*.toml`): a constant-speed
+/// figure-eight at 0.904 μ_s g, started 0.3 m beside the path. The rolling baseline corrects as if the
+/// grip were unlimited, the wheels slide and it spins off the path; the hybrid predictor knows the
+/// friction limit, rejoins the path within the band and stays there.
+#[test]
+fn on_ice_the_hybrid_predictor_tracks_where_the_rolling_baseline_spins_out() {
+    let run = |name: &str| {
+        let s = Scenario::load(format!(
+            "{}/scenarios/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let r = s.task.reference.as_ref().unwrap();
+        assert!(r.peak_lateral_acceleration() >= 0.9 * s.plant.mu_static * s.plant.gravity);
+        let run = run_closed_loop(&s, &mut Silent).unwrap();
+        summarize(&s, &run).tracking.unwrap()
+    };
+    let hybrid = run("track-eight-ice-offset");
+    let rolling = run("track-eight-ice-offset-rolling");
+    eprintln!("hybrid {hybrid:?}\nrolling {rolling:?}");
+    assert!(hybrid.in_band_fraction >= 0.9, "{hybrid:?}");
+    assert!(
+        hybrid.rms_lateral_error <= rolling.rms_lateral_error / 3.0,
+        "hybrid {} vs rolling {}",
+        hybrid.rms_lateral_error,
+        rolling.rms_lateral_error
+    );
+}

@@ -18,6 +18,16 @@
 //!   `(0, radius)`; lateral acceleration `speed²/radius`;
 //! * `figure8`: `size` (m, default 2) and `period` (s, default 20): `x = size sin(2πt/P)`,
 //!   `y = (size/2) sin(4πt/P)` (the lemniscate of Gerono scaled, heading 45° at the start);
+//! * `curvature_eight`: `length` (m, default 60, the lap length `P`) and `speed` (m/s, default 1):
+//!   a figure-eight at constant speed `v` whose curvature is sinusoidal in arc length,
+//!   `κ(s) = κ̂ sin(2πs/P)`, `κ̂ = 2π j₀/P` with `j₀ = 2.404825…` the first zero of the Bessel
+//!   function `J₀`. The heading is `θ(s) = j₀ (1 − cos φ)`, `φ = 2πs/P`, and by Jacobi–Anger
+//!   `p(s) = ∫ e^{iθ} ds = (P/π) e^{i j₀} Σ_{n≥1} (−i)ⁿ Jₙ(j₀) sin(nφ)/n` (the `J₀(j₀) φ` term
+//!   vanishes: each lobe closes at the centre, `p(P/2) = p(P) = 0`; it turns by `2 j₀ = 276°`). The
+//!   lateral acceleration `v² κ̂ sin φ` and the yaw acceleration `v² κ̂ (2π/P) cos φ` are in
+//!   quadrature: a robot needs at most `max(m/2, I/(2L) · 2π/P) · v² κ̂` of friction per wheel, so
+//!   unlike `figure8` (whose speed, and so its longitudinal and yaw demands, peak where the lateral
+//!   one does) the shape can run close to a floor's grip;
 //! * `lane_change`: `speed` (m/s, default 1), `offset` (m, default 1), `length` (m, default 4),
 //!   `start` (m, default 2): straight along `+x`, with `y` rising as `offset (1 − cos(π s))/2`,
 //!   `s = (x − start)/length` over `[0, 1]`.
@@ -81,6 +91,12 @@ pub enum Shape {
         #[serde(default = "twenty")]
         period: f64,
     },
+    CurvatureEight {
+        #[serde(default = "sixty")]
+        length: f64,
+        #[serde(default = "one")]
+        speed: f64,
+    },
     LaneChange {
         #[serde(default = "one")]
         speed: f64,
@@ -105,6 +121,28 @@ fn four() -> f64 {
 fn twenty() -> f64 {
     20.0
 }
+fn sixty() -> f64 {
+    60.0
+}
+
+/// The first zero of the Bessel function `J₀`.
+pub const J0_FIRST_ZERO: f64 = 2.404_825_557_695_773;
+
+/// `Jₙ(x)` by its power series `Σ_k (−1)^k (x/2)^{2k+n} / (k! (k+n)!)` (accurate to roundoff for
+/// `|x| ≲ 5`, the range used here).
+fn bessel_j(n: u32, x: f64) -> f64 {
+    let h = 0.5 * x;
+    let mut term = (1..=n).fold(1.0, |t, k| t * h / f64::from(k));
+    let mut sum = term;
+    for k in 1..60 {
+        term *= -h * h / (f64::from(k) * f64::from(k + n));
+        sum += term;
+        if term.abs() < 1e-18 * sum.abs() {
+            break;
+        }
+    }
+    sum
+}
 
 /// Position, velocity and acceleration of a curve at time `t`.
 type Kinematics = ([f64; 2], [f64; 2], [f64; 2]);
@@ -115,6 +153,7 @@ impl Shape {
         match self {
             Shape::Circle { .. } => "circle",
             Shape::Figure8 { .. } => "figure8",
+            Shape::CurvatureEight { .. } => "curvature_eight",
             Shape::LaneChange { .. } => "lane_change",
         }
     }
@@ -124,6 +163,9 @@ impl Shape {
         let fields: &[(&'static str, f64, bool)] = match *self {
             Shape::Circle { radius, speed } => &[("radius", radius, true), ("speed", speed, true)],
             Shape::Figure8 { size, period } => &[("size", size, true), ("period", period, true)],
+            Shape::CurvatureEight { length, speed } => {
+                &[("length", length, true), ("speed", speed, true)]
+            }
             Shape::LaneChange {
                 speed,
                 offset,
@@ -174,6 +216,31 @@ impl Shape {
                     [size * s1, 0.5 * size * s2],
                     [size * w * c1, size * w * c2],
                     [-size * w * w * s1, -2.0 * size * w * w * s2],
+                )
+            }
+            Shape::CurvatureEight { length, speed } => {
+                let phi = 2.0 * PI * speed * t / length;
+                let theta = J0_FIRST_ZERO * (1.0 - phi.cos());
+                let kappa = 2.0 * PI * J0_FIRST_ZERO / length * phi.sin();
+                // p = (P/π) e^{i j₀} Σ (−i)ⁿ Jₙ(j₀) sin(nφ)/n; (−i)ⁿ cycles 1 → −i → −1 → i.
+                let (mut re, mut im) = (0.0, 0.0);
+                for n in 1..=30u32 {
+                    let c = bessel_j(n, J0_FIRST_ZERO) * (f64::from(n) * phi).sin() / f64::from(n);
+                    match n % 4 {
+                        0 => re += c,
+                        1 => im -= c,
+                        2 => re -= c,
+                        _ => im += c,
+                    }
+                }
+                let (sa, ca) = J0_FIRST_ZERO.sin_cos();
+                let k = length / PI;
+                let (st, ct) = theta.sin_cos();
+                let a = speed * speed * kappa;
+                (
+                    [k * (ca * re - sa * im), k * (sa * re + ca * im)],
+                    [speed * ct, speed * st],
+                    [-a * st, a * ct],
                 )
             }
             Shape::LaneChange {
@@ -416,6 +483,35 @@ mod tests {
         // θ unwrapped: after 10 s it has turned 5 rad, past π.
         assert!((r.at(10.0)[2] - 5.0).abs() < 1e-9);
         assert!((r.peak_lateral_acceleration() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_curvature_eight_closes_runs_at_constant_speed_and_matches_its_heading() {
+        // J₀ at its first zero, and J₁(1) against its tabulated value.
+        assert!(bessel_j(0, J0_FIRST_ZERO).abs() < 1e-15);
+        assert!((bessel_j(1, 1.0) - 0.440_050_585_744_933_5).abs() < 1e-15);
+        let (length, speed) = (60.0, 2.0);
+        let shape = Shape::CurvatureEight { length, speed };
+        let lap = length / speed;
+        let r = Reference::shape(&shape, lap).unwrap();
+        // Both lobes close at the centre.
+        for t in [0.5 * lap, lap] {
+            let q = r.at(t);
+            assert!(q[0].hypot(q[1]) < 1e-12, "t = {t}: {q:?}");
+        }
+        // The position's finite differences follow the heading θ = j₀ (1 − cos φ) at speed v.
+        let (dt, mut worst) = (1e-5, 0.0_f64);
+        for k in 0..300 {
+            let t = lap * k as f64 / 300.0;
+            let (p0, p1) = (shape.kinematics(t - dt).0, shape.kinematics(t + dt).0);
+            let v = [(p1[0] - p0[0]) / (2.0 * dt), (p1[1] - p0[1]) / (2.0 * dt)];
+            let theta = J0_FIRST_ZERO * (1.0 - (2.0 * PI * speed * t / length).cos());
+            worst = worst.max((v[0] - speed * theta.cos()).abs());
+            worst = worst.max((v[1] - speed * theta.sin()).abs());
+        }
+        assert!(worst < 1e-8, "{worst}");
+        let peak = speed * speed * 2.0 * PI * J0_FIRST_ZERO / length;
+        assert!((r.peak_lateral_acceleration() - peak).abs() < 1e-3 * peak);
     }
 
     #[test]

@@ -15,7 +15,7 @@
 //! tolerance = 0.05                # success: |z(T) − z_f| over non-free components; default 0.05
 //! # Tracking (optional): a reference instead of the target (which may then be left out)
 //! # reference = "path.csv"        # relative to this file: t,x,y,theta[,vx,omega]
-//! # reference = { shape = "circle", radius = 2.0, speed = 1.0 }   # or figure8, lane_change
+//! # reference = { shape = "circle", radius = 2.0, speed = 1.0 }   # or figure8, curvature_eight, lane_change
 //! # duration = 60.0               # run length (s) of a receding horizon
 //! # band = 0.05                   # in-band threshold on the lateral error (m); default 0.05
 //! # min_in_band = 0.9             # success: share of the time within the band; default 0.9
