@@ -240,8 +240,10 @@ fn on_ice_the_hybrid_predictor_tracks_where_the_rolling_baseline_spins_out() {
         let run = run_closed_loop(&s, &mut Silent).unwrap();
         summarize(&s, &run).tracking.unwrap()
     };
-    let hybrid = run("track-eight-ice-offset");
-    let rolling = run("track-eight-ice-offset-rolling");
+    let (hybrid, rolling) = std::thread::scope(|s| {
+        let rolling = s.spawn(|| run("track-eight-ice-offset-rolling"));
+        (run("track-eight-ice-offset"), rolling.join().unwrap())
+    });
     eprintln!("hybrid {hybrid:?}\nrolling {rolling:?}");
     assert!(hybrid.in_band_fraction >= 0.9, "{hybrid:?}");
     assert!(

@@ -11,9 +11,11 @@
 //!
 //! How a run proceeds: each accepted step is checked for witness crossings; the earliest crossing is
 //! localised on the interpolant to [`Settings::event_time_tol`], a last exact step lands on it, and the
-//! modes are reselected there. Rolling wheels are integrated on their constraint manifold: Runge–Kutta
-//! preserves the linear invariant `v_r = J ν = 0`, and every accepted step is additionally projected
-//! M-orthogonally onto it so that roundoff never accumulates.
+//! modes are reselected there. A slip within `δ` of zero counts as zero both ways: a sliding wheel
+//! sticks when its slip enters the δ-ball or, inside it, when static friction can hold it
+//! ([`events`], "Sticking inside the δ-ball"). Rolling wheels are integrated on their constraint
+//! manifold: Runge–Kutta preserves the linear invariant `v_r = J ν = 0`, and every accepted step is
+//! additionally projected M-orthogonally onto it so that roundoff never accumulates.
 
 // Index loops over small fixed-size arrays read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -59,7 +61,8 @@ pub struct Settings {
     pub stick_delta_2d: f64,
     /// Slip speed up to which a wheel is a rolling candidate when the modes are reselected (it is then
     /// projected onto `v_r = 0` before the cone test) [m/s]. Must exceed `stick_delta`; a wheel
-    /// whose stick witness fired is a candidate anyway. Default `1e-8`.
+    /// whose stick witness fired, or a sliding wheel inside its δ-ball (`events`, "Sticking inside
+    /// the δ-ball"), is a candidate anyway. Default `1e-8`.
     pub stick_tol: f64,
     /// Event localisation tolerance (s). Default `1e-12`.
     pub event_time_tol: f64,
