@@ -2,7 +2,7 @@
 //! the slip threshold, the energy balance over random inputs, the mode map, and the guards.
 
 mod common;
-use common::Rng;
+use common::{rolling, Rng};
 
 use approx::assert_abs_diff_eq;
 use proptest::prelude::*;
@@ -16,21 +16,6 @@ const SS: [Mode; 2] = [Mode::Sliding, Mode::Sliding];
 
 fn task1() -> [f64; NX] {
     [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]
-}
-
-/// A state with both wheels rolling: body speed `vx`, yaw rate `om`, wheels matching (`v_r = 0`).
-fn rolling(p: &Params, pose: [f64; 3], vx: f64, om: f64) -> [f64; NX] {
-    let (l, r) = (p.half_track, p.wheel_radius);
-    [
-        pose[0],
-        pose[1],
-        pose[2],
-        vx,
-        0.0,
-        om,
-        -(vx + l * om) / r,
-        -(vx - l * om) / r,
-    ]
 }
 
 fn max_slip(p: &Params, z: &[f64; NX]) -> f64 {

@@ -2,11 +2,14 @@
 //! to slide and whose slip stays within δ of zero sticks again as soon as static friction can hold it,
 //! at a restart or through the hold-margin witness in mid-phase. Floors with μ_d just below μ_s.
 
+mod common;
+use common::rolling;
+
 use approx::assert_abs_diff_eq;
 use slipmpc::model::contact::contact_forces;
 use slipmpc::model::{slip_velocities, Mode, Params, NX};
 use slipmpc::sim::modes::pair_margin;
-use slipmpc::sim::{Phase, Plant, Settings};
+use slipmpc::sim::{Event, Phase, Plant, Settings};
 
 const RR: [Mode; 2] = [Mode::Rolling, Mode::Rolling];
 const SS: [Mode; 2] = [Mode::Sliding, Mode::Sliding];
@@ -20,19 +23,16 @@ fn ice() -> Params {
     }
 }
 
-/// Both wheels rolling: body speed `vx`, yaw rate `om`.
-fn rolling(p: &Params, vx: f64, om: f64) -> [f64; NX] {
-    let (l, r) = (p.half_track, p.wheel_radius);
-    [
-        2.8,
-        1.2,
-        0.79,
-        vx,
-        0.0,
-        om,
-        -(vx + l * om) / r,
-        -(vx - l * om) / r,
-    ]
+/// Both wheels start to slide at t = 0 and stick again together at `t_stick` (within `tol`).
+fn slide_then_stick(ev: &[Event], t_stick: f64, tol: f64) {
+    assert_eq!(ev.len(), 4, "{ev:?}");
+    for e in &ev[..2] {
+        assert_eq!((e.t, e.from, e.to), (0.0, Mode::Rolling, Mode::Sliding));
+    }
+    for e in &ev[2..] {
+        assert_eq!((e.from, e.to), (Mode::Sliding, Mode::Rolling));
+        assert_abs_diff_eq!(e.t, t_stick, epsilon = tol);
+    }
 }
 
 fn slip_speed(p: &Params, z: &[f64; NX]) -> f64 {
@@ -58,7 +58,12 @@ fn a_slip_onset_inside_the_ball_sticks_at_the_next_restart() {
     // Per-wheel lateral force m v²/(2R): 0.978 N (< μ_d N = 1.029) and 1.05 N (between μ_d N and μ_s N).
     for a_lat in [0.9776f64, 1.05] {
         let v = (a_lat * radius).sqrt();
-        let mut plant = Plant::new(p, rolling(&p, v, v / radius), Settings::default()).unwrap();
+        let mut plant = Plant::new(
+            p,
+            rolling(&p, [2.8, 1.2, 0.79], v, v / radius),
+            Settings::default(),
+        )
+        .unwrap();
         assert_eq!(plant.modes(), RR);
         plant.advance(&Phase::brake(tau)).unwrap();
         assert_eq!(plant.modes(), SS, "a_lat {a_lat}: the pulse starts a slip");
@@ -71,15 +76,7 @@ fn a_slip_onset_inside_the_ball_sticks_at_the_next_restart() {
         let hold = contact_forces(&p, &plant.state(), u, RR, [[0.0; 2]; 2]).forces;
         assert!(pair_margin(&p, &hold) < 0.0, "{hold:?}");
         plant.advance(&Phase::motor(0.05, u)).unwrap();
-        let ev = plant.events();
-        assert_eq!(ev.len(), 4, "a_lat {a_lat}: {ev:?}");
-        for e in &ev[..2] {
-            assert_eq!((e.t, e.from, e.to), (0.0, Mode::Rolling, Mode::Sliding));
-        }
-        for e in &ev[2..] {
-            assert_eq!((e.from, e.to), (Mode::Sliding, Mode::Rolling));
-            assert_abs_diff_eq!(e.t, tau, epsilon = 1e-15);
-        }
+        slide_then_stick(plant.events(), tau, 1e-15);
         assert_eq!(plant.modes(), RR);
         assert_eq!(slip_speed(&p, &plant.state()), 0.0);
         let ke = plant.kinetic_energy();
@@ -110,7 +107,7 @@ fn the_hold_margin_witness_sticks_a_slip_inside_the_ball_at_the_analytic_time() 
     };
     let w0 = -0.54;
     let vx0 = -p.wheel_radius * w0;
-    let mut plant = Plant::new(p, rolling(&p, vx0, 0.0), settings).unwrap();
+    let mut plant = Plant::new(p, rolling(&p, [0.0; 3], vx0, 0.0), settings).unwrap();
     plant.advance(&Phase::brake(0.1)).unwrap();
     let (fs, fd) = (p.static_limit(), p.sliding_force());
     let (r, kb, iw, m) = (
@@ -138,14 +135,7 @@ fn the_hold_margin_witness_sticks_a_slip_inside_the_ball_at_the_analytic_time() 
     let t_star = hi;
     assert!(slip(t_star) > 0.25 * settings.stick_delta && slip(t_star) < settings.stick_delta);
     let ev = plant.events();
-    assert_eq!(ev.len(), 4, "{ev:?}");
-    for e in &ev[..2] {
-        assert_eq!((e.t, e.from, e.to), (0.0, Mode::Rolling, Mode::Sliding));
-    }
-    for e in &ev[2..] {
-        assert_eq!((e.from, e.to), (Mode::Sliding, Mode::Rolling));
-        assert_abs_diff_eq!(e.t, t_star, epsilon = 1e-10);
-    }
+    slide_then_stick(ev, t_star, 1e-10);
     // Just after the stick: the sliding motion (body decelerating at 2 μ_d N / m) minus the impulse.
     let s = plant
         .samples()

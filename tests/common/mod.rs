@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests: the source tree, scratch folders, a sweep folder's
 //! outputs without their timings (what must be equal between two executions of one sweep), a
-//! small deterministic random generator, and a robot far from the paper's in size.
+//! small deterministic random generator, a robot far from the paper's in size, and rolling states.
 
 // Each test crate uses its own subset.
 #![allow(dead_code)]
@@ -73,4 +73,25 @@ pub fn pioneer() -> slipmpc::model::Params {
         mu_dynamic: 0.3,
         ..slipmpc::model::Params::default()
     }
+}
+
+/// A state with both wheels rolling: pose, body speed `vx`, yaw rate `om`, wheels matching
+/// (`v_r = 0`).
+pub fn rolling(
+    p: &slipmpc::model::Params,
+    pose: [f64; 3],
+    vx: f64,
+    om: f64,
+) -> [f64; slipmpc::model::NX] {
+    let (l, r) = (p.half_track, p.wheel_radius);
+    [
+        pose[0],
+        pose[1],
+        pose[2],
+        vx,
+        0.0,
+        om,
+        -(vx + l * om) / r,
+        -(vx - l * om) / r,
+    ]
 }
