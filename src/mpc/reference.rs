@@ -26,8 +26,8 @@
 //!   vanishes: each lobe closes at the centre, `p(P/2) = p(P) = 0`; it turns by `2 j₀ = 276°`). The
 //!   lateral acceleration `v² κ̂ sin φ` and the yaw acceleration `v² κ̂ (2π/P) cos φ` are in
 //!   quadrature: a robot needs at most `max(m/2, I/(2L) · 2π/P) · v² κ̂` of friction per wheel, so
-//!   unlike `figure8` (whose speed, and so its longitudinal and yaw demands, peak where the lateral
-//!   one does) the shape can run close to a floor's grip;
+//!   unlike `figure8` (whose changing speed adds longitudinal and yaw demands to a lateral one that
+//!   is still large) the shape can run close to a floor's grip;
 //! * `lane_change`: `speed` (m/s, default 1), `offset` (m, default 1), `length` (m, default 4),
 //!   `start` (m, default 2): straight along `+x`, with `y` rising as `offset (1 − cos(π s))/2`,
 //!   `s = (x − start)/length` over `[0, 1]`.
