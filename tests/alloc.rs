@@ -281,13 +281,14 @@ fn preparation_and_feedback_do_not_allocate() {
     );
 }
 
-#[test]
-fn warm_controller_steps_allocate_nothing() {
+/// Allocations of every warm step (warm plan accepted, no fallback) of the first 30 steps of a
+/// task-1 closed loop with the controller `settings`.
+fn warm_step_allocations(settings: &slipmpc::mpc::ControllerSettings) -> Vec<usize> {
     use slipmpc::model::Params;
-    use slipmpc::mpc::{Controller, ControllerSettings};
+    use slipmpc::mpc::Controller;
     use slipmpc::sim::{self, Plant};
     let cfg = OcpConfig::default();
-    let mut controller = Controller::new(&cfg, &ControllerSettings::default()).unwrap();
+    let mut controller = Controller::new(&cfg, settings).unwrap();
     let mut plant = Plant::new(
         Params::default(),
         cfg.initial_state,
@@ -310,9 +311,29 @@ fn warm_controller_steps_allocate_nothing() {
         }
         plant.run(&phases).unwrap();
     }
+    warm
+}
+
+#[test]
+fn warm_controller_steps_allocate_nothing() {
+    let warm = warm_step_allocations(&slipmpc::mpc::ControllerSettings::default());
     assert!(warm.len() >= 20, "only {} warm steps", warm.len());
     assert!(
         warm.iter().all(|&n| n == 0),
         "allocations per warm step {warm:?}"
+    );
+}
+
+#[test]
+fn budgeted_warm_controller_steps_allocate_nothing() {
+    let settings = slipmpc::mpc::ControllerSettings {
+        step_budget: Some(std::time::Duration::from_secs(60)),
+        ..Default::default()
+    };
+    let warm = warm_step_allocations(&settings);
+    assert!(warm.len() >= 20, "only {} warm steps", warm.len());
+    assert!(
+        warm.iter().all(|&n| n == 0),
+        "allocations per budgeted warm step {warm:?}"
     );
 }

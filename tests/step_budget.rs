@@ -7,7 +7,7 @@ use slipmpc::model::Params;
 use slipmpc::mpc::{Controller, ControllerSettings};
 use slipmpc::ocp::OcpConfig;
 use slipmpc::sim::{self, Plant};
-use slipmpc::solver::{Ipm, Settings, Silent, SolverStatus};
+use slipmpc::solver::{Deadline, Ipm, Settings, Silent, SolverStatus};
 use std::time::{Duration, Instant};
 
 /// `(objective, status, fallback)` of every step of a task-1 closed loop on the exact plant.
@@ -65,10 +65,43 @@ fn a_passed_deadline_ends_a_solve_at_once() {
     let mut ipm = Ipm::new(&t).expect("solver");
     ipm.set_start(&vec![0.0; slipmpc::solver::Nlp::num_variables(&t)])
         .expect("length");
-    let settings = Settings {
-        deadline: Some(Instant::now()),
-        ..Settings::default()
-    };
-    let info = ipm.solve(&mut t, &settings, &mut Silent).expect("solve");
+    ipm.set_deadline(Some(Deadline::new(Instant::now(), Duration::ZERO)));
+    let info = ipm
+        .solve(&mut t, &Settings::default(), &mut Silent)
+        .expect("solve");
     assert_eq!((info.status, info.iterations), (SolverStatus::TimeLimit, 0));
+}
+
+#[test]
+fn a_solve_starts_no_iteration_predicted_to_overrun_its_deadline() {
+    let mut t = slipmpc::ocp::SmoothTranscription::new(OcpConfig::default()).expect("valid");
+    let mut ipm = Ipm::new(&t).expect("solver");
+    let zero = vec![0.0; slipmpc::solver::Nlp::num_variables(&t)];
+    // An hour left, but an iteration predicted to take two.
+    let hour = Duration::from_secs(3600);
+    ipm.set_start(&zero).expect("length");
+    ipm.set_deadline(Some(Deadline::new(Instant::now() + hour, 2 * hour)));
+    let info = ipm
+        .solve(&mut t, &Settings::default(), &mut Silent)
+        .expect("solve");
+    assert_eq!((info.status, info.iterations), (SolverStatus::TimeLimit, 0));
+    // An hour left and no prediction: the solve runs as without a deadline, timing its iterations.
+    ipm.set_deadline(None);
+    ipm.set_start(&zero).expect("length");
+    let free = ipm
+        .solve(&mut t, &Settings::default(), &mut Silent)
+        .expect("solve");
+    ipm.set_start(&zero).expect("length");
+    let before = Instant::now();
+    ipm.set_deadline(Some(Deadline::new(before + hour, Duration::ZERO)));
+    let timed = ipm
+        .solve(&mut t, &Settings::default(), &mut Silent)
+        .expect("solve");
+    assert_eq!(
+        (timed.status, timed.iterations, timed.objective),
+        (free.status, free.iterations, free.objective)
+    );
+    let d = ipm.deadline().expect("set");
+    assert!(d.longest_observed() > Duration::ZERO);
+    assert!(d.returned().is_some_and(|r| r > before));
 }

@@ -53,7 +53,9 @@ use super::reference::Reference;
 use crate::model::{Params, Units, NU, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::Phase;
-use crate::solver::{ContinuationSettings, PenaltyForm, Settings, Silent, SolverStatus};
+use crate::solver::{
+    ContinuationSettings, Deadline, PenaltyForm, Settings, Silent, SolverStatus,
+};
 use std::time::{Duration, Instant};
 
 /// How the prediction horizon moves from step to step.
@@ -110,12 +112,19 @@ pub struct ControllerSettings {
     pub estimator: EstimatorSettings,
     /// Track a reference (default none: the point or line task of `ocp.target`).
     pub tracking: Option<Tracking>,
-    /// Wall-clock budget of every step after the first (default none): every solve of the step
-    /// (warm, restart, cold schemes, rescue) shares the deadline `start + budget` ([`Settings::deadline`]),
-    /// a solve that runs out ends `time_limit`, a candidate whose turn comes after the deadline is
-    /// not tried, and the step uses the best converged plan it has (else the fallback). Step 0 is
-    /// not budgeted: there is no plan yet to fall back on (a deployment computes it before the
-    /// robot starts). A budgeted step copies the planner settings (allocates).
+    /// Wall-clock budget of every step after the first (default none). Every solve of the step
+    /// (warm, restart, cold schemes, rescue) shares one [`Deadline`] (`crate::solver::deadline`):
+    /// a solve ends `time_limit` before an iteration predicted to overrun it, a candidate that
+    /// cannot start in time is not tried, and the step uses the best converged plan it has (else
+    /// the fallback). The deadline is `start + budget − reserve`, the reserve being the time the
+    /// previous budgeted step spent after its last solve (evaluating and adopting the plan); an
+    /// iteration is predicted to last as long as the longest of this step so far or of the
+    /// previous budgeted step. The solves take no copy of the planner settings (a budgeted warm
+    /// step allocates nothing).
+    ///
+    /// Step 0 is not budgeted: there is no plan yet to fall back on, and a plan cut short would
+    /// start the robot on a point that is no plan at all; a deployment computes step 0 before the
+    /// robot starts (or with its own, longer budget via [`Settings::time_limit`]).
     pub step_budget: Option<Duration>,
 }
 
@@ -331,6 +340,33 @@ struct Memory {
     sur_deviation: f64,
     /// The previous step's measured state and returned phases (for the estimator).
     last: Option<([f64; NX], Phases)>,
+    /// What the last budgeted step measured, for the next one's deadline.
+    budget: BudgetEstimate,
+}
+
+/// The step budget's predictions, carried from one budgeted step to the next (see
+/// [`ControllerSettings::step_budget`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct BudgetEstimate {
+    /// The longest solver iteration of the last budgeted step that ran one.
+    iteration: Duration,
+    /// The time from the last solver return to the end of the last budgeted step (the plan's
+    /// evaluation and adoption, the command's realisation).
+    reserve: Duration,
+}
+
+impl BudgetEstimate {
+    /// Learns from the deadline of a step that ended at `end`: its longest iteration (kept when the
+    /// step ran none) and the time from its last solver return to `end`.
+    fn learn(&mut self, deadline: Option<Deadline>, end: Instant) {
+        let Some(d) = deadline else { return };
+        if d.longest_observed() > Duration::ZERO {
+            self.iteration = d.longest_observed();
+        }
+        if let Some(returned) = d.returned() {
+            self.reserve = end.saturating_duration_since(returned);
+        }
+    }
 }
 
 impl Memory {
@@ -341,6 +377,7 @@ impl Memory {
             first_plan: None,
             sur_deviation: 0.0,
             last: None,
+            budget: BudgetEstimate::default(),
         }
     }
 }
@@ -579,14 +616,13 @@ impl Controller {
                 .transcription_mut()
                 .set_tracking(&tracking.weights, nodes);
         }
-        let deadline = self
-            .settings
-            .step_budget
-            .filter(|_| self.memory.prev.is_some())
-            .map(|budget| t_solve + budget);
-        let in_time = || deadline.is_none_or(|d| Instant::now() < d);
-        let faulty =
-            (faults.any() || deadline.is_some()).then(|| self.limited_settings(faults, deadline));
+        let budgeted = self.settings.step_budget.is_some() && self.memory.prev.is_some();
+        if let (true, Some(budget)) = (budgeted, self.settings.step_budget) {
+            let carried = self.memory.budget;
+            let at = t_solve + budget.saturating_sub(carried.reserve);
+            planner.set_deadline(Some(Deadline::new(at, carried.iteration)));
+        }
+        let faulty = faults.any().then(|| self.limited_settings(faults));
         let (settings, restart) = match &faulty {
             Some((s, r)) => (s, r.as_ref()),
             None => (&self.settings.planner, self.restart.as_ref()),
@@ -633,7 +669,7 @@ impl Controller {
         };
         let mut run_schemes = cold;
         if let (true, true, Some(restart), Some((pplan, _))) = (
-            cold && in_time(),
+            cold && in_time(planner),
             self.settings.warm_start,
             restart,
             memory.prev.as_ref(),
@@ -651,7 +687,7 @@ impl Controller {
             }
             run_schemes = above_guard(&chosen, &memory.prev);
         }
-        if run_schemes && in_time() {
+        if run_schemes && in_time(planner) {
             // The paper's scheme; when its plan is still above the guard (a worse local optimum of
             // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
             let alternative = ContinuationSettings {
@@ -677,12 +713,12 @@ impl Controller {
                     // Nothing to fall back on at the first step: keep the attempt.
                     memory.first_plan = Some(plan);
                 }
-                if !above_guard(&chosen, &memory.prev) || attempt == 1 || !in_time() {
+                if !above_guard(&chosen, &memory.prev) || attempt == 1 || !in_time(planner) {
                     break;
                 }
             }
         }
-        if chosen.is_none() && run_schemes && in_time() {
+        if chosen.is_none() && run_schemes && in_time(planner) {
             // Both cold candidates failed: the planner's rescue schemes before a fallback.
             if let Some(plan) = planner.solve_rescue(settings, &mut Silent)? {
                 iterations += plan.result.iterations;
@@ -707,6 +743,11 @@ impl Controller {
             chosen = None;
         }
         self.adopt(chosen, last_status, config, cmd);
+        if budgeted {
+            let planner = &mut self.planners[index];
+            self.memory.budget.learn(planner.deadline(), Instant::now());
+            planner.set_deadline(None);
+        }
         Ok(())
     }
 
@@ -796,21 +837,10 @@ impl Controller {
         }
     }
 
-    /// The planner settings of a step with injected faults or a budget, and of its restart
-    /// candidate: every solve limited as the faults say, and by the step's `deadline`.
-    fn limited_settings(
-        &self,
-        faults: StepFaults,
-        deadline: Option<Instant>,
-    ) -> (PlannerSettings, Option<PlannerSettings>) {
+    /// The planner settings of a step with injected faults, and of its restart candidate: every
+    /// solve limited as the faults say.
+    fn limited_settings(&self, faults: StepFaults) -> (PlannerSettings, Option<PlannerSettings>) {
         let mut p = self.settings.planner.clone();
-        p.warm.deadline = deadline;
-        p.scheme.penalty.deadline = deadline;
-        p.scheme.hard.deadline = deadline;
-        for r in &mut p.rescue {
-            r.penalty.deadline = deadline;
-            r.hard.deadline = deadline;
-        }
         if faults.iteration_limit {
             p.warm.max_iterations = 1;
             p.scheme.penalty.max_iterations = 1;
@@ -833,13 +863,19 @@ impl Controller {
             warm: Settings {
                 max_iterations: p.warm.max_iterations.min(r.warm.max_iterations),
                 time_limit: p.warm.time_limit,
-                deadline,
                 ..r.warm.clone()
             },
             ..p.clone()
         });
         (p, restart)
     }
+}
+
+/// Whether a solve can still start under the planner's deadline (always, without one).
+fn in_time(planner: &Planner) -> bool {
+    planner
+        .deadline()
+        .is_none_or(|d| !d.passed(Instant::now()))
 }
 
 /// The warm start of the next step from the plan in use: its tail (shrinking) or the plan rolled

@@ -23,7 +23,7 @@ use crate::ocp::{
     SmoothTranscription, Transcription,
 };
 use crate::solver::{
-    Continuation, ContinuationResult, ContinuationSettings, FeedbackInfo, Observer, ParameterStep,
+    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, Observer, ParameterStep,
     Preparation, Settings, SolverError, SolverStatus,
 };
 
@@ -292,6 +292,16 @@ impl Planner {
         self.transcription.as_ref()
     }
 
+    /// Sets (or clears) the deadline of every later solve ([`crate::solver::deadline`]).
+    pub fn set_deadline(&mut self, deadline: Option<Deadline>) {
+        self.scheme.set_deadline(deadline);
+    }
+
+    /// The deadline, with the iterations observed under it.
+    pub fn deadline(&self) -> Option<Deadline> {
+        self.scheme.deadline()
+    }
+
     /// Number of intervals.
     pub fn intervals(&self) -> usize {
         self.transcription.config().intervals
@@ -407,6 +417,7 @@ impl Planner {
         let config = *self.transcription.config();
         let mut smooth = SmoothTranscription::new(config)?;
         let mut smooth_scheme = Continuation::new(&mut smooth, scheme.hessian)?;
+        smooth_scheme.set_deadline(self.scheme.deadline());
         let x0 = smooth.zero_guess();
         let mut result = smooth_scheme.solve(&mut smooth, &x0, scheme, observer)?;
         let lifted = self

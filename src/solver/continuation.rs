@@ -5,6 +5,7 @@
 //! Between stages the primal point and the bound multipliers are carried over; the hard stage starts
 //! from the multipliers the penalty solution implies, `λ_i = 2 c4 w_i c_i(x)`.
 
+use super::deadline::Deadline;
 use super::info::{SolveInfo, SolverStatus};
 use super::ipm::{ConstraintMode, Ipm, Observer, SolverError};
 use super::penalty::PenaltyAdapter;
@@ -172,6 +173,23 @@ impl Continuation {
         &mut self.ipm
     }
 
+    /// Sets (or clears) the deadline of every later solve of either solver ([`Ipm::set_deadline`]).
+    pub fn set_deadline(&mut self, deadline: Option<Deadline>) {
+        self.ipm.set_deadline(deadline);
+        if let Some((_, ipm)) = self.primal.as_mut() {
+            ipm.set_deadline(deadline);
+        }
+    }
+
+    /// The deadline, with what both solvers observed under it.
+    pub fn deadline(&self) -> Option<Deadline> {
+        let mut d = *self.ipm.deadline()?;
+        if let Some(other) = self.primal.as_ref().and_then(|(_, ipm)| ipm.deadline()) {
+            d.merge(other);
+        }
+        Some(d)
+    }
+
     /// Runs the full scheme from `x0`: every penalty stage of the schedule, then the hard stage.
     pub fn solve<P: Nlp + ?Sized>(
         &mut self,
@@ -187,7 +205,8 @@ impl Continuation {
         let mut stages = Vec::with_capacity(settings.schedule.len() + 1);
         if self.primal.is_none() {
             let mut adapter = PenaltyAdapter::new(nlp, self.hessian);
-            let ipm = Ipm::new(&adapter.view(nlp))?;
+            let mut ipm = Ipm::new(&adapter.view(nlp))?;
+            ipm.set_deadline(self.ipm.deadline().copied());
             self.primal = Some((adapter, ipm));
         }
         let Some((adapter, penalty_ipm)) = self.primal.as_mut() else {

@@ -33,6 +33,7 @@
 //! primal (and dual) start; nothing in an iteration allocates.
 
 use super::barrier::{self, Barrier};
+use super::deadline::Deadline;
 use super::info::{SolveInfo, SolverStatus};
 use super::kkt::StructureError;
 use super::linesearch::{self, Filter, Outcome, Start};
@@ -161,6 +162,8 @@ pub struct Ipm {
     pub(super) last_mu: f64,
     /// The feedback's factorisation, while it belongs to the current point ([`super::sensitivity`]).
     pub(super) prepared: Option<Prepared>,
+    /// The deadline every solve observes until it is cleared ([`super::deadline`]).
+    deadline: Option<Deadline>,
 }
 
 impl Ipm {
@@ -171,6 +174,7 @@ impl Ipm {
             duals_given: false,
             last_mu: Settings::default().mu_init,
             prepared: None,
+            deadline: None,
         })
     }
 
@@ -235,6 +239,17 @@ impl Ipm {
         (&self.ws.zl, &self.ws.zu)
     }
 
+    /// Sets (or clears) the deadline of every later solve ([`super::deadline`]): a solve ends
+    /// `time_limit` before an iteration predicted to end after it.
+    pub fn set_deadline(&mut self, deadline: Option<Deadline>) {
+        self.deadline = deadline;
+    }
+
+    /// The deadline, with the iterations observed under it so far.
+    pub fn deadline(&self) -> Option<&Deadline> {
+        self.deadline.as_ref()
+    }
+
     /// Solves the nonlinear program from the current start.
     pub fn solve<P: Nlp + ?Sized>(
         &mut self,
@@ -282,10 +297,19 @@ impl Ipm {
         let scaling = Scaling::new(ws, settings);
         let mut inertia = InertiaCorrection::default();
         let mut stall = Stall::default();
+        let mut iteration_start = start;
         for iter in 0..=settings.max_iterations {
+            if let Some(d) = self.deadline.as_mut() {
+                let now = Instant::now();
+                if iter > 0 {
+                    d.observe(now - iteration_start);
+                }
+                iteration_start = now;
+            }
             let res = Residuals::evaluate(ws, &scaling); // 1. residuals
             info = progress(iter, f, &res, barrier.mu, start);
-            if let Some(status) = termination::check(&res, iter, start, settings) {
+            let deadline = self.deadline.as_ref();
+            if let Some(status) = termination::check(&res, iter, start, settings, deadline) {
                 info.status = status; // 2. termination
                 break;
             }
@@ -344,6 +368,9 @@ impl Ipm {
         }
         self.last_mu = barrier.mu;
         info.time = start.elapsed();
+        if let Some(d) = self.deadline.as_mut() {
+            d.solve_returned(Instant::now());
+        }
         Ok(info)
     }
 }

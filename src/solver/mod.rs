@@ -9,10 +9,12 @@
 //! * [`penalty`]: the quadratic-penalty reformulation `f + c4 Σ w_i c_i²` of a constrained problem;
 //! * [`sensitivity`]: the advanced-step feedback: the first-order correction of a solution for a
 //!   parameter change, one back-substitution on the factorisation prepared at the solution;
+//! * [`deadline`]: a wall-clock deadline shared by several solves, with an iteration-time prediction;
 //! * [`continuation`]: the paper's scheme: penalty stages of increasing `c4`, then a hard solve.
 
 pub mod barrier;
 pub mod continuation;
+pub mod deadline;
 pub mod dense;
 pub mod info;
 pub mod ipm;
@@ -30,6 +32,7 @@ pub mod workspace;
 pub use continuation::{
     Continuation, ContinuationResult, ContinuationSettings, PenaltyForm, StageLabel, StageReport,
 };
+pub use deadline::Deadline;
 pub use info::{SolveInfo, SolverStatus};
 pub use ipm::{ConstraintMode, Ipm, IterationRecord, Observer, Silent, SolverError};
 pub use penalty::{PenaltyAdapter, PenaltyNlp};

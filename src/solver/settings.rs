@@ -5,7 +5,7 @@
 //! update ([`super::barrier`]), the inertia correction ([`super::step`]) and the filter line search
 //! ([`super::linesearch`]). The defaults are the values the paper's figures were made with.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// An impossible setting.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -43,10 +43,6 @@ pub struct Settings {
     pub max_iterations: usize,
     /// Wall-clock limit; `None` for none. Default none.
     pub time_limit: Option<Duration>,
-    /// An absolute wall-clock deadline, for a time budget shared by several solves (a controller
-    /// step's): the solve ends [`super::SolverStatus::TimeLimit`] once the clock has passed it, as
-    /// with `time_limit`. Default none.
-    pub deadline: Option<Instant>,
     /// Initial barrier parameter. Default 0.1.
     pub mu_init: f64,
     /// Smallest barrier parameter. Default 1e-11.
@@ -148,7 +144,6 @@ impl Default for Settings {
             complementarity_tol: 1e-6,
             max_iterations: 500,
             time_limit: None,
-            deadline: None,
             mu_init: 0.1,
             mu_min: 1e-11,
             bound_push: 1e-2,

@@ -3,7 +3,8 @@
 //! * [`SolverStatus::Converged`]: the optimality error `E_0` ([`super::residuals`]) is at most
 //!   [`Settings::tol`] and the unscaled residuals meet their absolute tolerances
 //!   ([`Settings::constraint_tol`], [`Settings::dual_tol`], [`Settings::complementarity_tol`]);
-//! * [`SolverStatus::IterationLimit`], [`SolverStatus::TimeLimit`]: the limits of [`Settings`];
+//! * [`SolverStatus::IterationLimit`], [`SolverStatus::TimeLimit`]: the limits of [`Settings`], and
+//!   a shared [`Deadline`] that the next iteration is predicted to overrun ([`super::deadline`]);
 //! * [`SolverStatus::Stalled`]: [`Settings::stall_iterations`] tiny steps in a row
 //!   ([`Settings::tiny_step_tol`]) once μ is at its floor (or a line search that fails twice, see
 //!   [`super::linesearch`]).
@@ -11,6 +12,7 @@
 use super::barrier::Barrier;
 use super::info::SolverStatus;
 use super::residuals::Residuals;
+use super::deadline::Deadline;
 use super::settings::Settings;
 use std::time::Instant;
 
@@ -20,6 +22,7 @@ pub(super) fn check(
     iter: usize,
     start: Instant,
     settings: &Settings,
+    deadline: Option<&Deadline>,
 ) -> Option<SolverStatus> {
     if res.error() <= settings.tol
         && res.primal_inf <= settings.constraint_tol
@@ -34,7 +37,7 @@ pub(super) fn check(
     let out_of_time = settings
         .time_limit
         .is_some_and(|limit| start.elapsed() >= limit)
-        || settings.deadline.is_some_and(|d| Instant::now() >= d);
+        || deadline.is_some_and(|d| d.passed(Instant::now()));
     out_of_time.then_some(SolverStatus::TimeLimit)
 }
 
