@@ -53,9 +53,7 @@ use super::reference::Reference;
 use crate::model::{Params, Units, NU, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::Phase;
-use crate::solver::{
-    ContinuationSettings, Deadline, PenaltyForm, Settings, Silent, SolverStatus,
-};
+use crate::solver::{ContinuationSettings, Deadline, PenaltyForm, Settings, Silent, SolverStatus};
 use std::time::{Duration, Instant};
 
 /// How the prediction horizon moves from step to step.
@@ -873,9 +871,7 @@ impl Controller {
 
 /// Whether a solve can still start under the planner's deadline (always, without one).
 fn in_time(planner: &Planner) -> bool {
-    planner
-        .deadline()
-        .is_none_or(|d| !d.passed(Instant::now()))
+    planner.deadline().is_none_or(|d| !d.passed(Instant::now()))
 }
 
 /// The warm start of the next step from the plan in use: its tail (shrinking) or the plan rolled

@@ -23,8 +23,8 @@ use crate::ocp::{
     SmoothTranscription, Transcription,
 };
 use crate::solver::{
-    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, Observer, ParameterStep,
-    Preparation, Settings, SolverError, SolverStatus,
+    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, Observer,
+    ParameterStep, Preparation, Settings, SolverError, SolverStatus,
 };
 
 /// Why a plan could not be attempted (bad input; a plan that did not converge is a status).

@@ -10,9 +10,9 @@
 //!   [`super::linesearch`]).
 
 use super::barrier::Barrier;
+use super::deadline::Deadline;
 use super::info::SolverStatus;
 use super::residuals::Residuals;
-use super::deadline::Deadline;
 use super::settings::Settings;
 use std::time::Instant;
 
