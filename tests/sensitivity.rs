@@ -255,9 +255,64 @@ fn feedback_needs_a_preparation_and_right_lengths() {
         constraints: &nan,
     };
     assert!(ipm.feedback(bad).is_err(), "NaN");
-    // A zero change leaves the point where it is.
+    // A zero change is a Newton step on the prepared solution's own (converged) residual: the
+    // point moves by no more than the solve's accuracy.
     ipm.feedback(step).expect("prepared");
-    assert_eq!(ipm.feedback_point().x, ipm.x());
+    let moved = max_abs(
+        ipm.feedback_point()
+            .x
+            .iter()
+            .zip(ipm.x())
+            .map(|(a, b)| a - b),
+    );
+    assert!(moved < 1e-5, "moved {moved:e}");
+}
+
+#[test]
+fn repeated_feedbacks_are_newton_steps_that_square_the_error() {
+    // A real-time iteration: after the sensitivity step for the new z_0, each further preparation
+    // at the feedback point (same barrier parameter) and feedback with no change of z_0 is one
+    // Newton step of the barrier problem, so the distance to the converged re-solve squares.
+    let cfg = OcpConfig::paper_task2();
+    let (mut t, mut ipm, s) = solved(cfg);
+    let Preparation::Ready { mu, .. } = ipm.prepare_feedback(&mut t, &s).expect("inputs") else {
+        panic!("preparation failed");
+    };
+    let (x0, l0) = (ipm.x().to_vec(), ipm.lambda().to_vec());
+    let (zl0, zu0) = (ipm.bound_duals().0.to_vec(), ipm.bound_duals().1.to_vec());
+    let z0 = perturbed(&cfg, 4e-3);
+    feed(&mut t, &mut ipm, &z0);
+    let mut again = Ipm::new(&t).expect("solver");
+    again
+        .set_primal_dual_start(&x0, &l0, (&zl0, &zu0))
+        .expect("lengths");
+    let r = again.solve(&mut t, &s, &mut Silent).expect("solve");
+    assert_eq!(r.status, SolverStatus::Converged);
+    let distance = |ipm: &Ipm| {
+        max_abs(
+            ipm.feedback_point()
+                .x
+                .iter()
+                .zip(again.x())
+                .map(|(a, b)| a - b),
+        )
+    };
+    let mut errors = vec![distance(&ipm)];
+    for _ in 0..2 {
+        let p = ipm.feedback_point();
+        let (x, l) = (p.x.to_vec(), p.lambda.to_vec());
+        let (zl, zu) = (p.bound_duals.0.to_vec(), p.bound_duals.1.to_vec());
+        ipm.set_primal_dual_start(&x, &l, (&zl, &zu))
+            .expect("lengths");
+        let prep = ipm.prepare_feedback_at(&mut t, &s, mu).expect("inputs");
+        assert!(matches!(prep, Preparation::Ready { .. }), "{prep:?}");
+        feed(&mut t, &mut ipm, &z0);
+        errors.push(distance(&ipm));
+    }
+    eprintln!("distance to the re-solve after 1, 2, 3 Newton steps: {errors:?}");
+    assert!(errors[0] > 1e-6, "the perturbation moves the solution");
+    assert!(errors[1] < 0.1 * errors[0], "{errors:?}");
+    assert!(errors[2] < 1e-2 * errors[0], "{errors:?}");
 }
 
 #[test]

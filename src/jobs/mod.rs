@@ -99,6 +99,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
             ..Default::default()
         },
         horizon: s.mpc.horizon_for(&s.task),
+        scheme: s.mpc.scheme,
         tracking: s
             .task
             .reference

@@ -119,6 +119,13 @@ pub struct RunSummary {
     /// Tracking metrics (`[task] reference` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tracking: Option<TrackingSummary>,
+    /// The real-time iteration's feedback phases (`[mpc] scheme = "rti"` only): their times
+    /// (`solve_ms` of the feedback steps; the other steps were converged steps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback_ms: Option<SolveTimes>,
+    /// The real-time iteration's preparations (`[mpc] scheme = "rti"` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prepare_ms: Option<SolveTimes>,
 }
 
 /// How well a run tracked its reference, from the plant's log (time-weighted, trapezoid rule
@@ -265,7 +272,18 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
             .reference
             .as_ref()
             .map(|r| tracking_summary(scenario, run, r)),
+        feedback_ms: times_of(run.steps.iter().filter(|s| s.feedback).map(|s| s.solve_ms)),
+        prepare_ms: times_of(run.steps.iter().filter_map(|s| s.prepare_ms)),
     }
+}
+
+/// Median and maximum of `times` (`None` for none).
+fn times_of(times: impl Iterator<Item = f64>) -> Option<SolveTimes> {
+    let times: Vec<f64> = times.collect();
+    (!times.is_empty()).then(|| SolveTimes {
+        median: median(&times),
+        max: times.iter().copied().fold(f64::NAN, f64::max),
+    })
 }
 
 /// Runs the closed loop of a scenario (no files written).

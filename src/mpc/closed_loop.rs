@@ -175,6 +175,10 @@ pub struct StepRecord {
     pub alpha: f64,
     /// Applied motor torques `[u1, u2]`.
     pub torque: [f64; 2],
+    /// The command came from the real-time iteration's feedback (`solve_ms` is the feedback's).
+    pub feedback: bool,
+    /// The real-time iteration's preparation after the step (ms; `None` without one).
+    pub prepare_ms: Option<f64>,
 }
 
 /// Receives each step as it completes (progress reporting); the loop itself never prints.
@@ -357,6 +361,8 @@ impl From<&super::controller::Command> for StepRecord {
             objective: c.objective,
             alpha: c.alpha,
             torque: c.torque,
+            feedback: c.feedback,
+            prepare_ms: c.prepare_ms,
         }
     }
 }

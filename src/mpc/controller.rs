@@ -46,6 +46,8 @@
 //! [`Controller::step`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
 //! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`).
 
+pub mod rti;
+
 use super::closed_loop::{snap_alpha, FrictionRecord, MpcError, Realization, StatusCounts};
 use super::friction::{EstimatorSettings, FrictionEstimator, IntervalObservation};
 use super::planner::{Plan, PlanError, Planner, PlannerSettings, WarmStart};
@@ -68,6 +70,18 @@ pub enum Horizon {
     Receding,
 }
 
+/// How each step computes its plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Every step solves its problem to convergence (warm start, guard, candidates; the paper's).
+    #[default]
+    Converged,
+    /// The real-time iteration ([`rti`]): the plan for the predicted next state is prepared
+    /// after each command, and the measured state enters by one back-substitution.
+    Rti,
+}
+
 /// Trajectory tracking: a reference and the weights of the stage cost on the distance from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
@@ -83,6 +97,8 @@ pub struct Tracking {
 pub struct ControllerSettings {
     /// Shrinking (default) or receding horizon.
     pub horizon: Horizon,
+    /// Converged steps (default) or the real-time iteration.
+    pub scheme: Scheme,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
     /// Warm-start each step from the shifted previous solution. Default true.
@@ -130,6 +146,7 @@ impl Default for ControllerSettings {
     fn default() -> Self {
         Self {
             horizon: Horizon::Shrinking,
+            scheme: Scheme::Converged,
             realization: Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
@@ -258,6 +275,12 @@ pub struct Command {
     pub failed_solves: StatusCounts,
     /// The friction estimate the step planned with (`adapt_friction` only).
     pub friction: Option<FrictionRecord>,
+    /// The command is a real-time iteration's feedback ([`Scheme::Rti`]): `solve_ms` is the
+    /// feedback phase's time, `iterations` 0.
+    pub feedback: bool,
+    /// Wall time of the preparation that followed this command within [`Controller::step`] (ms;
+    /// [`Scheme::Rti`] only, `None` when there was nothing to prepare).
+    pub prepare_ms: Option<f64>,
     phases: Phases,
     states: Vec<[f64; NX]>,
     controls: Vec<[f64; NU]>,
@@ -283,6 +306,8 @@ impl Command {
             objective: f64::NAN,
             failed_solves: StatusCounts::default(),
             friction: None,
+            feedback: false,
+            prepare_ms: None,
             phases: Phases::none(),
             states,
             controls,
@@ -323,6 +348,13 @@ impl Command {
                 .push(units.state_to_si(&std::array::from_fn(|i| s[stride - NX + i])));
         }
     }
+}
+
+/// A step's problem: its OCP (remaining intervals, model, initial state) and the measured state.
+#[derive(Debug, Clone, Copy)]
+struct StepProblem {
+    config: OcpConfig,
+    measured: [f64; NX],
 }
 
 /// The loop state carried from step to step.
@@ -402,6 +434,8 @@ pub struct Controller {
     command: Command,
     /// The reference's states at the plan's nodes (tracking only).
     reference_nodes: Vec<[f64; NX]>,
+    /// The real-time iteration's preparation for the next step ([`Scheme::Rti`]).
+    prepared: Option<rti::Prepared>,
 }
 
 impl Controller {
@@ -465,6 +499,7 @@ impl Controller {
             candidate: Plan::empty(),
             command: Command::new(Some(ocp.intervals)),
             reference_nodes: Vec::with_capacity(ocp.intervals + 1),
+            prepared: None,
         })
     }
 
@@ -498,6 +533,7 @@ impl Controller {
     /// The planners' memory is kept.
     pub fn reset(&mut self) {
         self.memory = Memory::new();
+        self.prepared = None;
         self.faults = StepFaults::default();
         if let Some(e) = self.estimator.as_mut() {
             e.reset();
@@ -510,8 +546,29 @@ impl Controller {
     }
 
     /// One control tick: plans from the measured state `z` at time `t` and returns the interval's
-    /// command. Errors only on bad input (a non-finite state) or after the last step.
+    /// command. Errors only on bad input (a non-finite state) or after the last step. With
+    /// [`Scheme::Rti`] this is [`Controller::feedback`] then [`Controller::prepare`] (the
+    /// command is the feedback's); with [`Scheme::Converged`] the converged step.
     pub fn step(&mut self, t: f64, z: &[f64; NX]) -> Result<&Command, MpcError> {
+        self.feedback(t, z)?;
+        self.prepare()?;
+        Ok(&self.command)
+    }
+
+    /// The converged scheme's step: solves the step's problem (warm start, guard, candidates,
+    /// fallback; module docs) and realises its plan into the command.
+    fn converged_step(&mut self, t: f64, z: &[f64; NX]) -> Result<(), MpcError> {
+        let problem = self.step_problem(z)?;
+        let faults = std::mem::take(&mut self.faults);
+        let mut cmd = self.begin_command(t, &problem.config.params);
+        let result = self.plan_step(&problem.config, faults, &mut cmd);
+        self.finish_command(cmd, &problem);
+        result
+    }
+
+    /// The problem of the next step from the measured state `z`: its remaining intervals, the
+    /// predictor's model, the initial state (projected for the rolling predictor), checked.
+    fn step_problem(&mut self, z: &[f64; NX]) -> Result<StepProblem, MpcError> {
         let k = self.memory.k;
         let n = self.ocp.intervals;
         let remaining = match self.settings.horizon {
@@ -520,32 +577,39 @@ impl Controller {
             Horizon::Receding => n,
         };
         let model = self.planning_model(z);
-        let measured = *z;
-        let mut z = *z;
+        let mut start = *z;
         if self.settings.planner.predictor == super::planner::Predictor::Rolling {
             // The slip-unaware baseline plans from the nearest rolling state (M-orthogonal).
             crate::model::contact::project_onto_rolling(
                 &model,
-                &mut z,
+                &mut start,
                 [crate::model::Mode::Rolling; 2],
             );
         }
-        let z = &z;
         let config = OcpConfig {
             intervals: remaining,
             horizon: self.ocp.step() * remaining as f64,
-            initial_state: *z,
+            initial_state: start,
             params: model,
             ..self.ocp
         };
         config.validate().map_err(PlanError::from)?;
-        let faults = std::mem::take(&mut self.faults);
-        // The command is taken out while the solves borrow the controller (no allocation: the
-        // placeholder's vectors are empty).
+        Ok(StepProblem {
+            config,
+            measured: *z,
+        })
+    }
+
+    /// The command of step `k` at time `t`, taken out of the controller while the solves borrow it
+    /// (no allocation: the placeholder's vectors are empty), with the friction estimate the step
+    /// plans with (`model`).
+    fn begin_command(&mut self, t: f64, model: &Params) -> Command {
         let mut cmd = std::mem::replace(&mut self.command, Command::new(None));
-        cmd.k = k;
+        cmd.k = self.memory.k;
         cmd.t = t;
         cmd.failed_solves = StatusCounts::default();
+        cmd.feedback = false;
+        cmd.prepare_ms = None;
         cmd.friction = self.estimator.as_ref().map(|est| {
             let e = est.estimate();
             FrictionRecord {
@@ -557,25 +621,34 @@ impl Controller {
                 planned: [model.mu_dynamic, model.mu_static],
             }
         });
-        let result = self.plan_step(&config, faults, &mut cmd);
+        cmd
+    }
+
+    /// Puts the command back and counts the step.
+    fn finish_command(&mut self, cmd: Command, problem: &StepProblem) {
         self.command = cmd;
-        result?;
         if let Some(last) = self.memory.last.as_mut() {
             // The estimator learns from measurements, not from a projected state.
-            last.0 = measured;
+            last.0 = problem.measured;
         }
         self.memory.k += 1;
-        Ok(&self.command)
     }
 
     /// The predictor's model for this step: the friction estimate after learning from the previous
     /// interval (`adapt_friction`), then the margin.
     fn planning_model(&mut self, z: &[f64; NX]) -> Params {
-        let mut model = self.ocp.params;
         if let Some(est) = self.estimator.as_mut() {
             if let Some((start, phases)) = self.memory.last.take() {
                 est.observe(&IntervalObservation::new(start, *z, phases.as_slice()));
             }
+        }
+        self.current_model()
+    }
+
+    /// The predictor's model from the current friction estimate (`adapt_friction`) and the margin.
+    fn current_model(&self) -> Params {
+        let mut model = self.ocp.params;
+        if let Some(est) = self.estimator.as_ref() {
             model = est.model_params(&self.ocp.params);
         }
         let margin = self.settings.friction_margin;
@@ -584,6 +657,28 @@ impl Controller {
             model.mu_static *= 1.0 - margin;
         }
         model
+    }
+
+    /// Sets the problem of `planner` for a step at time `t`: the initial state, the model and, when
+    /// tracking, the reference at the plan's nodes.
+    fn load_problem(&mut self, index: usize, config: &OcpConfig, t: f64) {
+        let planner = &mut self.planners[index];
+        planner
+            .transcription_mut()
+            .set_initial_state(&config.initial_state);
+        planner.transcription_mut().set_params(config.params);
+        if let Some(tracking) = &self.settings.tracking {
+            let h = self.ocp.step();
+            let nodes = &mut self.reference_nodes;
+            nodes.clear();
+            nodes.extend(
+                (0..=config.intervals)
+                    .map(|j| tracking.reference.state(t + j as f64 * h, &self.ocp.params)),
+            );
+            planner
+                .transcription_mut()
+                .set_tracking(&tracking.weights, nodes);
+        }
     }
 
     /// Solves, chooses the plan (or falls back) and realises it into `cmd`.
@@ -596,24 +691,8 @@ impl Controller {
         let t_solve = Instant::now();
         let remaining = config.intervals;
         let index = self.planners.len().min(remaining) - 1;
+        self.load_problem(index, config, cmd.t);
         let planner = &mut self.planners[index];
-        planner
-            .transcription_mut()
-            .set_initial_state(&config.initial_state);
-        planner.transcription_mut().set_params(config.params);
-        if let Some(tracking) = &self.settings.tracking {
-            let h = self.ocp.step();
-            let nodes = &mut self.reference_nodes;
-            nodes.clear();
-            nodes.extend((0..=remaining).map(|j| {
-                tracking
-                    .reference
-                    .state(cmd.t + j as f64 * h, &self.ocp.params)
-            }));
-            planner
-                .transcription_mut()
-                .set_tracking(&tracking.weights, nodes);
-        }
         let budgeted = self.settings.step_budget.is_some() && self.memory.prev.is_some();
         if let (true, Some(budget)) = (budgeted, self.settings.step_budget) {
             let carried = self.memory.budget;

@@ -13,7 +13,7 @@ pub use closed_loop::{
     MpcSettings, PlannedPath, Realization, StatusCounts, StepObserver, StepRecord,
 };
 pub use controller::{
-    realize, Command, Controller, ControllerSettings, Horizon, Phases, StepFaults, Tracking,
+    realize, Command, Controller, ControllerSettings, Horizon, Phases, Scheme, StepFaults, Tracking,
 };
 pub use disturbance::{Disturbance, DisturbanceLog, Push};
 pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

@@ -23,8 +23,8 @@ use crate::ocp::{
     SmoothTranscription, Transcription,
 };
 use crate::solver::{
-    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, Observer,
-    ParameterStep, Preparation, Settings, SolverError, SolverStatus,
+    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,
+    Observer, ParameterStep, Preparation, Settings, SolverError, SolverStatus,
 };
 
 /// Why a plan could not be attempted (bad input; a plan that did not converge is a status).
@@ -533,6 +533,11 @@ impl Planner {
     /// The primal point of the last [`Planner::feedback`] (the robot's units, as [`Plan::x`]).
     pub fn feedback_x(&self) -> &[f64] {
         self.scheme.solver().feedback_point().x
+    }
+
+    /// The primal-dual point of the last [`Planner::feedback`] (a warm start for the next step).
+    pub fn feedback_point(&self) -> FeedbackPoint<'_> {
+        self.scheme.solver().feedback_point()
     }
 
     /// The hard stage alone from `guess`.

@@ -511,6 +511,10 @@ pub struct MpcTable {
     /// Wall-clock budget of every step after the first (ms; default none): see
     /// [`crate::mpc::ControllerSettings::step_budget`]. Positive.
     pub step_budget_ms: Option<f64>,
+    /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
+    /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
+    /// back-substitution; [`crate::mpc::controller::rti`]).
+    pub scheme: crate::mpc::Scheme,
 }
 
 /// `[mpc] predictor`.
@@ -535,6 +539,7 @@ impl Default for MpcTable {
             horizon: None,
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
+            scheme: crate::mpc::Scheme::Converged,
         }
     }
 }

@@ -21,6 +21,19 @@
 //! the Newton matrix of the last iteration, evaluated at the solution. The caller, who knows how
 //! `p` enters, supplies the right-hand side ([`ParameterStep`]); the solver knows no parameter.
 //!
+//! **Newton form.** The step solved is the full Newton step of the barrier problem at the prepared
+//! `μ` for the new parameter: the prepared point's own residual is added to the caller's,
+//!
+//! ```text
+//! rhs_x = −(∇φ_μ + Jᵀλ) + r_x,    rhs_c = −c + r_c,    dz_L = μ/s_L − z_L − Σ_L dx,   dz_U = μ/s_U − z_U + Σ_U dx
+//! ```
+//!
+//! (`∇φ_μ` the barrier gradient). At a solution of the barrier problem the residual vanishes (to
+//! the solve's tolerance) and this is the sensitivity step above; from any other interior point
+//! ([`Ipm::prepare_feedback_at`], e.g. a shifted plan) it is one Newton iteration towards the
+//! solution for the new parameter, which is what a real-time iteration does once per sample
+//! (Diehl's RTI; the error squares from one such step to the next, `tests/sensitivity.rs`).
+//!
 //! * Preparation ([`Ipm::prepare_feedback`]), after a solve and before the parameter is known:
 //!   the derivatives, the Lagrangian Hessian and `Σ` at the solution, and the factorisation, with the
 //!   inertia correction of [`super::step`] (a converged point with second-order sufficiency needs
@@ -103,6 +116,8 @@ pub struct FeedbackPoint<'a> {
 pub(super) struct Prepared {
     /// Fraction-to-the-boundary parameter `τ` of the feedback.
     tau: f64,
+    /// The barrier parameter of the step.
+    mu: f64,
 }
 
 impl Ipm {
@@ -114,17 +129,35 @@ impl Ipm {
         nlp: &mut P,
         settings: &Settings,
     ) -> Result<Preparation, SolverError> {
+        self.prepare_feedback_at(nlp, settings, self.last_mu)
+    }
+
+    /// [`Ipm::prepare_feedback`] at the barrier parameter `mu`, from the current point, which need
+    /// not be a solution: any primal-dual point strictly inside its bounds with positive bound
+    /// multipliers (a start set by [`Ipm::set_primal_dual_start`], e.g. a shifted plan). The
+    /// feedback is then the Newton step of the barrier problem at `mu` for the new parameter (a
+    /// real-time iteration; module docs).
+    pub fn prepare_feedback_at<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        settings: &Settings,
+        mu: f64,
+    ) -> Result<Preparation, SolverError> {
         settings.validate()?;
         self.prepared = None;
         let ws = &mut self.ws;
         super::ipm::load(ws, nlp, super::ipm::ConstraintMode::Hard)?;
-        ws.evaluate_derivatives(nlp);
-        barrier::diagonal(ws);
-        nlp.hessian_values(&ws.x, 1.0, &ws.lambda, &mut ws.hess);
-        if !ws.derivatives_finite() || !finite(&ws.hess) || !finite(&ws.sigma) {
+        if !(mu.is_finite() && mu > 0.0) || !strictly_interior(ws) {
             return Ok(Preparation::Failed);
         }
-        let mu = self.last_mu;
+        ws.evaluate_derivatives(nlp);
+        nlp.constraints(&ws.x, &mut ws.c);
+        barrier::diagonal(ws);
+        nlp.hessian_values(&ws.x, 1.0, &ws.lambda, &mut ws.hess);
+        if !ws.derivatives_finite() || !finite(&ws.hess) || !finite(&ws.sigma) || !finite(&ws.c) {
+            return Ok(Preparation::Failed);
+        }
+        residual(ws, mu);
         let Ok(reg) = InertiaCorrection::default().factorize(ws, mu, settings) else {
             return Ok(Preparation::Failed);
         };
@@ -133,7 +166,7 @@ impl Ipm {
         ws.fb_lambda.copy_from_slice(&ws.lambda);
         ws.fb_zl.copy_from_slice(&ws.zl);
         ws.fb_zu.copy_from_slice(&ws.zu);
-        self.prepared = Some(Prepared { tau });
+        self.prepared = Some(Prepared { tau, mu });
         Ok(Preparation::Ready {
             delta_w: reg.delta_w,
             mu,
@@ -163,11 +196,15 @@ impl Ipm {
                 what: "sensitivity right-hand side",
             });
         }
-        ws.dx.copy_from_slice(rhs.primal);
-        ws.dl.copy_from_slice(rhs.constraints);
+        for i in 0..ws.n {
+            ws.dx[i] = ws.rx[i] + rhs.primal[i];
+        }
+        for i in 0..ws.m {
+            ws.dl[i] = ws.ry[i] + rhs.constraints[i];
+        }
         ws.kkt.solve(&mut ws.dx, &mut ws.dl);
         let step_norm = ws.dx.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let (clipped, clipped_duals) = apply(ws, prepared.tau);
+        let (clipped, clipped_duals) = apply(ws, prepared.tau, prepared.mu);
         Ok(FeedbackInfo {
             clipped,
             clipped_duals,
@@ -186,10 +223,36 @@ impl Ipm {
     }
 }
 
+/// Whether every bounded component of the point lies strictly inside its bounds with a positive
+/// multiplier.
+fn strictly_interior(ws: &Workspace) -> bool {
+    (0..ws.n).all(|i| {
+        (!ws.has_l(i) || (ws.x[i] > ws.lower[i] && ws.zl[i] > 0.0))
+            && (!ws.has_u(i) || (ws.x[i] < ws.upper[i] && ws.zu[i] > 0.0))
+    })
+}
+
+/// The Newton right-hand side of the barrier problem at `mu` at the point in `ws`, kept in
+/// `ws.rx`, `ws.ry` for the feedbacks (no solve overwrites them while the preparation lasts):
+/// `r_x = −(∇φ_μ + Jᵀλ)`, `r_c = −c`.
+fn residual(ws: &mut Workspace, mu: f64) {
+    ws.jtl.fill(0.0);
+    for (&(r, c), &a) in ws.jac_pattern.iter().zip(&ws.jac) {
+        ws.jtl[c as usize] += a * ws.lambda[r as usize];
+    }
+    for i in 0..ws.n {
+        ws.rx[i] = -barrier::gradient(ws, i, mu) - ws.jtl[i];
+    }
+    for i in 0..ws.m {
+        ws.ry[i] = -ws.c[i];
+    }
+}
+
 /// The corrected point into the feedback vectors: `x + dx` with each bound slack kept at least
-/// `(1 − τ)` of itself, `λ + dλ`, and `z + dz` (`dz_L = −Σ_L dx`, `dz_U = Σ_U dx`, from the clipped
-/// `dx`) likewise kept at least `(1 − τ) z`; the numbers of clipped primal and dual components.
-fn apply(ws: &mut Workspace, tau: f64) -> (usize, usize) {
+/// `(1 − τ)` of itself, `λ + dλ`, and `z + dz` (`dz_L = μ/s_L − z_L − Σ_L dx`,
+/// `dz_U = μ/s_U − z_U + Σ_U dx`, from the clipped `dx`) likewise kept at least `(1 − τ) z`; the
+/// numbers of clipped primal and dual components.
+fn apply(ws: &mut Workspace, tau: f64, mu: f64) -> (usize, usize) {
     let keep = 1.0 - tau;
     let (mut clipped, mut clipped_duals) = (0, 0);
     let mut clip_dual = |z: f64, dz: f64| {
@@ -220,11 +283,17 @@ fn apply(ws: &mut Workspace, tau: f64) -> (usize, usize) {
         let dx = t - x;
         ws.fb_x[i] = t;
         ws.fb_zl[i] = match ws.has_l(i) {
-            true => clip_dual(ws.zl[i], -ws.zl[i] / (x - ws.lower[i]) * dx),
+            true => {
+                let (s, z) = (x - ws.lower[i], ws.zl[i]);
+                clip_dual(z, mu / s - z - z / s * dx)
+            }
             false => 0.0,
         };
         ws.fb_zu[i] = match ws.has_u(i) {
-            true => clip_dual(ws.zu[i], ws.zu[i] / (ws.upper[i] - x) * dx),
+            true => {
+                let (s, z) = (ws.upper[i] - x, ws.zu[i]);
+                clip_dual(z, mu / s - z + z / s * dx)
+            }
             false => 0.0,
         };
     }

@@ -1,0 +1,173 @@
+//! The real-time iteration ([`Scheme::Rti`]): [`Controller::prepare`] and [`Controller::feedback`].
+//!
+//! As in acados' RTI, the work of a step is split at the moment the measurement arrives. The
+//! measured state `z_0` is a parameter of the step's NLP that enters only interval 0's defect
+//! constraints (`crate::ocp::sensitivity`), so the time-critical part can be prepared before it is
+//! known. For an interior-point solver the natural relative is the *advanced-step* controller of
+//! Zavala and Biegler (2009):
+//!
+//! * **Preparation** (after the command of step `k` has been sent, while the robot executes it):
+//!   the plan in use is shifted (shrinking horizon) or rolled (receding) to step `k + 1`, the
+//!   problem of step `k + 1` is set up for the *predicted* state `ẑ_{k+1}` (node `z_1` of the plan
+//!   in use, i.e. the model's prediction under the command just sent) at the predicted time
+//!   `t_k + h`, solved warm from the shifted plan (the planner's warm settings: the hard stage,
+//!   to convergence), and [`crate::mpc::Planner::prepare_feedback`] evaluates the derivatives, the
+//!   Lagrangian Hessian and `Σ` at that solution and factorises its KKT matrix.
+//! * **Feedback** (once `z_{k+1}` is measured): the right-hand side of the change `ẑ → z` (interval
+//!   0's constraint change and its Lagrangian-gradient change) and ONE back-substitution on the
+//!   prepared factorisation ([`crate::solver::sensitivity`]): the first-order, tangential predictor
+//!   of the solution for the measured state, exact to `O(|z − ẑ|²)`. Its first control is realised
+//!   and returned; its primal-dual point becomes the plan in use, from which the next preparation
+//!   starts. No solve, no factorisation, no allocation.
+//!
+//! **Barrier and bounds over the iterations.** Each preparation is a complete barrier solve of the
+//! hard problem: it starts at the warm settings' `μ₀` (1e-4) from the shifted point, whose bound
+//! slacks the solver pushes inside by the warm bound push, and ends at its final `μ` with the
+//! bounds strictly satisfied. The feedback keeps that final `μ` (it linearises the complementarity
+//! products `s_i z_i` of the prepared solution, so it stays on that central path) and keeps every
+//! bound slack and bound multiplier at least `1 − τ_min` of its prepared value per component (the
+//! feedback's fraction to the boundary). So bounds are never violated, an active bound stays
+//! active to first order, and a change of the active set waits for the next preparation: its solve
+//! re-centres from the feedback point, so a clipped or slightly off-centre point does not
+//! accumulate from step to step. The measured-state error is corrected at once by the feedback;
+//! the model error of the prediction `ẑ` (the plant's slip, a disturbance) is what the feedback's
+//! step size measures.
+//!
+//! **When there is nothing prepared** the feedback is the converged scheme's step (warm start,
+//! guard, candidates, fallback): at step 0 (no plan to shift yet; a deployment computes it before
+//! the robot starts), when the preparation's solve did not converge or its KKT matrix could not be
+//! factorised with the right inertia, when the feedback's control is not finite, and for a step
+//! with injected faults. The model the feedback plans with is the prepared one; a friction
+//! estimate learnt from the measurement (`adapt_friction`) enters at the next preparation.
+//!
+//! The preparation assumes the next feedback comes at `t_k + h` (the tracking reference is set up
+//! for that time).
+
+use super::{control_of, shift, Command, Controller, Horizon, Scheme};
+use crate::model::{Params, NX};
+use crate::mpc::closed_loop::MpcError;
+use crate::mpc::planner::Plan;
+use crate::ocp::OcpConfig;
+use crate::solver::{Preparation, Silent, SolverStatus};
+use std::time::Instant;
+
+/// A preparation for the next step.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Prepared {
+    /// The step it serves.
+    k: usize,
+    /// Its planner.
+    index: usize,
+    /// The predictor's model it was solved with.
+    model: Params,
+}
+
+impl Controller {
+    /// The real-time iteration's preparation of the next step (module docs): shift, warm solve for
+    /// the predicted state, derivatives and factorisation. A no-op with [`Scheme::Converged`],
+    /// before the first step and after the last; when it does not succeed, the next
+    /// [`Controller::feedback`] is a converged step. Records its time in the command's
+    /// `prepare_ms`.
+    pub fn prepare(&mut self) -> Result<(), MpcError> {
+        self.prepared = None;
+        if self.settings.scheme != Scheme::Rti {
+            return Ok(());
+        }
+        let start = Instant::now();
+        let k = self.memory.k;
+        let n = self.ocp.intervals;
+        let remaining = match self.settings.horizon {
+            Horizon::Shrinking if k >= n => return Ok(()),
+            Horizon::Shrinking => n - k,
+            Horizon::Receding => n,
+        };
+        let Some(&predicted) = self.command.plan_states().get(1) else {
+            return Ok(());
+        };
+        let config = OcpConfig {
+            intervals: remaining,
+            horizon: self.ocp.step() * remaining as f64,
+            initial_state: predicted,
+            params: self.current_model(),
+            ..self.ocp
+        };
+        let index = self.planners.len().min(remaining) - 1;
+        self.load_problem(index, &config, self.command.t + self.ocp.step());
+        let Some((plan, _)) = self.memory.prev.as_ref() else {
+            return Ok(());
+        };
+        shift(self.settings.horizon, plan, remaining, &mut self.warm_start);
+        let planner = &mut self.planners[index];
+        let settings = &self.settings.planner;
+        let candidate = &mut self.candidate;
+        planner.solve_warm_start_into(&self.warm_start, settings, &mut Silent, candidate)?;
+        let ready = candidate.status() == SolverStatus::Converged
+            && matches!(
+                planner.prepare_feedback(settings)?,
+                Preparation::Ready { .. }
+            );
+        if ready {
+            self.prepared = Some(Prepared {
+                k,
+                index,
+                model: config.params,
+            });
+        }
+        self.command.prepare_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        Ok(())
+    }
+
+    /// The command for the measured state `z` at time `t`: with a preparation for this step, the
+    /// real-time iteration's feedback (one back-substitution, module docs); otherwise (the
+    /// converged scheme, step 0, a failed preparation, injected faults) the converged step.
+    pub fn feedback(&mut self, t: f64, z: &[f64; NX]) -> Result<&Command, MpcError> {
+        let prepared = self.prepared.take().filter(|p| p.k == self.memory.k);
+        match prepared {
+            Some(p) if !self.faults.any() => self.feedback_step(p, t, z)?,
+            _ => self.converged_step(t, z)?,
+        }
+        Ok(&self.command)
+    }
+
+    /// The feedback phase on the preparation `p`.
+    fn feedback_step(&mut self, p: Prepared, t: f64, z: &[f64; NX]) -> Result<(), MpcError> {
+        let start = Instant::now();
+        let mut problem = self.step_problem(z)?;
+        problem.config.params = p.model;
+        let planner = &mut self.planners[p.index];
+        planner.feedback(&problem.config.initial_state)?;
+        let point = planner.feedback_point();
+        let plan = &mut self.candidate;
+        copy(point.x, &mut plan.x);
+        copy(point.lambda, &mut plan.lambda);
+        copy(point.bound_duals.0, &mut plan.bound_duals.0);
+        copy(point.bound_duals.1, &mut plan.bound_duals.1);
+        // The cost figures stay those of the prepared solve (the prediction for `ẑ`).
+        if !control_of(&self.units, &plan.x)
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return self.converged_step(t, z);
+        }
+        let mut cmd = self.begin_command(t, &p.model);
+        let chosen = std::mem::replace(&mut self.candidate, Plan::empty());
+        self.adopt(
+            Some(chosen),
+            SolverStatus::Converged,
+            &problem.config,
+            &mut cmd,
+        );
+        cmd.feedback = true;
+        cmd.cold = false;
+        cmd.iterations = 0;
+        cmd.solve_ms = start.elapsed().as_secs_f64() * 1e3;
+        self.finish_command(cmd, &problem);
+        Ok(())
+    }
+}
+
+/// `to = from`, reusing `to`'s memory.
+fn copy(from: &[f64], to: &mut Vec<f64>) {
+    to.clear();
+    to.extend_from_slice(from);
+}
