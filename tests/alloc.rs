@@ -337,3 +337,22 @@ fn budgeted_warm_controller_steps_allocate_nothing() {
         "allocations per budgeted warm step {warm:?}"
     );
 }
+
+#[test]
+fn rti_steps_allocate_nothing() {
+    // Feedback and preparation, for the real-time iteration proper and with a capped warm solve.
+    for iterations in [Some(0), Some(2)] {
+        let settings = slipmpc::mpc::ControllerSettings {
+            scheme: slipmpc::mpc::Scheme::Rti,
+            rti_iterations: iterations,
+            ..Default::default()
+        };
+        let warm = warm_step_allocations(&settings);
+        assert!(warm.len() >= 20, "only {} RTI steps", warm.len());
+        // The first feedback step sizes the reused buffers (warm start, candidate plan) once.
+        assert!(
+            warm[1..].iter().all(|&n| n == 0),
+            "{iterations:?}: allocations per RTI step {warm:?}"
+        );
+    }
+}

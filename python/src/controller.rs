@@ -74,6 +74,12 @@ pub struct PyCommand {
     /// Predicted cost of the plan in use.
     #[pyo3(get)]
     objective: f64,
+    /// The command is the real-time iteration's feedback (`[mpc] scheme = "rti"`).
+    #[pyo3(get)]
+    feedback: bool,
+    /// Wall time of the RTI preparation that `step` ran after the command (ms), else None.
+    #[pyo3(get)]
+    prepare_ms: Option<f64>,
     phases: Vec<Phase>,
     states: Vec<[f64; NX]>,
     controls: Vec<[f64; NU]>,
@@ -95,6 +101,8 @@ impl PyCommand {
             solve_ms: c.solve_ms,
             step_ms,
             objective: c.objective,
+            feedback: c.feedback,
+            prepare_ms: c.prepare_ms,
             phases: c.phases().to_vec(),
             states: c.plan_states().to_vec(),
             controls: c.plan_controls().to_vec(),
@@ -208,6 +216,39 @@ impl PyController {
             let start = Instant::now();
             ctrl.step(t, &z)
                 .map(|c| PyCommand::new(c, start.elapsed().as_secs_f64() * 1e3))
+        })
+        .map_err(mpc_err)
+    }
+
+    /// The real-time iteration's feedback phase (`[mpc] scheme = "rti"`): the command for `state`
+    /// measured at `t` by one back-substitution on the prepared factorisation (a converged step
+    /// when nothing is prepared: the first step, the converged scheme). `step` is `feedback`
+    /// then `prepare`.
+    fn feedback(
+        &mut self,
+        py: Python<'_>,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+    ) -> PyResult<PyCommand> {
+        finite(t, "t")?;
+        let z = state_from(state, "state")?;
+        let ctrl = self.controller();
+        py.detach(|| {
+            let start = Instant::now();
+            ctrl.feedback(t, &z)
+                .map(|c| PyCommand::new(c, start.elapsed().as_secs_f64() * 1e3))
+        })
+        .map_err(mpc_err)
+    }
+
+    /// The real-time iteration's preparation of the next step (after the command was applied,
+    /// before the next measurement); returns its wall time (ms), or None when there was nothing
+    /// to prepare (the converged scheme, after the last step). GIL released.
+    fn prepare(&mut self, py: Python<'_>) -> PyResult<Option<f64>> {
+        let ctrl = self.controller();
+        py.detach(|| {
+            ctrl.prepare()?;
+            Ok(ctrl.last_command().prepare_ms)
         })
         .map_err(mpc_err)
     }

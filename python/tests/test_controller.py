@@ -153,3 +153,27 @@ def test_adaptive_command_reports_its_friction_estimate():
     f = ctrl.step(0.0, adaptive.task["initial_state"]).friction
     assert set(f) >= {"mu_dynamic", "mu_static_low", "planned"}
     assert f["planned"] == [0.6, 0.7]  # the prior ([robot]) before any observation
+
+
+def rti_scenario(tmp_path):
+    text = PAPER_PATH.read_text() + '\n[mpc]\nscheme = "rti"\n'
+    path = tmp_path / "paper-point-rti.toml"
+    path.write_text(text)
+    return slipmpc.Scenario.load(path)
+
+
+def test_rti_step_is_feedback_then_prepare(tmp_path):
+    scenario = rti_scenario(tmp_path)
+    by_step, by_hand = slipmpc.Controller(scenario), slipmpc.Controller(scenario)
+    plant = slipmpc.Plant(scenario)
+    steps = by_step.steps
+    for k in range(steps):
+        a = by_step.step(plant.time, plant.state)
+        b = by_hand.feedback(plant.time, plant.state)
+        prepared = by_hand.prepare()
+        assert (a.alpha, list(a.torque), a.feedback) == (b.alpha, list(b.torque), b.feedback)
+        # Step 0 is a converged step; every later one a feedback; the last has nothing to prepare.
+        assert a.feedback == (k > 0)
+        assert (prepared is None) == (k == steps - 1)
+        plant.apply(a.phases)
+    assert scenario.terminal_error(plant.state) < scenario.task["tolerance"]

@@ -100,6 +100,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
         },
         horizon: s.mpc.horizon_for(&s.task),
         scheme: s.mpc.scheme,
+        rti_iterations: Some(s.mpc.rti_iterations),
         tracking: s
             .task
             .reference

@@ -44,6 +44,10 @@ pub struct StepSummary {
     pub torque: [f64; 2],
     /// Predicted cost of the plan on the remaining horizon.
     pub objective: f64,
+    /// The command was the real-time iteration's feedback (`[mpc] scheme = "rti"`).
+    pub feedback: bool,
+    /// The RTI preparation after the step (ms; `null` without one).
+    pub prepare_ms: Option<f64>,
 }
 
 impl From<&StepRecord> for StepSummary {
@@ -59,6 +63,8 @@ impl From<&StepRecord> for StepSummary {
             alpha: r.alpha,
             torque: r.torque,
             objective: r.objective,
+            feedback: r.feedback,
+            prepare_ms: r.prepare_ms,
         }
     }
 }

@@ -99,6 +99,11 @@ pub struct ControllerSettings {
     pub horizon: Horizon,
     /// Converged steps (default) or the real-time iteration.
     pub scheme: Scheme,
+    /// Solver iterations of each real-time-iteration preparation ([`rti`]): `Some(0)` (default)
+    /// none, the feedback's Newton step being the one iteration per sample (Diehl's RTI);
+    /// `Some(k)` at most `k` iterations of the warm solve for the predicted state before the
+    /// linearisation; `None` that solve to convergence (Zavala and Biegler's advanced step).
+    pub rti_iterations: Option<usize>,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
     /// Warm-start each step from the shifted previous solution. Default true.
@@ -147,6 +152,7 @@ impl Default for ControllerSettings {
         Self {
             horizon: Horizon::Shrinking,
             scheme: Scheme::Converged,
+            rti_iterations: Some(0),
             realization: Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
@@ -372,6 +378,8 @@ struct Memory {
     last: Option<([f64; NX], Phases)>,
     /// What the last budgeted step measured, for the next one's deadline.
     budget: BudgetEstimate,
+    /// The barrier parameter at the end of the last solve (the real-time iteration's `μ`).
+    barrier: f64,
 }
 
 /// The step budget's predictions, carried from one budgeted step to the next (see
@@ -408,6 +416,7 @@ impl Memory {
             sur_deviation: 0.0,
             last: None,
             budget: BudgetEstimate::default(),
+            barrier: f64::NAN,
         }
     }
 }
@@ -422,6 +431,9 @@ pub struct Controller {
     settings: ControllerSettings,
     /// The restart candidate's planner settings.
     restart: Option<PlannerSettings>,
+    /// The real-time iteration's preparation settings (the warm solve capped at
+    /// [`ControllerSettings::rti_iterations`]).
+    rti_planner: PlannerSettings,
     /// Shrinking: `planners[m − 1]` solves on `m` intervals; receding: the one planner of `N`.
     planners: Vec<Planner>,
     estimator: Option<FrictionEstimator>,
@@ -487,6 +499,15 @@ impl Controller {
                 warm: r.clone(),
                 ..planner.clone()
             }),
+            rti_planner: PlannerSettings {
+                warm: Settings {
+                    max_iterations: settings
+                        .rti_iterations
+                        .unwrap_or(planner.warm.max_iterations),
+                    ..planner.warm.clone()
+                },
+                ..planner.clone()
+            },
             settings: settings.clone(),
             planners,
             estimator,
@@ -522,6 +543,11 @@ impl Controller {
     /// Interval length `h` (s).
     pub fn step_length(&self) -> f64 {
         self.ocp.step()
+    }
+
+    /// The command of the last step (its `prepare_ms` updated by a later [`Controller::prepare`]).
+    pub fn last_command(&self) -> &Command {
+        &self.command
     }
 
     /// The plan of step 0 (the paper's open-loop solution), once step 0 has run.

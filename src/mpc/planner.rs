@@ -508,6 +508,29 @@ impl Planner {
             .prepare_feedback(self.transcription.as_mut(), &warm)?)
     }
 
+    /// The real-time iteration's preparation without a solve: `start` becomes the solver's point
+    /// and the feedback is prepared there at the barrier parameter `mu`
+    /// ([`crate::solver::Ipm::prepare_feedback_at`]; the feedback is then a Newton step).
+    pub fn prepare_feedback_from(
+        &mut self,
+        start: &WarmStart,
+        settings: &PlannerSettings,
+        mu: f64,
+    ) -> Result<Preparation, PlanError> {
+        let Some((l, zl, zu)) = start.duals.as_ref() else {
+            return Ok(Preparation::Failed);
+        };
+        let warm = self.tightened(&settings.warm);
+        let ipm = self.scheme.solver_mut();
+        ipm.set_primal_dual_start(&start.x, l, (zl, zu))?;
+        Ok(ipm.prepare_feedback_at(self.transcription.as_mut(), &warm, mu)?)
+    }
+
+    /// The barrier parameter at the end of the last solve.
+    pub fn barrier_parameter(&self) -> f64 {
+        self.scheme.solver().last_barrier_parameter()
+    }
+
     /// The advanced-step feedback for the measured state `z0` (SI): sets it as the problem's `z_0`
     /// and corrects the prepared plan by one back-substitution ([`Planner::feedback_x`]). The
     /// problem's `z_0` must still be the state the prepared plan was solved for. Does not allocate

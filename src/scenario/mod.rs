@@ -515,6 +515,10 @@ pub struct MpcTable {
     /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
     /// back-substitution; [`crate::mpc::controller::rti`]).
     pub scheme: crate::mpc::Scheme,
+    /// Solver iterations of each RTI preparation before its linearisation (default `0`: the
+    /// feedback's Newton step is the one iteration per sample); see
+    /// [`crate::mpc::ControllerSettings::rti_iterations`].
+    pub rti_iterations: usize,
 }
 
 /// `[mpc] predictor`.
@@ -540,6 +544,7 @@ impl Default for MpcTable {
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
             scheme: crate::mpc::Scheme::Converged,
+            rti_iterations: 0,
         }
     }
 }

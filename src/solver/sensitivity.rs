@@ -132,6 +132,11 @@ impl Ipm {
         self.prepare_feedback_at(nlp, settings, self.last_mu)
     }
 
+    /// The barrier parameter at the end of the last solve.
+    pub fn last_barrier_parameter(&self) -> f64 {
+        self.last_mu
+    }
+
     /// [`Ipm::prepare_feedback`] at the barrier parameter `mu`, from the current point, which need
     /// not be a solution: any primal-dual point strictly inside its bounds with positive bound
     /// multipliers (a start set by [`Ipm::set_primal_dual_start`], e.g. a shifted plan). The

@@ -60,6 +60,8 @@ pub(super) struct Prepared {
     index: usize,
     /// The predictor's model it was solved with.
     model: Params,
+    /// The status of the preparation's solve (`iteration_limit` without one).
+    status: SolverStatus,
 }
 
 impl Controller {
@@ -98,19 +100,38 @@ impl Controller {
         };
         shift(self.settings.horizon, plan, remaining, &mut self.warm_start);
         let planner = &mut self.planners[index];
-        let settings = &self.settings.planner;
-        let candidate = &mut self.candidate;
-        planner.solve_warm_start_into(&self.warm_start, settings, &mut Silent, candidate)?;
-        let ready = candidate.status() == SolverStatus::Converged
-            && matches!(
-                planner.prepare_feedback(settings)?,
-                Preparation::Ready { .. }
-            );
-        if ready {
+        let (status, preparation) = match self.settings.rti_iterations {
+            Some(0) => {
+                let mu = self.memory.barrier;
+                let settings = &self.settings.planner;
+                let prep = planner.prepare_feedback_from(&self.warm_start, settings, mu)?;
+                (SolverStatus::IterationLimit, Some(prep))
+            }
+            capped => {
+                let settings = &self.rti_planner;
+                let candidate = &mut self.candidate;
+                planner.solve_warm_start_into(
+                    &self.warm_start,
+                    settings,
+                    &mut Silent,
+                    candidate,
+                )?;
+                let status = candidate.status();
+                let usable = status == SolverStatus::Converged
+                    || (capped.is_some() && status == SolverStatus::IterationLimit);
+                self.memory.barrier = planner.barrier_parameter();
+                let prep = usable
+                    .then(|| planner.prepare_feedback(settings))
+                    .transpose()?;
+                (status, prep)
+            }
+        };
+        if let Some(Preparation::Ready { .. }) = preparation {
             self.prepared = Some(Prepared {
                 k,
                 index,
                 model: config.params,
+                status,
             });
         }
         self.command.prepare_ms = Some(start.elapsed().as_secs_f64() * 1e3);
@@ -124,9 +145,21 @@ impl Controller {
         let prepared = self.prepared.take().filter(|p| p.k == self.memory.k);
         match prepared {
             Some(p) if !self.faults.any() => self.feedback_step(p, t, z)?,
-            _ => self.converged_step(t, z)?,
+            _ => self.converged(t, z)?,
         }
         Ok(&self.command)
+    }
+
+    /// The converged step, keeping the barrier parameter its solve ended with.
+    fn converged(&mut self, t: f64, z: &[f64; NX]) -> Result<(), MpcError> {
+        let remaining = match self.settings.horizon {
+            Horizon::Shrinking => self.ocp.intervals.saturating_sub(self.memory.k),
+            Horizon::Receding => self.ocp.intervals,
+        };
+        self.converged_step(t, z)?;
+        let index = self.planners.len().min(remaining.max(1)) - 1;
+        self.memory.barrier = self.planners[index].barrier_parameter();
+        Ok(())
     }
 
     /// The feedback phase on the preparation `p`.
@@ -142,21 +175,20 @@ impl Controller {
         copy(point.lambda, &mut plan.lambda);
         copy(point.bound_duals.0, &mut plan.bound_duals.0);
         copy(point.bound_duals.1, &mut plan.bound_duals.1);
-        // The cost figures stay those of the prepared solve (the prediction for `ẑ`).
+        plan.intervals = problem.config.intervals;
+        plan.result.status = p.status;
+        plan.result.iterations = 0;
+        // The predicted cost (the other cost figures stay those of the last solve into this buffer).
+        plan.objective = planner.transcription_mut().objective(&plan.x);
         if !control_of(&self.units, &plan.x)
             .iter()
             .all(|v| v.is_finite())
         {
-            return self.converged_step(t, z);
+            return self.converged(t, z);
         }
         let mut cmd = self.begin_command(t, &p.model);
         let chosen = std::mem::replace(&mut self.candidate, Plan::empty());
-        self.adopt(
-            Some(chosen),
-            SolverStatus::Converged,
-            &problem.config,
-            &mut cmd,
-        );
+        self.adopt(Some(chosen), p.status, &problem.config, &mut cmd);
         cmd.feedback = true;
         cmd.cold = false;
         cmd.iterations = 0;
