@@ -83,3 +83,36 @@ pub fn advanced_step(
         row(format!("feedback/{name}"), &feedback),
     ])
 }
+
+/// `rti_feedback/closed_loop` and `rti_prepare/closed_loop`: every feedback phase and every
+/// preparation of `loops` task-1 closed loops on the exact plant (after one untimed warm-up loop)
+/// with the real-time iteration ([`crate::mpc::Scheme::Rti`], default settings: one Newton step per
+/// sample); the objective column holds the last loop's final error.
+pub fn rti_closed_loop(loops: usize) -> Result<[CaseResult; 2], super::BenchError> {
+    use crate::mpc::{self, ClosedLoopProblem, MpcSettings, Scheme};
+    let problem = ClosedLoopProblem {
+        ocp: super::task1(),
+        plant: crate::model::Params::default(),
+    };
+    let mut settings = MpcSettings::default();
+    settings.controller.scheme = Scheme::Rti;
+    mpc::run(&problem, &settings, &mut Silent)?;
+    let (mut feedback, mut prepare) = (Vec::new(), Vec::new());
+    let mut last_error = f64::NAN;
+    for _ in 0..loops.max(1) {
+        let r = mpc::run(&problem, &settings, &mut Silent)?;
+        feedback.extend(r.steps.iter().filter(|s| s.feedback).map(|s| s.solve_ms));
+        prepare.extend(r.steps.iter().filter_map(|s| s.prepare_ms));
+        last_error = super::final_error(&problem.ocp, &r.plant.state());
+    }
+    let row = |case: &str, ms: &[f64]| CaseResult {
+        case: case.to_owned(),
+        iterations: None,
+        ms: Timing::of(ms),
+        objective: Some(last_error),
+    };
+    Ok([
+        row("rti_feedback/closed_loop", &feedback),
+        row("rti_prepare/closed_loop", &prepare),
+    ])
+}

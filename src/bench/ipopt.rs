@@ -233,6 +233,9 @@ pub fn compare(ours: &BenchReport, ipopt: IpoptReport) -> Comparison {
     pair("warm_step/closed_loop", &ipopt.warm, false);
     pair("feedback/task1", &ipopt.warm, false);
     pair("prepare/task1", &ipopt.warm, false);
+    pair("rti_feedback/closed_loop", &ipopt.warm, false);
+    pair("rti_prepare/closed_loop", &ipopt.warm, false);
+    pair("step/budget_5ms", &ipopt.warm, false);
     let objectives_agree =
         rows.iter().all(|r| r.agree != Some(false)) && rows.iter().any(|r| r.agree == Some(true));
     Comparison {

@@ -26,9 +26,16 @@
 //! * `closed_loop/task1`: the whole closed loop's wall time;
 //! * `step/budget_5ms`: every step after the first of task-1 closed loops with a step budget of
 //!   [`STEP_BUDGET_MS`] ([`budgeted_steps`]; the objective column holds the final error);
-//! * `step/tracking` ([`tracking`]): every step of a receding-horizon tracking run at 20 Hz
-//!   (h = 0.05 s, N = 40) of the figure-eight on a dry floor (`scenarios/track-figure8-dry-long.toml`, 60 s,
-//!   1200 steps), one run; step 0 (cold, from the zero guess) is reported separately;
+//! * `rti_feedback/closed_loop`, `rti_prepare/closed_loop` ([`feedback::rti_closed_loop`]): the
+//!   real-time iteration's feedback phases and preparations over task-1 closed loops;
+//! * `step/tracking*` ([`tracking`], [`TRACKING_CASES`]): every step of a receding-horizon tracking
+//!   run at 20 Hz (h = 0.05 s, N = 40) of the figure-eight on a dry floor
+//!   (`scenarios/track-figure8-dry-long.toml`, 60 s, 1200 steps), one run each, with converged
+//!   steps, with a 5 ms step budget, with the real-time iteration (3 and 0 preparation
+//!   iterations), and at 50 Hz (h = 0.02 s, N = 50, `track-figure8-dry-50hz.toml`) with the
+//!   real-time iteration; a step's time is its `solve_ms` plus, for RTI, the preparation after it;
+//!   step 0 (cold, from the zero guess) is reported separately; `feedback/tracking*` rows hold the
+//!   RTI feedback phases alone;
 //! * the N-scaling series: one KKT factorisation plus solve at N = 20, 40, 80, 160, 320, 640 with
 //!   `h = 0.1` ([`KktFixture`]), and `t(640)/t(80)`.
 //!
@@ -251,21 +258,30 @@ pub struct ClosedLoopBench {
     pub final_error: f64,
 }
 
-/// The receding-horizon tracking run of `step/tracking`.
+/// A receding-horizon tracking run (`step/tracking*`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrackingBench {
+    /// The case's name.
+    pub case: String,
     /// Steps run.
     pub steps: usize,
     /// Solve time of step 0 (ms) (cold, from the zero guess).
     pub first_step_ms: f64,
-    /// Solve times of steps 1 … (ms).
+    /// Times of steps 1 … (ms): `solve_ms`, plus the preparation after the step for RTI (the
+    /// whole of [`crate::mpc::Controller::step`]'s work).
     pub step_ms: Timing,
+    /// The RTI feedback phases (ms), for RTI.
+    pub feedback_ms: Option<Timing>,
+    /// The RTI preparations (ms), for RTI.
+    pub prepare_ms: Option<Timing>,
     /// Steps beyond the warm solve (failed warm solves).
     pub cold_steps: usize,
     /// Fallback steps.
     pub fallbacks: usize,
     /// RMS lateral error (m).
     pub rms_lateral_error: f64,
+    /// Motor energy `∫ u1² + u2² dt` on the plant.
+    pub motor_energy: f64,
 }
 
 /// The whole benchmark.
@@ -283,8 +299,8 @@ pub struct BenchReport {
     pub cases: Vec<CaseResult>,
     /// Closed-loop details.
     pub closed_loop: ClosedLoopBench,
-    /// The receding-horizon tracking run.
-    pub tracking: TrackingBench,
+    /// The receding-horizon tracking runs ([`TRACKING_CASES`]).
+    pub tracking: Vec<TrackingBench>,
     /// The N-scaling series.
     pub scaling: Vec<ScalingPoint>,
     /// `t(640) / t(80)` of the medians (8 for exactly linear cost).
@@ -611,25 +627,92 @@ pub fn closed_loop(loops: usize) -> Result<ClosedLoopBench, BenchError> {
     })
 }
 
-/// The receding-horizon tracking run (see the module documentation), from its scenario file.
-pub fn tracking() -> Result<TrackingBench, BenchError> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/track-figure8-dry-long.toml"
-    );
-    let s =
-        crate::scenario::Scenario::load(path).map_err(|e| BenchError::Scenario(e.to_string()))?;
+/// How a tracking case's controller differs from its scenario's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackingScheme {
+    /// The scenario's (converged steps).
+    Converged,
+    /// `[mpc] scheme = "rti"` with this many preparation iterations.
+    Rti(usize),
+    /// `[mpc] step_budget_ms`.
+    Budget(f64),
+}
+
+/// The tracking cases: name, scenario file (under `scenarios/`), controller.
+pub const TRACKING_CASES: [(&str, &str, TrackingScheme); 5] = [
+    (
+        "step/tracking",
+        "track-figure8-dry-long.toml",
+        TrackingScheme::Converged,
+    ),
+    (
+        "step/tracking_budget_5ms",
+        "track-figure8-dry-long.toml",
+        TrackingScheme::Budget(5.0),
+    ),
+    (
+        "step/tracking_rti",
+        "track-figure8-dry-long.toml",
+        TrackingScheme::Rti(RTI_TRACKING_ITERATIONS),
+    ),
+    (
+        "step/tracking_rti0",
+        "track-figure8-dry-long.toml",
+        TrackingScheme::Rti(0),
+    ),
+    (
+        "step/tracking50_rti",
+        "track-figure8-dry-50hz.toml",
+        TrackingScheme::Rti(RTI_TRACKING_ITERATIONS),
+    ),
+];
+
+/// Preparation iterations of the RTI tracking cases (measured on the 20 Hz figure-eight: 0 doubles
+/// the motor energy of the converged scheme's run, 3 is within 0.1 % of it).
+pub const RTI_TRACKING_ITERATIONS: usize = 3;
+
+/// One receding-horizon tracking run (see the module documentation) of `scenarios/<file>` with
+/// the controller `scheme`.
+pub fn tracking(
+    name: &str,
+    file: &str,
+    scheme: TrackingScheme,
+) -> Result<TrackingBench, BenchError> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let mut s =
+        crate::scenario::Scenario::load(&path).map_err(|e| BenchError::Scenario(e.to_string()))?;
+    match scheme {
+        TrackingScheme::Converged => {}
+        TrackingScheme::Rti(k) => {
+            s.mpc.scheme = crate::mpc::Scheme::Rti;
+            s.mpc.rti_iterations = k;
+        }
+        TrackingScheme::Budget(ms) => s.mpc.step_budget_ms = Some(ms),
+    }
     let run = crate::jobs::run::run_closed_loop(&s, &mut Silent)
         .map_err(|e| BenchError::Scenario(e.to_string()))?;
     let summary = crate::jobs::run::summarize(&s, &run);
-    let times: Vec<f64> = run.steps.iter().skip(1).map(|r| r.solve_ms).collect();
+    let later = || run.steps.iter().skip(1);
+    let times: Vec<f64> = later()
+        .map(|r| r.solve_ms + r.prepare_ms.unwrap_or(0.0))
+        .collect();
+    let feedback: Vec<f64> = later().filter(|r| r.feedback).map(|r| r.solve_ms).collect();
+    let prepare: Vec<f64> = run.steps.iter().filter_map(|r| r.prepare_ms).collect();
+    let nonempty = |v: &[f64]| (!v.is_empty()).then(|| Timing::of(v));
+    let tracking = summary.tracking.as_ref();
     Ok(TrackingBench {
+        case: name.to_owned(),
         steps: run.steps.len(),
         first_step_ms: run.steps.first().map_or(f64::NAN, |r| r.solve_ms),
         step_ms: Timing::of(&times),
-        cold_steps: run.steps.iter().skip(1).filter(|r| r.cold).count(),
+        feedback_ms: nonempty(&feedback),
+        prepare_ms: nonempty(&prepare),
+        cold_steps: later().filter(|r| r.cold).count(),
         fallbacks: run.steps.iter().filter(|r| r.fallback).count(),
-        rms_lateral_error: summary.tracking.map_or(f64::NAN, |t| t.rms_lateral_error),
+        rms_lateral_error: tracking.map_or(f64::NAN, |t| t.rms_lateral_error),
+        motor_energy: summary.motor_energy,
     })
 }
 
@@ -735,14 +818,28 @@ pub fn run_benchmarks(
         rc,
         std::time::Duration::from_secs_f64(STEP_BUDGET_MS * 1e-3),
     )?);
-    progress("step/tracking");
-    let tracking = tracking()?;
-    cases.push(CaseResult {
-        case: "step/tracking".to_owned(),
-        iterations: None,
-        ms: tracking.step_ms,
-        objective: None,
-    });
+    progress("rti_feedback/closed_loop, rti_prepare/closed_loop");
+    cases.extend(feedback::rti_closed_loop(rc)?);
+    let mut tracking_runs = Vec::new();
+    for (name, file, scheme) in TRACKING_CASES {
+        progress(name);
+        let run = tracking(name, file, scheme)?;
+        cases.push(CaseResult {
+            case: name.to_owned(),
+            iterations: None,
+            ms: run.step_ms,
+            objective: None,
+        });
+        if let Some(fb) = run.feedback_ms {
+            cases.push(CaseResult {
+                case: name.replace("step/", "feedback/"),
+                iterations: None,
+                ms: fb,
+                objective: None,
+            });
+        }
+        tracking_runs.push(run);
+    }
     let mut scaling = Vec::new();
     for &n in &SCALING_INTERVALS {
         progress(&format!("kkt/N={n}"));
@@ -765,7 +862,7 @@ pub fn run_benchmarks(
         repeat_cold: rc,
         cases,
         closed_loop: cl,
-        tracking,
+        tracking: tracking_runs,
         scaling,
         scaling_ratio_640_80,
     })
@@ -802,19 +899,29 @@ pub fn format_table(r: &BenchReport) -> String {
     for c in &r.cases {
         row(&mut s, &c.case, c.iterations, &c.ms, c.objective);
     }
-    let tr = &r.tracking;
-    let _ = writeln!(
-        s,
-        "tracking (receding, 20 Hz, N = 40, figure-eight, dry): {} steps, step 0 {:.1} ms, then median \
-         {:.3} ms, max {:.3} ms; {} cold, {} fallbacks, RMS lateral error {:.4} m",
-        tr.steps,
-        tr.first_step_ms,
-        tr.step_ms.median,
-        tr.step_ms.max,
-        tr.cold_steps,
-        tr.fallbacks,
-        tr.rms_lateral_error
-    );
+    for tr in &r.tracking {
+        let _ = writeln!(
+            s,
+            "{}: {} steps, step 0 {:.1} ms, then median {:.3} ms, max {:.3} ms; {} cold, {} fallbacks, \
+             RMS lateral error {:.4} m, motor energy {:.2}",
+            tr.case,
+            tr.steps,
+            tr.first_step_ms,
+            tr.step_ms.median,
+            tr.step_ms.max,
+            tr.cold_steps,
+            tr.fallbacks,
+            tr.rms_lateral_error,
+            tr.motor_energy
+        );
+        if let (Some(f), Some(p)) = (&tr.feedback_ms, &tr.prepare_ms) {
+            let _ = writeln!(
+                s,
+                "  feedback median {:.4} ms, max {:.4} ms; preparation median {:.4} ms, max {:.4} ms",
+                f.median, f.max, p.median, p.max
+            );
+        }
+    }
     let cl = &r.closed_loop;
     let _ = writeln!(
         s,

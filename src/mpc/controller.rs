@@ -136,14 +136,16 @@ pub struct ControllerSettings {
     /// a solve ends `time_limit` before an iteration predicted to overrun it, a candidate that
     /// cannot start in time is not tried, and the step uses the best converged plan it has (else
     /// the fallback). The deadline is `start + budget − reserve`, the reserve being the time the
-    /// previous budgeted step spent after its last solve (evaluating and adopting the plan); an
-    /// iteration is predicted to last as long as the longest of this step so far or of the
-    /// previous budgeted step. The solves take no copy of the planner settings (a budgeted warm
-    /// step allocates nothing).
+    /// previous step spent after its last solve (evaluating and adopting the plan); an iteration
+    /// is predicted to last as long as the longest of this step so far, of the previous step, or
+    /// half the previous step's prediction (a decay, so that one pre-empted iteration does not
+    /// stop every later step before it starts). The solves take no copy of the planner settings
+    /// (a budgeted warm step allocates nothing).
     ///
     /// Step 0 is not budgeted: there is no plan yet to fall back on, and a plan cut short would
     /// start the robot on a point that is no plan at all; a deployment computes step 0 before the
-    /// robot starts (or with its own, longer budget via [`Settings::time_limit`]).
+    /// robot starts (or with its own, longer budget via [`Settings::time_limit`]). Its
+    /// iterations are timed to seed the first budgeted step's prediction.
     pub step_budget: Option<Duration>,
 }
 
@@ -386,7 +388,8 @@ struct Memory {
 /// [`ControllerSettings::step_budget`]).
 #[derive(Debug, Clone, Copy, Default)]
 struct BudgetEstimate {
-    /// The longest solver iteration of the last budgeted step that ran one.
+    /// The predicted duration of a solver iteration: the longest of the last step, or half the
+    /// previous prediction if that is longer.
     iteration: Duration,
     /// The time from the last solver return to the end of the last budgeted step (the plan's
     /// evaluation and adoption, the command's realisation).
@@ -394,13 +397,13 @@ struct BudgetEstimate {
 }
 
 impl BudgetEstimate {
-    /// Learns from the deadline of a step that ended at `end`: its longest iteration (kept when the
-    /// step ran none) and the time from its last solver return to `end`.
+    /// Learns from the deadline of a step that ended at `end`: the longer of its longest iteration
+    /// and half the previous prediction (so that a long outlier, which may stop every later step
+    /// before its first iteration, is forgotten within a few steps), and the time from its last
+    /// solver return to `end`.
     fn learn(&mut self, deadline: Option<Deadline>, end: Instant) {
         let Some(d) = deadline else { return };
-        if d.longest_observed() > Duration::ZERO {
-            self.iteration = d.longest_observed();
-        }
+        self.iteration = d.longest_observed().max(self.iteration / 2);
         if let Some(returned) = d.returned() {
             self.reserve = end.saturating_duration_since(returned);
         }
@@ -719,11 +722,16 @@ impl Controller {
         let index = self.planners.len().min(remaining) - 1;
         self.load_problem(index, config, cmd.t);
         let planner = &mut self.planners[index];
-        let budgeted = self.settings.step_budget.is_some() && self.memory.prev.is_some();
-        if let (true, Some(budget)) = (budgeted, self.settings.step_budget) {
-            let carried = self.memory.budget;
-            let at = t_solve + budget.saturating_sub(carried.reserve);
-            planner.set_deadline(Some(Deadline::new(at, carried.iteration)));
+        let budgeted = self.settings.step_budget.is_some();
+        if let Some(budget) = self.settings.step_budget {
+            // Step 0 (no plan to fall back on) is not budgeted: its deadline is an hour away and
+            // only times its iterations for the first budgeted step.
+            let budget = match self.memory.prev {
+                Some(_) => budget.saturating_sub(self.memory.budget.reserve),
+                None => Duration::from_secs(3600),
+            };
+            let carried = self.memory.budget.iteration;
+            planner.set_deadline(Some(Deadline::new(t_solve + budget, carried)));
         }
         let faulty = faults.any().then(|| self.limited_settings(faults));
         let (settings, restart) = match &faulty {
