@@ -38,13 +38,21 @@
 //! buffers reused from step to step (the solver's own per-solve report is the solver's business,
 //! see `tests/alloc.rs`). Cold steps, fallbacks and injected faults may allocate.
 //!
-//! # Extending it
+//! # Schemes and the step budget
 //!
-//! A real-time iteration (acados' `prepare()` / `feedback(t, state)`) splits [`Controller::step`]
-//! at the point where the measured state enters ([`Controller::step`] calls `set_initial_state`
-//! on the planner just before the solves); a Python binding wraps [`Controller::new`] and
-//! [`Controller::step`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
-//! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`).
+//! * [`Scheme::Converged`] (default): every step solves to convergence as above.
+//! * [`Scheme::Rti`]: the real-time iteration ([`rti`]): [`Controller::feedback`] corrects the plan
+//!   prepared for the predicted state by one back-substitution with the measured one, and
+//!   [`Controller::prepare`] (after the command is sent) shifts, linearises and factorises for the
+//!   next step; [`Controller::step`] is the two in turn.
+//! * [`ControllerSettings::step_budget`]: a wall-clock deadline for every step after the first,
+//!   shared by its solves, with a prediction of the next iteration's length
+//!   ([`crate::solver::deadline`]).
+//!
+//! A Python binding wraps [`Controller::new`], [`Controller::step`], [`Controller::feedback`] and
+//! [`Controller::prepare`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
+//! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`, `feedback`,
+//! `prepare_ms`).
 
 pub mod rti;
 

@@ -10,33 +10,47 @@
 //!   the plan in use is shifted (shrinking horizon) or rolled (receding) to step `k + 1`, the
 //!   problem of step `k + 1` is set up for the *predicted* state `ẑ_{k+1}` (node `z_1` of the plan
 //!   in use, i.e. the model's prediction under the command just sent) at the predicted time
-//!   `t_k + h`, solved warm from the shifted plan (the planner's warm settings: the hard stage,
-//!   to convergence), and [`crate::mpc::Planner::prepare_feedback`] evaluates the derivatives, the
-//!   Lagrangian Hessian and `Σ` at that solution and factorises its KKT matrix.
+//!   `t_k + h`, and the KKT matrix is linearised and factorised
+//!   ([`crate::solver::Ipm::prepare_feedback_at`]) at a point chosen by
+//!   [`ControllerSettings::rti_iterations`](super::ControllerSettings::rti_iterations):
+//!   - `Some(0)` (default, Diehl's RTI): the shifted plan itself, at the barrier parameter the
+//!     last solve ended with; no solver iteration at all;
+//!   - `Some(k)`: the iterate after at most `k` iterations of the warm solve from the shifted plan
+//!     (its filter line search globalises them), at that solve's barrier parameter;
+//!   - `None` (Zavala and Biegler's advanced step): that warm solve run to convergence.
 //! * **Feedback** (once `z_{k+1}` is measured): the right-hand side of the change `ẑ → z` (interval
-//!   0's constraint change and its Lagrangian-gradient change) and ONE back-substitution on the
-//!   prepared factorisation ([`crate::solver::sensitivity`]): the first-order, tangential predictor
-//!   of the solution for the measured state, exact to `O(|z − ẑ|²)`. Its first control is realised
-//!   and returned; its primal-dual point becomes the plan in use, from which the next preparation
-//!   starts. No solve, no factorisation, no allocation.
+//!   0's constraint change and its Lagrangian-gradient change) plus the prepared point's own
+//!   barrier-KKT residual, and ONE back-substitution on the prepared factorisation
+//!   ([`crate::solver::sensitivity`]): the Newton step of the barrier problem for the measured
+//!   state. At a converged preparation the residual vanishes and this is the tangential predictor,
+//!   exact to `O(|z − ẑ|²)`; from a shifted plan it is one Newton iteration, so over the samples
+//!   the plans converge as Newton's method does while the measurements move them. Its first
+//!   control is realised and returned; its primal-dual point becomes the plan in use, from which
+//!   the next preparation starts. No solve, no factorisation, no allocation.
 //!
-//! **Barrier and bounds over the iterations.** Each preparation is a complete barrier solve of the
-//! hard problem: it starts at the warm settings' `μ₀` (1e-4) from the shifted point, whose bound
-//! slacks the solver pushes inside by the warm bound push, and ends at its final `μ` with the
-//! bounds strictly satisfied. The feedback keeps that final `μ` (it linearises the complementarity
-//! products `s_i z_i` of the prepared solution, so it stays on that central path) and keeps every
-//! bound slack and bound multiplier at least `1 − τ_min` of its prepared value per component (the
-//! feedback's fraction to the boundary). So bounds are never violated, an active bound stays
-//! active to first order, and a change of the active set waits for the next preparation: its solve
-//! re-centres from the feedback point, so a clipped or slightly off-centre point does not
-//! accumulate from step to step. The measured-state error is corrected at once by the feedback;
-//! the model error of the prediction `ẑ` (the plant's slip, a disturbance) is what the feedback's
-//! step size measures.
+//! **Barrier and bounds over the iterations.** The barrier parameter is held within a sample
+//! (the feedback linearises the complementarity products `s_i z_i` about the prepared `μ`, so it
+//! steps towards that central path) and changes only through the preparations' solves: with
+//! `Some(0)` it stays at the value the last solve (step 0, or a converged step after a failed
+//! preparation) ended with; with `Some(k)` each preparation starts at the warm settings' `μ₀`
+//! (1e-4) and a few iterations rarely lower it, so the plans sit on the central path at about
+//! that `μ`; with `None` each ends at the converged solve's `μ`. Bounds are never violated: the
+//! feedback keeps every bound slack and bound multiplier at least `1 − τ_min` of its prepared
+//! value per component (its fraction to the boundary), and a preparation's solve pushes its start
+//! inside by the warm bound push. An active bound stays active to first order, and a change of
+//! the active set is the preparations' business (the line-searched iterations of `Some(k)` and
+//! `None` handle it; `Some(0)` only by the clipped Newton steps).
+//!
+//! Measured (`slipmpc run`, `bench`): on the paper's tasks `Some(0)` reproduces the converged
+//! scheme's closed loops (final error 0.00372 / 0.00892, motor energy 289.85 / 306.24) with a
+//! preparation of ~0.2 ms at N = 80; on the receding-horizon figure-eight it doubles the motor
+//! energy (a clipped Newton step per sample does not follow the moving active set), where
+//! `Some(3)` is within 0.1 % of the converged scheme's energy and lateral error.
 //!
 //! **When there is nothing prepared** the feedback is the converged scheme's step (warm start,
 //! guard, candidates, fallback): at step 0 (no plan to shift yet; a deployment computes it before
-//! the robot starts), when the preparation's solve did not converge or its KKT matrix could not be
-//! factorised with the right inertia, when the feedback's control is not finite, and for a step
+//! the robot starts), when the preparation's solve failed (stalled, numerical failure; or, for
+//! `None`, did not converge) or its KKT matrix could not be factorised with the right inertia, when the feedback's control is not finite, and for a step
 //! with injected faults. The model the feedback plans with is the prepared one; a friction
 //! estimate learnt from the measurement (`adapt_friction`) enters at the next preparation.
 //!
