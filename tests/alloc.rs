@@ -314,14 +314,19 @@ fn warm_step_allocations(settings: &slipmpc::mpc::ControllerSettings) -> Vec<usi
     warm
 }
 
-#[test]
-fn warm_controller_steps_allocate_nothing() {
-    let warm = warm_step_allocations(&slipmpc::mpc::ControllerSettings::default());
+/// Asserts that the warm steps after the first `skip` of a loop with `settings` allocate nothing.
+fn assert_warm_steps_allocate_nothing(settings: &slipmpc::mpc::ControllerSettings, skip: usize) {
+    let warm = warm_step_allocations(settings);
     assert!(warm.len() >= 20, "only {} warm steps", warm.len());
     assert!(
-        warm.iter().all(|&n| n == 0),
-        "allocations per warm step {warm:?}"
+        warm[skip..].iter().all(|&n| n == 0),
+        "allocations per warm step {warm:?} with {settings:?}"
     );
+}
+
+#[test]
+fn warm_controller_steps_allocate_nothing() {
+    assert_warm_steps_allocate_nothing(&slipmpc::mpc::ControllerSettings::default(), 0);
 }
 
 #[test]
@@ -330,29 +335,19 @@ fn budgeted_warm_controller_steps_allocate_nothing() {
         step_budget: Some(std::time::Duration::from_secs(60)),
         ..Default::default()
     };
-    let warm = warm_step_allocations(&settings);
-    assert!(warm.len() >= 20, "only {} warm steps", warm.len());
-    assert!(
-        warm.iter().all(|&n| n == 0),
-        "allocations per budgeted warm step {warm:?}"
-    );
+    assert_warm_steps_allocate_nothing(&settings, 0);
 }
 
 #[test]
 fn rti_steps_allocate_nothing() {
-    // Feedback and preparation, for the real-time iteration proper and with a capped warm solve.
+    // Feedback and preparation, for the real-time iteration proper and with a capped warm solve;
+    // the first feedback step sizes the reused buffers (warm start, candidate plan) once.
     for iterations in [Some(0), Some(2)] {
         let settings = slipmpc::mpc::ControllerSettings {
             scheme: slipmpc::mpc::Scheme::Rti,
             rti_iterations: iterations,
             ..Default::default()
         };
-        let warm = warm_step_allocations(&settings);
-        assert!(warm.len() >= 20, "only {} RTI steps", warm.len());
-        // The first feedback step sizes the reused buffers (warm start, candidate plan) once.
-        assert!(
-            warm[1..].iter().all(|&n| n == 0),
-            "{iterations:?}: allocations per RTI step {warm:?}"
-        );
+        assert_warm_steps_allocate_nothing(&settings, 1);
     }
 }

@@ -183,6 +183,25 @@ pub struct PyController {
 }
 
 impl PyController {
+    /// The command of `tick` (`step` or `feedback`) for `state` at `t`, with the GIL released and
+    /// the Rust time measured.
+    fn command(
+        &mut self,
+        py: Python<'_>,
+        t: f64,
+        state: &Bound<'_, PyAny>,
+        tick: fn(&mut Controller, f64, &[f64; NX]) -> Result<&Command, MpcError>,
+    ) -> PyResult<PyCommand> {
+        finite(t, "t")?;
+        let z = state_from(state, "state")?;
+        let ctrl = self.controller();
+        py.detach(|| {
+            let start = Instant::now();
+            tick(ctrl, t, &z).map(|c| PyCommand::new(c, start.elapsed().as_secs_f64() * 1e3))
+        })
+        .map_err(mpc_err)
+    }
+
     /// The controller (no locking: `&mut self` is exclusive; a poisoned mutex cannot occur as
     /// nothing panics while holding it, and is recovered anyway).
     fn controller(&mut self) -> &mut Controller {
@@ -209,15 +228,7 @@ impl PyController {
     /// One control tick: plans from `state` (measured at time `t`) and returns the interval's
     /// command. Raises `ValueError` / `TypeError` on a bad state or time.
     fn step(&mut self, py: Python<'_>, t: f64, state: &Bound<'_, PyAny>) -> PyResult<PyCommand> {
-        finite(t, "t")?;
-        let z = state_from(state, "state")?;
-        let ctrl = self.controller();
-        py.detach(|| {
-            let start = Instant::now();
-            ctrl.step(t, &z)
-                .map(|c| PyCommand::new(c, start.elapsed().as_secs_f64() * 1e3))
-        })
-        .map_err(mpc_err)
+        self.command(py, t, state, Controller::step)
     }
 
     /// The real-time iteration's feedback phase (`[mpc] scheme = "rti"`): the command for `state`
@@ -230,15 +241,7 @@ impl PyController {
         t: f64,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<PyCommand> {
-        finite(t, "t")?;
-        let z = state_from(state, "state")?;
-        let ctrl = self.controller();
-        py.detach(|| {
-            let start = Instant::now();
-            ctrl.feedback(t, &z)
-                .map(|c| PyCommand::new(c, start.elapsed().as_secs_f64() * 1e3))
-        })
-        .map_err(mpc_err)
+        self.command(py, t, state, Controller::feedback)
     }
 
     /// The real-time iteration's preparation of the next step (after the command was applied,

@@ -152,7 +152,7 @@ impl Ipm {
         self.prepared = None;
         let ws = &mut self.ws;
         super::ipm::load(ws, nlp, super::ipm::ConstraintMode::Hard)?;
-        if !(mu.is_finite() && mu > 0.0) || !strictly_interior(ws) {
+        if !(mu.is_finite() && mu > 0.0 && strictly_interior(ws)) {
             return Ok(Preparation::Failed);
         }
         ws.evaluate_derivatives(nlp);
