@@ -190,7 +190,7 @@ impl PyController {
         py: Python<'_>,
         t: f64,
         state: &Bound<'_, PyAny>,
-        tick: fn(&mut Controller, f64, &[f64; NX]) -> Result<&Command, MpcError>,
+        tick: for<'a> fn(&'a mut Controller, f64, &[f64; NX]) -> Result<&'a Command, MpcError>,
     ) -> PyResult<PyCommand> {
         finite(t, "t")?;
         let z = state_from(state, "state")?;
