@@ -281,13 +281,14 @@ fn preparation_and_feedback_do_not_allocate() {
     );
 }
 
-#[test]
-fn warm_controller_steps_allocate_nothing() {
+/// Allocations of every warm step (warm plan accepted, no fallback) of the first 30 steps of a
+/// task-1 closed loop with the controller `settings`.
+fn warm_step_allocations(settings: &slipmpc::mpc::ControllerSettings) -> Vec<usize> {
     use slipmpc::model::Params;
-    use slipmpc::mpc::{Controller, ControllerSettings};
+    use slipmpc::mpc::Controller;
     use slipmpc::sim::{self, Plant};
     let cfg = OcpConfig::default();
-    let mut controller = Controller::new(&cfg, &ControllerSettings::default()).unwrap();
+    let mut controller = Controller::new(&cfg, settings).unwrap();
     let mut plant = Plant::new(
         Params::default(),
         cfg.initial_state,
@@ -310,9 +311,43 @@ fn warm_controller_steps_allocate_nothing() {
         }
         plant.run(&phases).unwrap();
     }
+    warm
+}
+
+/// Asserts that the warm steps after the first `skip` of a loop with `settings` allocate nothing.
+fn assert_warm_steps_allocate_nothing(settings: &slipmpc::mpc::ControllerSettings, skip: usize) {
+    let warm = warm_step_allocations(settings);
     assert!(warm.len() >= 20, "only {} warm steps", warm.len());
     assert!(
-        warm.iter().all(|&n| n == 0),
-        "allocations per warm step {warm:?}"
+        warm[skip..].iter().all(|&n| n == 0),
+        "allocations per warm step {warm:?} with {settings:?}"
     );
+}
+
+#[test]
+fn warm_controller_steps_allocate_nothing() {
+    assert_warm_steps_allocate_nothing(&slipmpc::mpc::ControllerSettings::default(), 0);
+}
+
+#[test]
+fn budgeted_warm_controller_steps_allocate_nothing() {
+    let settings = slipmpc::mpc::ControllerSettings {
+        step_budget: Some(std::time::Duration::from_secs(60)),
+        ..Default::default()
+    };
+    assert_warm_steps_allocate_nothing(&settings, 0);
+}
+
+#[test]
+fn rti_steps_allocate_nothing() {
+    // Feedback and preparation, for the real-time iteration proper and with a capped warm solve;
+    // the first feedback step sizes the reused buffers (warm start, candidate plan) once.
+    for iterations in [Some(0), Some(2)] {
+        let settings = slipmpc::mpc::ControllerSettings {
+            scheme: slipmpc::mpc::Scheme::Rti,
+            rti_iterations: iterations,
+            ..Default::default()
+        };
+        assert_warm_steps_allocate_nothing(&settings, 1);
+    }
 }

@@ -99,6 +99,8 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
             ..Default::default()
         },
         horizon: s.mpc.horizon_for(&s.task),
+        scheme: s.mpc.scheme,
+        rti_iterations: Some(s.mpc.rti_iterations),
         tracking: s
             .task
             .reference

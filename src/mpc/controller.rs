@@ -38,13 +38,23 @@
 //! buffers reused from step to step (the solver's own per-solve report is the solver's business,
 //! see `tests/alloc.rs`). Cold steps, fallbacks and injected faults may allocate.
 //!
-//! # Extending it
+//! # Schemes and the step budget
 //!
-//! A real-time iteration (acados' `prepare()` / `feedback(t, state)`) splits [`Controller::step`]
-//! at the point where the measured state enters ([`Controller::step`] calls `set_initial_state`
-//! on the planner just before the solves); a Python binding wraps [`Controller::new`] and
-//! [`Controller::step`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
-//! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`).
+//! * [`Scheme::Converged`] (default): every step solves to convergence as above.
+//! * [`Scheme::Rti`]: the real-time iteration ([`rti`]): [`Controller::feedback`] corrects the plan
+//!   prepared for the predicted state by one back-substitution with the measured one, and
+//!   [`Controller::prepare`] (after the command is sent) shifts, linearises and factorises for the
+//!   next step; [`Controller::step`] is the two in turn.
+//! * [`ControllerSettings::step_budget`]: a wall-clock deadline for every step after the first,
+//!   shared by its solves, with a prediction of the next iteration's length
+//!   ([`crate::solver::deadline`]).
+//!
+//! A Python binding wraps [`Controller::new`], [`Controller::step`], [`Controller::feedback`] and
+//! [`Controller::prepare`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
+//! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`, `feedback`,
+//! `prepare_ms`).
+
+pub mod rti;
 
 use super::closed_loop::{snap_alpha, FrictionRecord, MpcError, Realization, StatusCounts};
 use super::friction::{EstimatorSettings, FrictionEstimator, IntervalObservation};
@@ -53,7 +63,7 @@ use super::reference::Reference;
 use crate::model::{Params, Units, NU, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::Phase;
-use crate::solver::{ContinuationSettings, PenaltyForm, Settings, Silent, SolverStatus};
+use crate::solver::{ContinuationSettings, Deadline, PenaltyForm, Settings, Silent, SolverStatus};
 use std::time::{Duration, Instant};
 
 /// How the prediction horizon moves from step to step.
@@ -66,6 +76,18 @@ pub enum Horizon {
     /// A fixed window of `N` intervals (`T = N h`) from each step's time, without end; the terminal
     /// cost holds the window's end to the target (or to the reference at `t + T`).
     Receding,
+}
+
+/// How each step computes its plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Every step solves its problem to convergence (warm start, guard, candidates; the paper's).
+    #[default]
+    Converged,
+    /// The real-time iteration ([`rti`]): the plan for the predicted next state is prepared
+    /// after each command, and the measured state enters by one back-substitution.
+    Rti,
 }
 
 /// Trajectory tracking: a reference and the weights of the stage cost on the distance from it.
@@ -83,6 +105,13 @@ pub struct Tracking {
 pub struct ControllerSettings {
     /// Shrinking (default) or receding horizon.
     pub horizon: Horizon,
+    /// Converged steps (default) or the real-time iteration.
+    pub scheme: Scheme,
+    /// Solver iterations of each real-time-iteration preparation ([`rti`]): `Some(0)` (default)
+    /// none, the feedback's Newton step being the one iteration per sample (Diehl's RTI);
+    /// `Some(k)` at most `k` iterations of the warm solve for the predicted state before the
+    /// linearisation; `None` that solve to convergence (Zavala and Biegler's advanced step).
+    pub rti_iterations: Option<usize>,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
     /// Warm-start each step from the shifted previous solution. Default true.
@@ -110,12 +139,21 @@ pub struct ControllerSettings {
     pub estimator: EstimatorSettings,
     /// Track a reference (default none: the point or line task of `ocp.target`).
     pub tracking: Option<Tracking>,
-    /// Wall-clock budget of every step after the first (default none): every solve of the step
-    /// (warm, restart, cold schemes, rescue) shares the deadline `start + budget` ([`Settings::deadline`]),
-    /// a solve that runs out ends `time_limit`, a candidate whose turn comes after the deadline is
-    /// not tried, and the step uses the best converged plan it has (else the fallback). Step 0 is
-    /// not budgeted: there is no plan yet to fall back on (a deployment computes it before the
-    /// robot starts). A budgeted step copies the planner settings (allocates).
+    /// Wall-clock budget of every step after the first (default none). Every solve of the step
+    /// (warm, restart, cold schemes, rescue) shares one [`Deadline`] (`crate::solver::deadline`):
+    /// a solve ends `time_limit` before an iteration predicted to overrun it, a candidate that
+    /// cannot start in time is not tried, and the step uses the best converged plan it has (else
+    /// the fallback). The deadline is `start + budget − reserve`, the reserve being the time the
+    /// previous step spent after its last solve (evaluating and adopting the plan); an iteration
+    /// is predicted to last as long as the longest of this step so far, of the previous step, or
+    /// half the previous step's prediction (a decay, so that one pre-empted iteration does not
+    /// stop every later step before it starts). The solves take no copy of the planner settings
+    /// (a budgeted warm step allocates nothing).
+    ///
+    /// Step 0 is not budgeted: there is no plan yet to fall back on, and a plan cut short would
+    /// start the robot on a point that is no plan at all; a deployment computes step 0 before the
+    /// robot starts (or with its own, longer budget via [`Settings::time_limit`]). Its
+    /// iterations are timed to seed the first budgeted step's prediction.
     pub step_budget: Option<Duration>,
 }
 
@@ -123,6 +161,8 @@ impl Default for ControllerSettings {
     fn default() -> Self {
         Self {
             horizon: Horizon::Shrinking,
+            scheme: Scheme::Converged,
+            rti_iterations: Some(0),
             realization: Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
@@ -251,6 +291,12 @@ pub struct Command {
     pub failed_solves: StatusCounts,
     /// The friction estimate the step planned with (`adapt_friction` only).
     pub friction: Option<FrictionRecord>,
+    /// The command is a real-time iteration's feedback ([`Scheme::Rti`]): `solve_ms` is the
+    /// feedback phase's time, `iterations` 0.
+    pub feedback: bool,
+    /// Wall time of the preparation that followed this command within [`Controller::step`] (ms;
+    /// [`Scheme::Rti`] only, `None` when there was nothing to prepare).
+    pub prepare_ms: Option<f64>,
     phases: Phases,
     states: Vec<[f64; NX]>,
     controls: Vec<[f64; NU]>,
@@ -276,6 +322,8 @@ impl Command {
             objective: f64::NAN,
             failed_solves: StatusCounts::default(),
             friction: None,
+            feedback: false,
+            prepare_ms: None,
             phases: Phases::none(),
             states,
             controls,
@@ -318,6 +366,13 @@ impl Command {
     }
 }
 
+/// A step's problem: its OCP (remaining intervals, model, initial state) and the measured state.
+#[derive(Debug, Clone, Copy)]
+struct StepProblem {
+    config: OcpConfig,
+    measured: [f64; NX],
+}
+
 /// The loop state carried from step to step.
 #[derive(Debug)]
 struct Memory {
@@ -331,6 +386,36 @@ struct Memory {
     sur_deviation: f64,
     /// The previous step's measured state and returned phases (for the estimator).
     last: Option<([f64; NX], Phases)>,
+    /// What the last budgeted step measured, for the next one's deadline.
+    budget: BudgetEstimate,
+    /// The barrier parameter at the end of the last solve (the real-time iteration's `μ`).
+    barrier: f64,
+}
+
+/// The step budget's predictions, carried from one budgeted step to the next (see
+/// [`ControllerSettings::step_budget`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct BudgetEstimate {
+    /// The predicted duration of a solver iteration: the longest of the last step, or half the
+    /// previous prediction if that is longer.
+    iteration: Duration,
+    /// The time from the last solver return to the end of the last budgeted step (the plan's
+    /// evaluation and adoption, the command's realisation).
+    reserve: Duration,
+}
+
+impl BudgetEstimate {
+    /// Learns from the deadline of a step that ended at `end`: the longer of its longest iteration
+    /// and half the previous prediction (so that a long outlier, which may stop every later step
+    /// before its first iteration, is forgotten within a few steps), and the time from its last
+    /// solver return to `end`.
+    fn learn(&mut self, deadline: Option<Deadline>, end: Instant) {
+        let Some(d) = deadline else { return };
+        self.iteration = d.longest_observed().max(self.iteration / 2);
+        if let Some(returned) = d.returned() {
+            self.reserve = end.saturating_duration_since(returned);
+        }
+    }
 }
 
 impl Memory {
@@ -341,6 +426,8 @@ impl Memory {
             first_plan: None,
             sur_deviation: 0.0,
             last: None,
+            budget: BudgetEstimate::default(),
+            barrier: f64::NAN,
         }
     }
 }
@@ -355,6 +442,9 @@ pub struct Controller {
     settings: ControllerSettings,
     /// The restart candidate's planner settings.
     restart: Option<PlannerSettings>,
+    /// The real-time iteration's preparation settings (the warm solve capped at
+    /// [`ControllerSettings::rti_iterations`]).
+    rti_planner: PlannerSettings,
     /// Shrinking: `planners[m − 1]` solves on `m` intervals; receding: the one planner of `N`.
     planners: Vec<Planner>,
     estimator: Option<FrictionEstimator>,
@@ -367,6 +457,8 @@ pub struct Controller {
     command: Command,
     /// The reference's states at the plan's nodes (tracking only).
     reference_nodes: Vec<[f64; NX]>,
+    /// The real-time iteration's preparation for the next step ([`Scheme::Rti`]).
+    prepared: Option<rti::Prepared>,
 }
 
 impl Controller {
@@ -418,6 +510,15 @@ impl Controller {
                 warm: r.clone(),
                 ..planner.clone()
             }),
+            rti_planner: PlannerSettings {
+                warm: Settings {
+                    max_iterations: settings
+                        .rti_iterations
+                        .unwrap_or(planner.warm.max_iterations),
+                    ..planner.warm.clone()
+                },
+                ..planner.clone()
+            },
             settings: settings.clone(),
             planners,
             estimator,
@@ -430,6 +531,7 @@ impl Controller {
             candidate: Plan::empty(),
             command: Command::new(Some(ocp.intervals)),
             reference_nodes: Vec::with_capacity(ocp.intervals + 1),
+            prepared: None,
         })
     }
 
@@ -454,6 +556,11 @@ impl Controller {
         self.ocp.step()
     }
 
+    /// The command of the last step (its `prepare_ms` updated by a later [`Controller::prepare`]).
+    pub fn last_command(&self) -> &Command {
+        &self.command
+    }
+
     /// The plan of step 0 (the paper's open-loop solution), once step 0 has run.
     pub fn first_plan(&self) -> Option<&Plan> {
         self.memory.first_plan.as_ref()
@@ -463,6 +570,7 @@ impl Controller {
     /// The planners' memory is kept.
     pub fn reset(&mut self) {
         self.memory = Memory::new();
+        self.prepared = None;
         self.faults = StepFaults::default();
         if let Some(e) = self.estimator.as_mut() {
             e.reset();
@@ -475,8 +583,29 @@ impl Controller {
     }
 
     /// One control tick: plans from the measured state `z` at time `t` and returns the interval's
-    /// command. Errors only on bad input (a non-finite state) or after the last step.
+    /// command. Errors only on bad input (a non-finite state) or after the last step. With
+    /// [`Scheme::Rti`] this is [`Controller::feedback`] then [`Controller::prepare`] (the
+    /// command is the feedback's); with [`Scheme::Converged`] the converged step.
     pub fn step(&mut self, t: f64, z: &[f64; NX]) -> Result<&Command, MpcError> {
+        self.feedback(t, z)?;
+        self.prepare()?;
+        Ok(&self.command)
+    }
+
+    /// The converged scheme's step: solves the step's problem (warm start, guard, candidates,
+    /// fallback; module docs) and realises its plan into the command.
+    fn converged_step(&mut self, t: f64, z: &[f64; NX]) -> Result<(), MpcError> {
+        let problem = self.step_problem(z)?;
+        let faults = std::mem::take(&mut self.faults);
+        let mut cmd = self.begin_command(t, &problem.config.params);
+        let result = self.plan_step(&problem.config, faults, &mut cmd);
+        self.finish_command(cmd, &problem);
+        result
+    }
+
+    /// The problem of the next step from the measured state `z`: its remaining intervals, the
+    /// predictor's model, the initial state (projected for the rolling predictor), checked.
+    fn step_problem(&mut self, z: &[f64; NX]) -> Result<StepProblem, MpcError> {
         let k = self.memory.k;
         let n = self.ocp.intervals;
         let remaining = match self.settings.horizon {
@@ -485,32 +614,39 @@ impl Controller {
             Horizon::Receding => n,
         };
         let model = self.planning_model(z);
-        let measured = *z;
-        let mut z = *z;
+        let mut start = *z;
         if self.settings.planner.predictor == super::planner::Predictor::Rolling {
             // The slip-unaware baseline plans from the nearest rolling state (M-orthogonal).
             crate::model::contact::project_onto_rolling(
                 &model,
-                &mut z,
+                &mut start,
                 [crate::model::Mode::Rolling; 2],
             );
         }
-        let z = &z;
         let config = OcpConfig {
             intervals: remaining,
             horizon: self.ocp.step() * remaining as f64,
-            initial_state: *z,
+            initial_state: start,
             params: model,
             ..self.ocp
         };
         config.validate().map_err(PlanError::from)?;
-        let faults = std::mem::take(&mut self.faults);
-        // The command is taken out while the solves borrow the controller (no allocation: the
-        // placeholder's vectors are empty).
+        Ok(StepProblem {
+            config,
+            measured: *z,
+        })
+    }
+
+    /// The command of step `k` at time `t`, taken out of the controller while the solves borrow it
+    /// (no allocation: the placeholder's vectors are empty), with the friction estimate the step
+    /// plans with (`model`).
+    fn begin_command(&mut self, t: f64, model: &Params) -> Command {
         let mut cmd = std::mem::replace(&mut self.command, Command::new(None));
-        cmd.k = k;
+        cmd.k = self.memory.k;
         cmd.t = t;
         cmd.failed_solves = StatusCounts::default();
+        cmd.feedback = false;
+        cmd.prepare_ms = None;
         cmd.friction = self.estimator.as_ref().map(|est| {
             let e = est.estimate();
             FrictionRecord {
@@ -522,25 +658,34 @@ impl Controller {
                 planned: [model.mu_dynamic, model.mu_static],
             }
         });
-        let result = self.plan_step(&config, faults, &mut cmd);
+        cmd
+    }
+
+    /// Puts the command back and counts the step.
+    fn finish_command(&mut self, cmd: Command, problem: &StepProblem) {
         self.command = cmd;
-        result?;
         if let Some(last) = self.memory.last.as_mut() {
             // The estimator learns from measurements, not from a projected state.
-            last.0 = measured;
+            last.0 = problem.measured;
         }
         self.memory.k += 1;
-        Ok(&self.command)
     }
 
     /// The predictor's model for this step: the friction estimate after learning from the previous
     /// interval (`adapt_friction`), then the margin.
     fn planning_model(&mut self, z: &[f64; NX]) -> Params {
-        let mut model = self.ocp.params;
         if let Some(est) = self.estimator.as_mut() {
             if let Some((start, phases)) = self.memory.last.take() {
                 est.observe(&IntervalObservation::new(start, *z, phases.as_slice()));
             }
+        }
+        self.current_model()
+    }
+
+    /// The predictor's model from the current friction estimate (`adapt_friction`) and the margin.
+    fn current_model(&self) -> Params {
+        let mut model = self.ocp.params;
+        if let Some(est) = self.estimator.as_ref() {
             model = est.model_params(&self.ocp.params);
         }
         let margin = self.settings.friction_margin;
@@ -549,6 +694,28 @@ impl Controller {
             model.mu_static *= 1.0 - margin;
         }
         model
+    }
+
+    /// Sets the problem of `planner` for a step at time `t`: the initial state, the model and, when
+    /// tracking, the reference at the plan's nodes.
+    fn load_problem(&mut self, index: usize, config: &OcpConfig, t: f64) {
+        let planner = &mut self.planners[index];
+        planner
+            .transcription_mut()
+            .set_initial_state(&config.initial_state);
+        planner.transcription_mut().set_params(config.params);
+        if let Some(tracking) = &self.settings.tracking {
+            let h = self.ocp.step();
+            let nodes = &mut self.reference_nodes;
+            nodes.clear();
+            nodes.extend(
+                (0..=config.intervals)
+                    .map(|j| tracking.reference.state(t + j as f64 * h, &self.ocp.params)),
+            );
+            planner
+                .transcription_mut()
+                .set_tracking(&tracking.weights, nodes);
+        }
     }
 
     /// Solves, chooses the plan (or falls back) and realises it into `cmd`.
@@ -561,32 +728,20 @@ impl Controller {
         let t_solve = Instant::now();
         let remaining = config.intervals;
         let index = self.planners.len().min(remaining) - 1;
+        self.load_problem(index, config, cmd.t);
         let planner = &mut self.planners[index];
-        planner
-            .transcription_mut()
-            .set_initial_state(&config.initial_state);
-        planner.transcription_mut().set_params(config.params);
-        if let Some(tracking) = &self.settings.tracking {
-            let h = self.ocp.step();
-            let nodes = &mut self.reference_nodes;
-            nodes.clear();
-            nodes.extend((0..=remaining).map(|j| {
-                tracking
-                    .reference
-                    .state(cmd.t + j as f64 * h, &self.ocp.params)
-            }));
-            planner
-                .transcription_mut()
-                .set_tracking(&tracking.weights, nodes);
+        let budgeted = self.settings.step_budget.is_some();
+        if let Some(budget) = self.settings.step_budget {
+            // Step 0 (no plan to fall back on) is not budgeted: its deadline is an hour away and
+            // only times its iterations for the first budgeted step.
+            let budget = match self.memory.prev {
+                Some(_) => budget.saturating_sub(self.memory.budget.reserve),
+                None => Duration::from_secs(3600),
+            };
+            let carried = self.memory.budget.iteration;
+            planner.set_deadline(Some(Deadline::new(t_solve + budget, carried)));
         }
-        let deadline = self
-            .settings
-            .step_budget
-            .filter(|_| self.memory.prev.is_some())
-            .map(|budget| t_solve + budget);
-        let in_time = || deadline.is_none_or(|d| Instant::now() < d);
-        let faulty =
-            (faults.any() || deadline.is_some()).then(|| self.limited_settings(faults, deadline));
+        let faulty = faults.any().then(|| self.limited_settings(faults));
         let (settings, restart) = match &faulty {
             Some((s, r)) => (s, r.as_ref()),
             None => (&self.settings.planner, self.restart.as_ref()),
@@ -633,7 +788,7 @@ impl Controller {
         };
         let mut run_schemes = cold;
         if let (true, true, Some(restart), Some((pplan, _))) = (
-            cold && in_time(),
+            cold && in_time(planner),
             self.settings.warm_start,
             restart,
             memory.prev.as_ref(),
@@ -651,7 +806,7 @@ impl Controller {
             }
             run_schemes = above_guard(&chosen, &memory.prev);
         }
-        if run_schemes && in_time() {
+        if run_schemes && in_time(planner) {
             // The paper's scheme; when its plan is still above the guard (a worse local optimum of
             // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
             let alternative = ContinuationSettings {
@@ -677,12 +832,12 @@ impl Controller {
                     // Nothing to fall back on at the first step: keep the attempt.
                     memory.first_plan = Some(plan);
                 }
-                if !above_guard(&chosen, &memory.prev) || attempt == 1 || !in_time() {
+                if !above_guard(&chosen, &memory.prev) || attempt == 1 || !in_time(planner) {
                     break;
                 }
             }
         }
-        if chosen.is_none() && run_schemes && in_time() {
+        if chosen.is_none() && run_schemes && in_time(planner) {
             // Both cold candidates failed: the planner's rescue schemes before a fallback.
             if let Some(plan) = planner.solve_rescue(settings, &mut Silent)? {
                 iterations += plan.result.iterations;
@@ -707,6 +862,11 @@ impl Controller {
             chosen = None;
         }
         self.adopt(chosen, last_status, config, cmd);
+        if budgeted {
+            let planner = &mut self.planners[index];
+            self.memory.budget.learn(planner.deadline(), Instant::now());
+            planner.set_deadline(None);
+        }
         Ok(())
     }
 
@@ -796,21 +956,10 @@ impl Controller {
         }
     }
 
-    /// The planner settings of a step with injected faults or a budget, and of its restart
-    /// candidate: every solve limited as the faults say, and by the step's `deadline`.
-    fn limited_settings(
-        &self,
-        faults: StepFaults,
-        deadline: Option<Instant>,
-    ) -> (PlannerSettings, Option<PlannerSettings>) {
+    /// The planner settings of a step with injected faults, and of its restart candidate: every
+    /// solve limited as the faults say.
+    fn limited_settings(&self, faults: StepFaults) -> (PlannerSettings, Option<PlannerSettings>) {
         let mut p = self.settings.planner.clone();
-        p.warm.deadline = deadline;
-        p.scheme.penalty.deadline = deadline;
-        p.scheme.hard.deadline = deadline;
-        for r in &mut p.rescue {
-            r.penalty.deadline = deadline;
-            r.hard.deadline = deadline;
-        }
         if faults.iteration_limit {
             p.warm.max_iterations = 1;
             p.scheme.penalty.max_iterations = 1;
@@ -833,13 +982,17 @@ impl Controller {
             warm: Settings {
                 max_iterations: p.warm.max_iterations.min(r.warm.max_iterations),
                 time_limit: p.warm.time_limit,
-                deadline,
                 ..r.warm.clone()
             },
             ..p.clone()
         });
         (p, restart)
     }
+}
+
+/// Whether a solve can still start under the planner's deadline (always, without one).
+fn in_time(planner: &Planner) -> bool {
+    planner.deadline().is_none_or(|d| !d.passed(Instant::now()))
 }
 
 /// The warm start of the next step from the plan in use: its tail (shrinking) or the plan rolled

@@ -23,8 +23,8 @@ use crate::ocp::{
     SmoothTranscription, Transcription,
 };
 use crate::solver::{
-    Continuation, ContinuationResult, ContinuationSettings, FeedbackInfo, Observer, ParameterStep,
-    Preparation, Settings, SolverError, SolverStatus,
+    Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,
+    Observer, ParameterStep, Preparation, Settings, SolverError, SolverStatus,
 };
 
 /// Why a plan could not be attempted (bad input; a plan that did not converge is a status).
@@ -292,6 +292,16 @@ impl Planner {
         self.transcription.as_ref()
     }
 
+    /// Sets (or clears) the deadline of every later solve ([`crate::solver::deadline`]).
+    pub fn set_deadline(&mut self, deadline: Option<Deadline>) {
+        self.scheme.set_deadline(deadline);
+    }
+
+    /// The deadline, with the iterations observed under it.
+    pub fn deadline(&self) -> Option<Deadline> {
+        self.scheme.deadline()
+    }
+
     /// Number of intervals.
     pub fn intervals(&self) -> usize {
         self.transcription.config().intervals
@@ -407,6 +417,7 @@ impl Planner {
         let config = *self.transcription.config();
         let mut smooth = SmoothTranscription::new(config)?;
         let mut smooth_scheme = Continuation::new(&mut smooth, scheme.hessian)?;
+        smooth_scheme.set_deadline(self.scheme.deadline());
         let x0 = smooth.zero_guess();
         let mut result = smooth_scheme.solve(&mut smooth, &x0, scheme, observer)?;
         let lifted = self
@@ -497,6 +508,29 @@ impl Planner {
             .prepare_feedback(self.transcription.as_mut(), &warm)?)
     }
 
+    /// The real-time iteration's preparation without a solve: `start` becomes the solver's point
+    /// and the feedback is prepared there at the barrier parameter `mu`
+    /// ([`crate::solver::Ipm::prepare_feedback_at`]; the feedback is then a Newton step).
+    pub fn prepare_feedback_from(
+        &mut self,
+        start: &WarmStart,
+        settings: &PlannerSettings,
+        mu: f64,
+    ) -> Result<Preparation, PlanError> {
+        let Some((l, zl, zu)) = start.duals.as_ref() else {
+            return Ok(Preparation::Failed);
+        };
+        let warm = self.tightened(&settings.warm);
+        let ipm = self.scheme.solver_mut();
+        ipm.set_primal_dual_start(&start.x, l, (zl, zu))?;
+        Ok(ipm.prepare_feedback_at(self.transcription.as_mut(), &warm, mu)?)
+    }
+
+    /// The barrier parameter at the end of the last solve.
+    pub fn barrier_parameter(&self) -> f64 {
+        self.scheme.solver().last_barrier_parameter()
+    }
+
     /// The advanced-step feedback for the measured state `z0` (SI): sets it as the problem's `z_0`
     /// and corrects the prepared plan by one back-substitution ([`Planner::feedback_x`]). The
     /// problem's `z_0` must still be the state the prepared plan was solved for. Does not allocate
@@ -522,6 +556,11 @@ impl Planner {
     /// The primal point of the last [`Planner::feedback`] (the robot's units, as [`Plan::x`]).
     pub fn feedback_x(&self) -> &[f64] {
         self.scheme.solver().feedback_point().x
+    }
+
+    /// The primal-dual point of the last [`Planner::feedback`] (a warm start for the next step).
+    pub fn feedback_point(&self) -> FeedbackPoint<'_> {
+        self.scheme.solver().feedback_point()
     }
 
     /// The hard stage alone from `guess`.

@@ -526,6 +526,14 @@ pub struct MpcTable {
     /// Wall-clock budget of every step after the first (ms; default none): see
     /// [`crate::mpc::ControllerSettings::step_budget`]. Positive.
     pub step_budget_ms: Option<f64>,
+    /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
+    /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
+    /// back-substitution; [`crate::mpc::controller::rti`]).
+    pub scheme: crate::mpc::Scheme,
+    /// Solver iterations of each RTI preparation before its linearisation (default `0`: the
+    /// feedback's Newton step is the one iteration per sample); see
+    /// [`crate::mpc::ControllerSettings::rti_iterations`].
+    pub rti_iterations: usize,
 }
 
 /// `[mpc] predictor`.
@@ -550,6 +558,8 @@ impl Default for MpcTable {
             horizon: None,
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
+            scheme: crate::mpc::Scheme::Converged,
+            rti_iterations: 0,
         }
     }
 }
