@@ -19,7 +19,7 @@ const TOL: f64 = 1e-6;
 fn task1_n4() -> CompareConfig {
     CompareConfig {
         intervals: vec![4],
-        threads: Some(2),
+        threads: std::num::NonZeroUsize::new(2),
         ..CompareConfig::default()
     }
 }
@@ -116,13 +116,6 @@ fn bad_configurations_are_errors() {
     assert!(matches!(
         run(&|c| c.intervals = vec![4, 0]),
         CompareError::Config { intervals: 0, .. }
-    ));
-    assert!(matches!(
-        run(&|c| c.threads = Some(0)),
-        CompareError::Setting {
-            field: "threads",
-            ..
-        }
     ));
     assert!(matches!(
         run(&|c| c.bnb_relative_tolerance = f64::NAN),

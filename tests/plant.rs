@@ -539,7 +539,8 @@ fn simulate_command_writes_the_documented_outputs() {
         String::from_utf8_lossy(&out.stderr)
     );
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("simulation.json")).unwrap())
+            .unwrap();
     let events = summary["events"].as_array().unwrap();
     assert_eq!(events.len(), 2);
     for e in events {
@@ -548,7 +549,7 @@ fn simulate_command_writes_the_documented_outputs() {
     }
     assert!(summary["energy_residual"].as_f64().unwrap().abs() < 1e-8);
     assert_eq!(summary["final_state"].as_array().unwrap().len(), 8);
-    let traj = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let traj = std::fs::read_to_string(dir.join("simulation.csv")).unwrap();
     let mut lines = traj.lines();
     assert_eq!(
         lines.next().unwrap(),

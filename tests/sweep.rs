@@ -37,7 +37,7 @@ fn the_ci_sweep_succeeds_and_does_not_depend_on_jobs() {
     assert_eq!(spec.runs, 6);
     let go = |jobs| {
         let options = SweepOptions {
-            jobs,
+            jobs: std::num::NonZeroUsize::new(jobs).unwrap(),
             shard: Shard::ALL,
             resume: false,
         };

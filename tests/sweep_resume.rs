@@ -139,7 +139,7 @@ fn a_torn_journal_is_truncated_and_another_sweeps_journal_refused() {
     let (full, cut) = (d.join("full"), d.join("cut"));
     let spec = SweepSpec::load(root().join(SPEC)).unwrap();
     let options = SweepOptions {
-        jobs: 2,
+        jobs: std::num::NonZeroUsize::new(2).unwrap(),
         shard: Shard { index: 1, count: 4 },
         resume: false,
     };

@@ -1,34 +1,28 @@
 //! The `slipmpc` command-line tool. Each subcommand is a thin shell around the library: parse the
-//! arguments, call the library, write the outputs, print a short report.
+//! arguments, call the library (which writes the outputs), print the summary.
+//!
+//! The convention every command follows (README: Commands): `--out` names where the outputs go
+//! (default `out/<command>/<name>/`), `--quiet` leaves nothing on stderr but errors, `--json`
+//! prints the command's summary as one JSON document on stdout instead of the text; exit code 0
+//! when the command did its job (whatever the outcome it reports), 1 on an error, 2 on a usage
+//! error (clap's).
 
 use clap::{Args, Parser, Subcommand};
-use slipmpc::model::{Mode, STATE_NAMES};
+use serde::Serialize;
+use slipmpc::jobs::simulate::{Input, SimulationSummary};
 use slipmpc::scenario::Scenario;
-use slipmpc::sim::record::{write_run, Summary};
-use slipmpc::sim::{Phase, Plant, Settings};
+use std::fmt::Write as _;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// `println!` that ignores a closed stdout (e.g. `slipmpc run … | head -1`) instead of panicking.
-macro_rules! outln {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($t)*);
-    }};
-}
-
-/// `print!` that ignores a closed stdout.
-macro_rules! out {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = write!(std::io::stdout(), $($t)*);
-    }};
-}
 
 /// Hybrid model predictive control of a differential-drive robot whose wheels roll or slide.
 ///
 /// Scenario files (TOML) describe the robot, the task, the cost and the real plant; see
-/// `scenarios/paper-point.toml`. Outputs go to `out/<scenario name>/` unless `--out` says otherwise.
+/// `scenarios/paper-point.toml`. Every command takes `--out` (outputs go to
+/// `out/<command>/<name>/` unless it says otherwise), `--quiet` (nothing on stderr but errors) and
+/// `--json` (the summary as one JSON document on stdout). Exit codes: 0 done (also for a run that
+/// misses its target: the outcome is in the summary), 1 error, 2 usage error.
 #[derive(Debug, Parser)]
 #[command(name = "slipmpc", version, about, long_about)]
 struct Cli {
@@ -42,9 +36,10 @@ enum Command {
     ///
     /// Starts from the scenario's initial state with the `[plant]` parameters and applies either
     /// constant motor torques (`--torque U1,U2`) or the regenerative brake (`--brake`) for
-    /// `--duration` seconds. Writes `trajectory.csv` (t, the 8 states, each wheel's mode, the applied
-    /// torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t, wheel, from,
-    /// to) and `summary.json` (final state, events, energy residual, running integrals).
+    /// `--duration` seconds. Writes `simulation.csv` (t, the 8 states, each wheel's mode, the
+    /// applied torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t,
+    /// wheel, from, to) and `simulation.json` (final state, events, energy residual, running
+    /// integrals).
     Simulate(SimulateArgs),
     /// Solve the open-loop embedded optimal control problem (the paper's scheme).
     ///
@@ -61,8 +56,8 @@ enum Command {
     /// interval's control, with α realised as an on/off brake (`[mpc] realization`). With
     /// `[task] reference` (tracking) a receding window rolls forward for `[task] duration`. Writes
     /// `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path),
-    /// `reference.csv` (tracking), `figure.png` and `figure.svg`. Exits non-zero only on bad input
-    /// or unwritable output; an unsuccessful run is reported in `summary.json`.
+    /// `reference.csv` (tracking), `figure.png` and `figure.svg`. A run that misses its target
+    /// exits 0: `success` in `summary.json` says so.
     Run(RunArgs),
     /// Measure the paper's claim: the embedded problem against combinatorial search over brake
     /// schedules.
@@ -109,6 +104,7 @@ enum Command {
     /// at N = 20 … 640 (h = 0.1) with t(640)/t(80). The machine may be shared: quote medians.
     /// With --ipopt, also runs `bench/ipopt_reference.py` (needs python3 with casadi) and prints
     /// both objectives (agreement to 1e-4 relative) and the speed-ups (IPOPT time / slipmpc time).
+    /// Writes `bench.json` (the document `--json` prints).
     Bench(BenchArgs),
     /// Run the robot zoo: every robot of `scenarios/robots/` on a dry, a wet and an icy floor, on the
     /// paper's two tasks in the robot's own units, open loop and closed loop.
@@ -119,6 +115,41 @@ enum Command {
     /// (solve times per robot) and each case's run outputs under `<out>/<case>/`. Prints the table.
     /// Cases run one at a time by default so that their timings compare.
     Zoo(ZooArgs),
+}
+
+/// The flags every command takes besides `--out`.
+#[derive(Debug, Clone, Copy, Args)]
+struct Output {
+    /// Nothing on stderr but errors (no progress, no warnings).
+    #[arg(long)]
+    quiet: bool,
+    /// Print the command's summary as one JSON document on stdout instead of the text.
+    #[arg(long)]
+    json: bool,
+}
+
+impl Output {
+    /// A progress or warning line on stderr, unless `--quiet`.
+    fn note(self, line: std::fmt::Arguments<'_>) {
+        if !self.quiet {
+            eprintln!("{line}");
+        }
+    }
+
+    /// Prints the summary: as JSON with `--json`, else the text `text` makes.
+    fn print<T: Serialize + ?Sized>(self, summary: &T, text: impl FnOnce() -> String) -> CliResult {
+        let doc = if self.json {
+            let mut doc = serde_json::to_string_pretty(summary)?;
+            doc.push('\n');
+            doc
+        } else {
+            text()
+        };
+        use std::io::Write as _;
+        // A closed stdout (e.g. `slipmpc run … | head -1`) is not an error: the files are what counts.
+        let _ = std::io::stdout().write_all(doc.as_bytes());
+        Ok(())
+    }
 }
 
 #[derive(Debug, Args)]
@@ -132,57 +163,57 @@ struct ZooArgs {
     /// Only the robots whose file name contains one of these (comma-separated).
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     only: Vec<String>,
-    /// Cases run in parallel (more than 1 disturbs the timings on a small machine).
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    jobs: usize,
+    /// Cases run in parallel, at least 1 (more than 1 disturbs the timings on a small machine).
+    #[arg(long, value_name = "N", default_value = "1")]
+    jobs: NonZeroUsize,
     /// Also write each case's closed-loop figure.
     #[arg(long)]
     plots: bool,
-    /// No progress on stderr.
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
 struct BenchArgs {
-    /// Print one JSON document on stdout instead of the table (progress stays on stderr).
-    #[arg(long)]
-    json: bool,
+    /// Output folder (created if needed) [default: out/bench/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     /// Also run the CasADi + IPOPT reference and compare.
     #[arg(long)]
     ipopt: bool,
-    /// Repetitions of every case [default: 20 for the small cases, 5 for the cold schemes and
-    /// closed loops].
+    /// Repetitions of every case, at least 1 [default: 20 for the small cases, 5 for the cold
+    /// schemes and closed loops].
     #[arg(long, value_name = "K")]
-    repeat: Option<usize>,
+    repeat: Option<NonZeroUsize>,
     /// Python interpreter for --ipopt.
     #[arg(long, value_name = "PATH", default_value = "python3")]
     python: String,
     /// The reference script for --ipopt [default: bench/ipopt_reference.py of the source tree].
     #[arg(long, value_name = "PATH")]
     ipopt_script: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
 struct SweepArgs {
     /// Sweep file (TOML).
     sweep: PathBuf,
-    /// Output folder (created if needed) [default: out/<sweep name>/].
+    /// Output folder (created if needed) [default: out/sweep/<sweep name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Worker threads [default: the number of CPUs].
+    /// Worker threads, at least 1 [default: the number of CPUs].
     #[arg(long, value_name = "N")]
-    jobs: Option<usize>,
+    jobs: Option<NonZeroUsize>,
     /// Run only the runs with index ≡ K (mod M), 0 ≤ K < M (e.g. one Slurm array task each).
-    #[arg(long, value_name = "K/M")]
-    shard: Option<String>,
+    #[arg(long, value_name = "K/M", value_parser = slipmpc::sweep::Shard::parse)]
+    shard: Option<slipmpc::sweep::Shard>,
     /// Continue the sweep recorded in the output folder's journal: keep its runs, run the rest
     /// (starts afresh when there is no journal; refuses a journal of another sweep or shard).
     #[arg(long)]
     resume: bool,
-    /// No progress bar (it is hidden anyway when stderr is not a terminal).
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
@@ -193,56 +224,61 @@ struct MergeArgs {
     /// Output folder of the merged files (created if needed).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
 struct SolveArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Output folder (created if needed) [default: out/<scenario name>/].
+    /// Output folder (created if needed) [default: out/solve/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
 struct CompareArgs {
     /// Scenario file (TOML); its task, horizon and cost define the problem.
     scenario: PathBuf,
-    /// Numbers of intervals to compare, comma-separated, e.g. `4,6,8,10,12,14`.
+    /// Numbers of intervals to compare, comma-separated positive numbers, e.g. `4,6,8,10,12,14`.
     #[arg(
         long,
         value_name = "LIST",
         value_delimiter = ',',
         default_value = "4,6,8,10,12"
     )]
-    intervals: Vec<usize>,
+    intervals: Vec<NonZeroUsize>,
     /// Largest N that is enumerated exhaustively (2^N NLPs).
     #[arg(long, value_name = "N", default_value_t = 14)]
     max_enumeration: usize,
-    /// Worker threads for the enumeration [default: all cores].
+    /// Worker threads for the enumeration, at least 1 [default: all cores].
     #[arg(long, value_name = "N")]
-    jobs: Option<usize>,
-    /// Output folder (created if needed) [default: out/<scenario name>/compare/].
+    jobs: Option<NonZeroUsize>,
+    /// Output folder (created if needed) [default: out/compare/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
 struct RunArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Output folder (created if needed) [default: out/<scenario name>/].
+    /// Output folder (created if needed) [default: out/run/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Do not draw figure.png and figure.svg.
     #[arg(long)]
     no_plots: bool,
-    /// No progress line per step on stderr.
-    #[arg(long)]
-    quiet: bool,
     /// Also write the interactive report.html (as `slipmpc report DIR`).
     #[arg(long)]
     html: bool,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
@@ -252,6 +288,8 @@ struct ReportArgs {
     /// The page to write [default: DIR/report.html].
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 #[derive(Debug, Args)]
@@ -269,9 +307,11 @@ struct SimulateArgs {
     /// Simulated time (s), positive.
     #[arg(long, value_name = "T", value_parser = parse_duration)]
     duration: f64,
-    /// Output folder (created if needed) [default: out/<scenario name>/].
+    /// Output folder (created if needed) [default: out/simulate/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 fn parse_torque(s: &str) -> Result<[f64; 2], String> {
@@ -308,105 +348,94 @@ fn parse_duration(s: &str) -> Result<f64, String> {
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
 
-fn default_out(name: &str) -> PathBuf {
-    Path::new("out").join(name)
+/// The output folder: `--out` if given, else `out/<command>/<name>/`, so that no two commands
+/// share a default folder.
+fn out_dir(given: &Option<PathBuf>, command: &str, name: &str) -> PathBuf {
+    given
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(command).join(name))
 }
 
 fn simulate(args: &SimulateArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let params = scenario.plant;
-    let (phase, input) = match args.torque {
-        Some(u) => {
-            if let Some(x) = u.iter().find(|x| x.abs() > params.torque_limit) {
-                return Err(format!(
-                    "--torque {x} exceeds the plant's torque_limit {}",
-                    params.torque_limit
-                )
-                .into());
-            }
-            (
-                Phase::motor(args.duration, u),
-                format!("torque {},{}", u[0], u[1]),
-            )
-        }
-        None => (Phase::brake(args.duration), "brake".to_owned()),
-    };
-    let mut plant = Plant::new(params, scenario.task.initial_state, Settings::default())?;
-    plant.advance(&phase)?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(&scenario.name));
-    let summary = Summary::of(&plant, &scenario.name, &input);
-    write_run(&dir, &plant, &summary)
-        .map_err(|e| format!("cannot write outputs to {}: {e}", dir.display()))?;
+    let input = args.torque.map_or(Input::Brake, Input::Torque);
+    let dir = out_dir(&args.out, "simulate", &scenario.name);
+    let s = slipmpc::jobs::simulate::simulate(&scenario, input, args.duration, &dir)?;
+    args.output.print(&s, || simulate_text(&s, args, &dir))
+}
 
-    outln!(
-        "scenario {} ({}), {input} for {} s",
-        scenario.name,
+fn simulate_text(s: &SimulationSummary, args: &SimulateArgs, dir: &Path) -> String {
+    let modes = |m: [&str; 2]| format!("wheel 1 {}, wheel 2 {}", m[0], m[1]);
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "scenario {} ({}), {} for {} s",
+        s.scenario,
         args.scenario.display(),
+        s.input,
         args.duration
     );
-    let initial = plant
-        .samples()
-        .first()
-        .map(|s| s.modes)
-        .unwrap_or(plant.modes());
-    outln!("initial modes: {}", modes_text(initial));
-    for e in plant.events() {
-        outln!(
+    let _ = writeln!(t, "initial modes: {}", modes(s.initial_modes));
+    for e in &s.events {
+        let _ = writeln!(
+            t,
             "  t = {:.6} s  wheel {}: {} -> {}",
-            e.t,
-            e.wheel,
-            e.from.name(),
-            e.to.name()
+            e.t, e.wheel, e.from, e.to
         );
     }
-    if plant.events().is_empty() {
-        outln!("  no mode changes");
+    if s.events.is_empty() {
+        let _ = writeln!(t, "  no mode changes");
     }
-    let z = plant.state();
-    let named: Vec<String> = STATE_NAMES
+    let named: Vec<String> = s
+        .state_names
         .iter()
-        .zip(z)
+        .zip(s.final_state)
         .map(|(n, v)| format!("{n}={v:.6}"))
         .collect();
-    outln!("final state at t = {}: {}", plant.time(), named.join(" "));
-    outln!("final modes: {}", modes_text(plant.modes()));
-    outln!("energy_residual = {:.3e} J", plant.energy_residual());
-    outln!(
-        "wrote {}/{{trajectory.csv, events.csv, summary.json}}",
+    let _ = writeln!(
+        t,
+        "final state at t = {}: {}",
+        s.final_time,
+        named.join(" ")
+    );
+    let _ = writeln!(t, "final modes: {}", modes(s.final_modes));
+    let _ = writeln!(t, "energy_residual = {:.3e} J", s.energy_residual);
+    let _ = writeln!(
+        t,
+        "wrote {}/{{simulation.csv, events.csv, simulation.json}}",
         dir.display()
     );
-    Ok(())
+    t
 }
 
 fn solve(args: &SolveArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(&scenario.name));
+    let dir = out_dir(&args.out, "solve", &scenario.name);
     let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
-    outln!(
-        "{}: {} in {} iterations, {:.1} ms; J = {:.6} (terminal {:.4}, motor {:.4}, slip {:.4}); max defect {:.2e}; final error {:.4}",
-        s.scenario, s.status, s.iterations, s.total_ms, s.objective, s.terms.terminal, s.terms.motor, s.terms.slip,
-        s.max_defect, s.final_error
-    );
-    for st in &s.stages {
-        outln!(
-            "  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms",
-            // A JSON string ("hard") without its quotes, a number as it is.
-            st.c4
-                .as_str()
-                .map_or_else(|| st.c4.to_string(), str::to_owned),
-            st.iterations,
-            st.status,
-            st.ms
+    args.output.print(&s, || {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "{}: {} in {} iterations, {:.1} ms; J = {:.6} (terminal {:.4}, motor {:.4}, slip {:.4}); max defect {:.2e}; final error {:.4}",
+            s.scenario, s.status, s.iterations, s.total_ms, s.objective, s.terms.terminal, s.terms.motor, s.terms.slip,
+            s.max_defect, s.final_error
         );
-    }
-    outln!("wrote {}/{{solution.json, solution.csv}}", dir.display());
-    Ok(())
+        for st in &s.stages {
+            let _ = writeln!(
+                t,
+                "  stage c4 = {:>6}: {:>4} iterations, {:<15} {:8.1} ms",
+                // A JSON string ("hard") without its quotes, a number as it is.
+                st.c4
+                    .as_str()
+                    .map_or_else(|| st.c4.to_string(), str::to_owned),
+                st.iterations,
+                st.status,
+                st.ms
+            );
+        }
+        let _ = writeln!(t, "wrote {}/{{solution.json, solution.csv}}", dir.display());
+        t
+    })
 }
 
 /// Prints one line per MPC step on stderr.
@@ -432,14 +461,11 @@ impl slipmpc::mpc::StepObserver for Progress {
 
 fn run(args: &RunArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(&scenario.name));
+    let dir = out_dir(&args.out, "run", &scenario.name);
     let options = slipmpc::jobs::run::RunOptions {
         plots: !args.no_plots,
     };
-    let s = if args.quiet {
+    let s = if args.output.quiet {
         slipmpc::jobs::run::run(&scenario, &dir, options, &mut slipmpc::solver::Silent)?
     } else {
         slipmpc::jobs::run::run(&scenario, &dir, options, &mut Progress)?
@@ -447,79 +473,105 @@ fn run(args: &RunArgs) -> CliResult {
     if args.html {
         slipmpc::report::html::write_run_report(&dir, &dir.join("report.html"))?;
     }
-    let roll = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
-    outln!(
-        "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
-        s.scenario,
-        if s.success { "success" } else { "FAILED to reach the target" },
-        s.final_error,
-        s.tolerance,
-        roll(s.first_rolling_time[0]),
-        roll(s.first_rolling_time[1]),
-        s.motor_energy,
-        s.closed_loop_cost
-    );
-    outln!(
-        "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
-        s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms
-    );
-    outln!(
-        "wrote {}/{{summary.json, trajectory.csv, events.csv, plans.csv{}{}}}",
-        dir.display(),
-        if s.tracking.is_some() {
-            ", reference.csv"
-        } else {
-            ""
-        },
-        if args.no_plots {
-            ""
-        } else {
-            ", figure.png, figure.svg"
+    args.output.print(&s, || {
+        let roll = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "{}: {}; final error {:.4} (tolerance {}); wheels first roll at {} / {}; motor energy {:.1}; closed-loop cost {:.2}",
+            s.scenario,
+            if s.success { "success" } else { "FAILED to reach the target" },
+            s.final_error,
+            s.tolerance,
+            roll(s.first_rolling_time[0]),
+            roll(s.first_rolling_time[1]),
+            s.motor_energy,
+            s.closed_loop_cost
+        );
+        let _ = writeln!(
+            t,
+            "solve time per step: median {:.2} ms, max {:.1} ms; {} cold steps, {} fallbacks; wall {:.0} ms",
+            s.solve_ms.median, s.solve_ms.max, s.cold_steps, s.fallbacks, s.wall_ms
+        );
+        let _ = writeln!(
+            t,
+            "wrote {}/{{summary.json, trajectory.csv, events.csv, plans.csv{}{}}}",
+            dir.display(),
+            if s.tracking.is_some() { ", reference.csv" } else { "" },
+            if args.no_plots { "" } else { ", figure.png, figure.svg" }
+        );
+        if args.html {
+            let _ = writeln!(t, "wrote {}", dir.join("report.html").display());
         }
-    );
-    if args.html {
-        outln!("wrote {}", dir.join("report.html").display());
-    }
-    Ok(())
+        t
+    })
+}
+
+/// What `report --json` prints.
+#[derive(Serialize)]
+struct ReportSummary {
+    /// The page written.
+    page: PathBuf,
+    /// `"run"` (a run's page) or `"table"` (a sweep's or zoo's).
+    kind: &'static str,
+    /// The run reports written for a table page's rows.
+    run_reports: Vec<PathBuf>,
+    /// Kept run outputs that could not be reported (left unlinked), with the reason.
+    skipped: Vec<String>,
 }
 
 fn report(args: &ReportArgs) -> CliResult {
     use slipmpc::report::html::{write_report, Written};
-    match write_report(&args.dir, args.out.as_deref())? {
-        Written::Run(page) => outln!("wrote {}", page.display()),
+    let s = match write_report(&args.dir, args.out.as_deref())? {
+        Written::Run(page) => ReportSummary {
+            page,
+            kind: "run",
+            run_reports: Vec::new(),
+            skipped: Vec::new(),
+        },
         Written::Table {
             page,
             run_reports,
             skipped,
-        } => {
-            for e in &skipped {
-                eprintln!("warning: run not linked: {e}");
-            }
-            outln!(
-                "wrote {} ({} run reports linked)",
-                page.display(),
-                run_reports.len()
-            );
-        }
+        } => ReportSummary {
+            page,
+            kind: "table",
+            run_reports,
+            skipped: skipped.iter().map(ToString::to_string).collect(),
+        },
+    };
+    for e in &s.skipped {
+        args.output
+            .note(format_args!("warning: run not linked: {e}"));
     }
-    Ok(())
+    args.output.print(&s, || {
+        if s.kind == "run" {
+            format!("wrote {}\n", s.page.display())
+        } else {
+            format!(
+                "wrote {} ({} run reports linked)\n",
+                s.page.display(),
+                s.run_reports.len()
+            )
+        }
+    })
 }
 
 fn sweep(args: &SweepArgs) -> CliResult {
     use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    use slipmpc::sweep::{Progress, Shard, SweepOptions, SweepSpec};
+    use slipmpc::sweep::{Progress, SweepOptions, SweepSpec};
     use std::io::IsTerminal;
     let spec = SweepSpec::load(&args.sweep)?;
     let mut options = SweepOptions::default();
     if let Some(j) = args.jobs {
         options.jobs = j;
     }
-    if let Some(s) = &args.shard {
-        options.shard = Shard::parse(s)?;
+    if let Some(s) = args.shard {
+        options.shard = s;
     }
     options.resume = args.resume;
-    let dir = args.out.clone().unwrap_or_else(|| default_out(&spec.name));
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+    let dir = out_dir(&args.out, "sweep", &spec.name);
+    let bar = if args.output.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
         ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
@@ -554,15 +606,12 @@ fn sweep(args: &SweepArgs) -> CliResult {
         }
     })?;
     bar.finish_and_clear();
-    print_sweep(&s, &dir);
-    Ok(())
+    args.output.print(&s, || sweep_text(&s, &dir))
 }
 
-fn print_sweep(s: &slipmpc::sweep::SweepSummary, dir: &Path) {
-    use std::io::Write;
+fn sweep_text(s: &slipmpc::sweep::SweepSummary, dir: &Path) -> String {
     let fmt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.4}"));
-    let mut out = std::io::stdout().lock();
-    // Write errors (a closed pipe) are ignored: the files are what counts.
+    let mut out = String::new();
     let _ = writeln!(
         out,
         "{}: {}/{} runs succeeded ({:.1} %), {} with errors; final error median {}, max {}",
@@ -609,45 +658,37 @@ fn print_sweep(s: &slipmpc::sweep::SweepSummary, dir: &Path) {
         dir.display(),
         if s.grid.is_some() { ", grid.png" } else { "" }
     );
+    out
 }
 
 fn merge(args: &MergeArgs) -> CliResult {
     let s = slipmpc::sweep::merge(&args.dirs, &args.out)?;
-    print_sweep(&s, &args.out);
-    Ok(())
+    args.output.print(&s, || sweep_text(&s, &args.out))
 }
 
 fn compare(args: &CompareArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    if args.intervals.is_empty() || args.intervals.contains(&0) {
-        return Err("--intervals needs a list of positive numbers, e.g. 4,6,8".into());
-    }
-    if args.jobs == Some(0) {
-        return Err("--jobs must be at least 1".into());
-    }
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(&scenario.name).join("compare"));
+    let dir = out_dir(&args.out, "compare", &scenario.name);
     let config = slipmpc::compare::CompareConfig {
         title: scenario.name.clone(),
         ocp: slipmpc::jobs::ocp_config(&scenario),
-        intervals: args.intervals.clone(),
+        intervals: args.intervals.iter().map(|n| n.get()).collect(),
         planner: slipmpc::jobs::planner_settings(&scenario),
         threads: args.jobs,
         max_enumeration_intervals: args.max_enumeration,
         ..slipmpc::compare::CompareConfig::default()
     };
     let report = slipmpc::compare::run_compare_with(&config, &mut |row| {
-        eprintln!("N = {} done", row.intervals);
+        args.output.note(format_args!("N = {} done", row.intervals));
     })?;
     slipmpc::compare::write_compare(&dir, &report)?;
-    out!("{}", slipmpc::compare::format_table(&report));
-    outln!(
-        "wrote {}/{{compare.json, compare.csv, compare.png}}",
-        dir.display()
-    );
-    Ok(())
+    args.output.print(&report, || {
+        format!(
+            "{}wrote {}/{{compare.json, compare.csv, compare.png}}\n",
+            slipmpc::compare::format_table(&report),
+            dir.display()
+        )
+    })
 }
 
 fn bench(args: &BenchArgs) -> CliResult {
@@ -658,19 +699,21 @@ fn bench(args: &BenchArgs) -> CliResult {
                 .into(),
         );
     }
-    if args.repeat == Some(0) {
-        return Err("--repeat must be at least 1".into());
-    }
     let settings = args
         .repeat
-        .map_or_else(BenchSettings::default, BenchSettings::uniform);
-    let report = bench::run_benchmarks(&settings, &mut |case| eprintln!("bench: {case} …"))?;
+        .map_or_else(BenchSettings::default, |k| BenchSettings::uniform(k.get()));
+    let report = bench::run_benchmarks(&settings, &mut |case| {
+        args.output.note(format_args!("bench: {case} …"));
+    })?;
     let comparison = if args.ipopt {
         let script = args
             .ipopt_script
             .clone()
             .unwrap_or_else(ipopt::default_script);
-        eprintln!("bench: CasADi + IPOPT reference ({}) …", script.display());
+        args.output.note(format_args!(
+            "bench: CasADi + IPOPT reference ({}) …",
+            script.display()
+        ));
         Some(
             ipopt::run_reference(
                 &args.python,
@@ -683,44 +726,45 @@ fn bench(args: &BenchArgs) -> CliResult {
     } else {
         None
     };
-    if args.json {
-        let ipopt_json = match &comparison {
-            None => serde_json::Value::Null,
-            Some(Ok(c)) => serde_json::to_value(c)?,
-            Some(Err(e)) => serde_json::json!({ "error": e.to_string() }),
-        };
-        let doc = serde_json::json!({ "slipmpc": report, "ipopt": ipopt_json });
-        outln!("{}", serde_json::to_string_pretty(&doc)?);
-    } else {
-        out!("{}", bench::format_table(&report));
+    let ipopt_json = match &comparison {
+        None => serde_json::Value::Null,
+        Some(Ok(c)) => serde_json::to_value(c)?,
+        Some(Err(e)) => serde_json::json!({ "error": e.to_string() }),
+    };
+    let doc = serde_json::json!({ "slipmpc": report, "ipopt": ipopt_json });
+    let dir = out_dir(&args.out, "bench", "");
+    slipmpc::report::create_output_dir(&dir)?;
+    slipmpc::report::write_json(&dir.join("bench.json"), &doc)?;
+    args.output.print(&doc, || {
+        let mut t = bench::format_table(&report);
         if let Some(Ok(c)) = &comparison {
-            out!("{}", ipopt::format_comparison(c));
+            t.push_str(&ipopt::format_comparison(c));
         }
-    }
+        let _ = writeln!(t, "wrote {}", dir.join("bench.json").display());
+        t
+    })?;
     match comparison {
-        Some(Err(e)) => Err(format!("--ipopt: {e}").into()),
+        Some(Err(e)) => Err(format!("ipopt reference: {e}").into()),
         Some(Ok(c)) if !c.objectives_agree => {
-            Err("--ipopt: the objectives of slipmpc and IPOPT disagree".into())
+            Err("the objectives of slipmpc and IPOPT disagree".into())
         }
         _ => Ok(()),
     }
 }
 
 struct ZooProgress {
-    quiet: bool,
+    output: Output,
 }
 
 impl slipmpc::jobs::zoo::ZooObserver for ZooProgress {
     fn case_done(&self, row: &slipmpc::jobs::zoo::ZooRow, done: usize, total: usize) {
-        if !self.quiet {
-            eprintln!(
-                "zoo: {done}/{total} {}-{}-{}: {}",
-                row.robot,
-                row.floor,
-                row.task,
-                if row.success { "success" } else { "FAILED" }
-            );
-        }
+        self.output.note(format_args!(
+            "zoo: {done}/{total} {}-{}-{}: {}",
+            row.robot,
+            row.floor,
+            row.task,
+            if row.success { "success" } else { "FAILED" }
+        ));
     }
 }
 
@@ -732,17 +776,17 @@ fn zoo(args: &ZooArgs) -> CliResult {
         jobs: args.jobs,
         plots: args.plots,
     };
-    let rows = zoo::zoo(&options, &args.out, &ZooProgress { quiet: args.quiet })?;
-    out!("{}", zoo::format_table(&rows));
-    outln!(
-        "wrote {}/{{zoo.csv, zoo.json, zoo.png}} and one folder per case",
-        args.out.display()
-    );
-    Ok(())
-}
-
-fn modes_text(m: [Mode; 2]) -> String {
-    format!("wheel 1 {}, wheel 2 {}", m[0].name(), m[1].name())
+    let progress = ZooProgress {
+        output: args.output,
+    };
+    let rows = zoo::zoo(&options, &args.out, &progress)?;
+    args.output.print(&serde_json::json!({ "rows": rows }), || {
+        format!(
+            "{}wrote {}/{{zoo.csv, zoo.json, zoo.png}} and one folder per case\n",
+            zoo::format_table(&rows),
+            args.out.display()
+        )
+    })
 }
 
 fn main() -> ExitCode {

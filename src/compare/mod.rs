@@ -142,7 +142,7 @@ pub struct CompareConfig {
     /// [`SmoothTranscription::set_alpha_bounds`](crate::ocp::SmoothTranscription::set_alpha_bounds).
     pub planner: PlannerSettings,
     /// Threads of the enumeration's rayon pool; `None` for rayon's default (one per core).
-    pub threads: Option<usize>,
+    pub threads: Option<std::num::NonZeroUsize>,
     /// Start of the SUR re-solve. Default [`Start::WarmThenCold`]: measured on task 1,
     /// N = 4…14, the warm hard stage from the relaxed solution converged in 6 of 6 cases, the cold
     /// scheme in 5 of 6 (stalled at N = 12), with the same objective where both converged.
@@ -451,12 +451,6 @@ fn validate(config: &CompareConfig) -> Result<(), CompareError> {
             reason: "the comparison fixes α through the smooth transcription's bounds: use the smooth predictor",
         });
     }
-    if config.threads == Some(0) {
-        return Err(CompareError::Setting {
-            field: "threads",
-            reason: "must be at least 1",
-        });
-    }
     if config.max_bnb_nodes == 0 {
         return Err(CompareError::Setting {
             field: "max_bnb_nodes",
@@ -491,7 +485,7 @@ pub fn run_compare_with(
     validate(config)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = config.threads {
-        builder = builder.num_threads(t);
+        builder = builder.num_threads(t.get());
     }
     let pool = builder
         .build()

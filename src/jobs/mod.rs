@@ -1,5 +1,6 @@
 //! The library side of each command-line job: scenario in, records and files out.
 //!
+//! * [`simulate`]: the exact plant alone under a constant input (`slipmpc simulate`);
 //! * [`solve`]: the open-loop problem by the paper's scheme (`slipmpc solve`);
 //! * [`run`]: the closed-loop MPC on the plant, the main job (`slipmpc run`);
 //! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`).
@@ -7,6 +8,7 @@
 //! The binary only parses arguments and prints; everything it writes is written here, atomically.
 
 pub mod run;
+pub mod simulate;
 pub mod solve;
 pub mod zoo;
 
@@ -14,10 +16,10 @@ use crate::mpc::{
     ControllerSettings, MpcError, MpcSettings, PlanError, PlannerSettings, Predictor,
 };
 use crate::ocp::OcpConfig;
-use crate::report::ReportError;
+use crate::report::{write_csv, ReportError};
 use crate::scenario::{Friction, Scenario, ScenarioError};
-use crate::sim::SimError;
-use std::path::PathBuf;
+use crate::sim::{Event, SimError};
+use std::path::Path;
 
 /// Why a job could not complete (bad input or an unwritable output; a solve that did not converge
 /// is reported as a status in the outputs, not as an error).
@@ -45,9 +47,18 @@ pub enum JobError {
     },
 }
 
-/// The default output folder of a scenario: `out/<name>/`.
-pub fn default_out_dir(scenario: &Scenario) -> PathBuf {
-    PathBuf::from("out").join(&scenario.name)
+/// Writes a plant's mode changes as `events.csv` (`t`, `wheel` (1 or 2), `from`, `to`), the same
+/// schema for `simulate` and `run`.
+pub fn write_events(path: &Path, events: &[Event]) -> Result<(), ReportError> {
+    let rows = events.iter().map(|e| {
+        [
+            format!("{}", e.t),
+            e.wheel.to_string(),
+            e.from.name().to_owned(),
+            e.to.name().to_owned(),
+        ]
+    });
+    write_csv(path, &["t", "wheel", "from", "to"], rows)
 }
 
 /// The full-horizon OCP of a scenario (the predictor's model: `[robot]`).

@@ -2,16 +2,15 @@
 //! `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path,
 //! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`.
 
-use super::{median, mpc_settings, ocp_config, JobError};
+use super::{median, mpc_settings, ocp_config, write_events, JobError};
 use crate::model::{slip_velocities, Mode, STATE_NAMES};
 use crate::mpc::{
     self, ClosedLoop, ClosedLoopProblem, DisturbanceLog, FaultCounts, StepObserver, StepRecord,
 };
 use crate::report::{
-    create_output_dir, write_bytes, write_csv, write_figure, write_json, FigureData, LineTarget,
+    create_output_dir, write_csv, write_figure, write_json, FigureData, LineTarget,
 };
 use crate::scenario::Scenario;
-use crate::sim::record::events_csv;
 use crate::sim::{PatchCrossing, Sample};
 use serde::Serialize;
 use std::path::Path;
@@ -478,10 +477,7 @@ pub fn write_run(
         });
         write_csv(&out.join("reference.csv"), &["t", "x", "y", "theta"], rows)?;
     }
-    write_bytes(
-        &out.join("events.csv"),
-        events_csv(run.plant.events()).as_bytes(),
-    )?;
+    write_events(&out.join("events.csv"), run.plant.events())?;
     if options.plots {
         write_figure(out, &figure_data(scenario, run))?;
     }

@@ -196,7 +196,7 @@ pub struct ZooOptions {
     /// Only robots whose name contains one of these (all when empty).
     pub only: Vec<String>,
     /// Parallel cases (1 keeps the timings clean). Default 1.
-    pub jobs: usize,
+    pub jobs: std::num::NonZeroUsize,
     /// Figures of each case's closed loop. Default false.
     pub plots: bool,
 }
@@ -206,7 +206,7 @@ impl Default for ZooOptions {
         Self {
             robots: PathBuf::from("scenarios/robots"),
             only: Vec::new(),
-            jobs: 1,
+            jobs: std::num::NonZeroUsize::MIN,
             plots: false,
         }
     }
@@ -335,13 +335,6 @@ pub fn zoo(
     out: &Path,
     observer: &dyn ZooObserver,
 ) -> Result<Vec<ZooRow>, JobError> {
-    if options.jobs == 0 {
-        return Err(JobError::Invalid {
-            field: "jobs",
-            value: "0".into(),
-            reason: "must be at least 1".into(),
-        });
-    }
     let mut robots = load_robots(&options.robots)?;
     if !options.only.is_empty() {
         robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
@@ -349,7 +342,7 @@ pub fn zoo(
     let cases = cases(&robots);
     create_output_dir(out)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
+        .num_threads(options.jobs.get())
         .build()
         .map_err(|e| JobError::Invalid {
             field: "jobs",

@@ -7,7 +7,6 @@
 //!   explicitly so that a wheel whose slip just began can be forced to slide).
 //! * [`events`]: witness functions with a direction and their localisation on the dense output.
 //! * [`plant`]: the stateful [`Plant`] that advances over piecewise-constant input [`Phase`]s.
-//! * [`record`]: writers of `trajectory.csv`, `events.csv` and `summary.json` (atomic).
 //!
 //! How a run proceeds: each accepted step is checked for witness crossings; the earliest crossing is
 //! localised on the interpolant to [`Settings::event_time_tol`], a last exact step lands on it, and the
@@ -23,7 +22,6 @@ pub mod field;
 pub mod integrator;
 pub mod modes;
 pub mod plant;
-pub mod record;
 
 pub use plant::{PatchCrossing, Plant, Quadratures};
 

@@ -72,6 +72,7 @@ use crate::scenario::ScenarioError;
 use crate::solver::Silent;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -112,7 +113,7 @@ pub enum SweepError {
     /// An output could not be written.
     #[error(transparent)]
     Report(#[from] ReportError),
-    /// `--shard` or `--jobs` is invalid.
+    /// A shard that is not `K/M` with `0 ≤ K < M`, or a worker pool that cannot start.
     #[error("{0}")]
     Options(String),
     /// Shard folders that do not belong together, or that leave runs out.
@@ -138,7 +139,7 @@ impl Shard {
 
     /// Parses `K/M` with `0 ≤ K < M`.
     pub fn parse(s: &str) -> Result<Self, SweepError> {
-        let bad = || SweepError::Options(format!("--shard `{s}`: expected K/M with 0 ≤ K < M"));
+        let bad = || SweepError::Options(format!("shard `{s}`: expected K/M with 0 ≤ K < M"));
         let (k, m) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
         let count: usize = m.trim().parse().map_err(|_| bad())?;
@@ -162,7 +163,7 @@ impl Shard {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SweepOptions {
     /// Worker threads (a local rayon pool). Default: the available parallelism.
-    pub jobs: usize,
+    pub jobs: NonZeroUsize,
     /// The slice to run. Default: all runs.
     pub shard: Shard,
     /// Keep the runs already in the output folder's journal and run only the others. Default
@@ -173,7 +174,7 @@ pub struct SweepOptions {
 impl Default for SweepOptions {
     fn default() -> Self {
         Self {
-            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            jobs: std::thread::available_parallelism().unwrap_or(NonZeroUsize::MIN),
             shard: Shard::ALL,
             resume: false,
         }
@@ -336,14 +337,8 @@ pub fn run_sweep(
     on_done: &(dyn Fn(&RunRow) + Sync),
 ) -> Result<SweepRun, SweepError> {
     use rayon::prelude::*;
-    if options.jobs == 0 {
-        return Err(SweepError::Options("--jobs must be at least 1".into()));
-    }
     let indices = options.shard.indices(spec.runs);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .map_err(|e| SweepError::Options(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let pool = worker_pool(options.jobs)?;
     let start = Instant::now();
     let rows = pool.install(|| {
         indices
@@ -358,8 +353,16 @@ pub fn run_sweep(
     Ok(SweepRun {
         rows,
         wall_ms: start.elapsed().as_secs_f64() * 1e3,
-        jobs: options.jobs,
+        jobs: options.jobs.get(),
     })
+}
+
+/// A local rayon pool of `jobs` worker threads.
+fn worker_pool(jobs: NonZeroUsize) -> Result<rayon::ThreadPool, SweepError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.get())
+        .build()
+        .map_err(|e| SweepError::Options(format!("cannot start {jobs} threads: {e}")))
 }
 
 /// What the sweep was: enough for [`merge`] to check that shards belong together.
@@ -436,9 +439,6 @@ pub fn sweep(
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
-    if options.jobs == 0 {
-        return Err(SweepError::Options("--jobs must be at least 1".into()));
-    }
     // Fail on an unwritable folder before the runs, not after.
     create_output_dir(out)?;
     let journal = Journal::open(
@@ -460,10 +460,7 @@ pub fn sweep(
         resumed_failed: journal.resumed_failed(),
         total: journal.resumed() + todo.len(),
     });
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .map_err(|e| SweepError::Options(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let pool = worker_pool(options.jobs)?;
     let every = (todo.len() / 10).max(1);
     let rss = Mutex::new(Vec::from_iter(
         resident_kib().map(|rss_kib| RssSample { runs: 0, rss_kib }),
@@ -490,7 +487,7 @@ pub fn sweep(
     rss.sort_by_key(|s| s.runs);
     let session = SessionTiming {
         wall_ms: start.elapsed().as_secs_f64() * 1e3,
-        jobs: Some(options.jobs),
+        jobs: Some(options.jobs.get()),
         runs_resumed: journal.resumed(),
         runs_run: todo.len(),
         rss,

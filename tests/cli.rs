@@ -1,0 +1,253 @@
+//! The command-line convention (README: Commands): every command takes `--out`, `--quiet`
+//! (nothing on stderr but errors) and `--json` (its summary as one JSON document on stdout); no two
+//! commands share a default output folder; exit code 0 done, 1 error, 2 usage error.
+
+mod common;
+
+use common::{root, tmp};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn slipmpc(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slipmpc"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn src(rel: &str) -> String {
+    path(&root().join(rel)).to_owned()
+}
+
+/// A two-run sweep of `ci-short` (a 4 s task in 10 steps).
+fn tiny_sweep(dir: &Path) -> PathBuf {
+    let file = dir.join("tiny.toml");
+    let text = format!(
+        "name = \"tiny\"\nscenario = \"{}\"\nruns = 2\nseed = 3\n[friction]\nmu_dynamic = [0.45, 0.55]\n",
+        src("sweeps/ci-short.toml")
+    );
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// Every command on small inputs: its arguments (without the common flags) and a file it must write
+/// under `--out` (`OUT` stands for the output folder; for `report`, the page).
+fn commands(dir: &Path) -> Vec<(Vec<String>, &'static str)> {
+    let point = src("scenarios/paper-point.toml");
+    let short = src("sweeps/ci-short.toml");
+    let sweep = path(&tiny_sweep(dir)).to_owned();
+    let run_dir = path(&dir.join("run")).to_owned();
+    let sweep_dir = path(&dir.join("sweep")).to_owned();
+    let s = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    let mut all = vec![
+        (
+            s(&["simulate", &point, "--torque", "1,-1", "--duration", "0.3"]),
+            "simulation.json",
+        ),
+        (s(&["solve", &short]), "solution.json"),
+        (s(&["run", &short, "--no-plots"]), "summary.json"),
+        (
+            s(&[
+                "compare",
+                &point,
+                "--intervals",
+                "4",
+                "--max-enumeration",
+                "4",
+            ]),
+            "compare.json",
+        ),
+        (s(&["sweep", &sweep, "--jobs", "1"]), "sweep.json"),
+        (s(&["merge", &sweep_dir]), "sweep.json"),
+        (s(&["report", &run_dir]), ""),
+        (
+            s(&[
+                "zoo",
+                "--robots",
+                &src("scenarios/robots"),
+                "--only",
+                "pioneer",
+            ]),
+            "zoo.json",
+        ),
+    ];
+    // `bench` measures speed and refuses a debug build.
+    if !cfg!(debug_assertions) {
+        all.push((s(&["bench", "--repeat", "1"]), "bench.json"));
+    }
+    all
+}
+
+#[test]
+fn every_command_takes_out_quiet_and_json() {
+    let d = tmp("cli", "flags");
+    for (args, file) in commands(&d) {
+        let name = args[0].clone();
+        let out = if name == "report" {
+            d.join("report.html")
+        } else {
+            d.join(&name)
+        };
+        let mut full: Vec<&str> = args.iter().map(String::as_str).collect();
+        full.extend(["--out", path(&out), "--quiet", "--json"]);
+        let o = slipmpc(&d, &full);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{full:?}: {stderr}");
+        assert!(
+            stderr.is_empty(),
+            "{name} --quiet wrote on stderr: {stderr}"
+        );
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        let doc: serde_json::Value = serde_json::from_str(&stdout)
+            .unwrap_or_else(|e| panic!("{name} --json: not one JSON document ({e}):\n{stdout}"));
+        assert!(doc.is_object(), "{name}: {doc}");
+        let written = if file.is_empty() {
+            out.clone()
+        } else {
+            out.join(file)
+        };
+        assert!(written.is_file(), "{name}: {} missing", written.display());
+        // The JSON printed is the summary written (for the commands that write one).
+        if [
+            "simulate", "solve", "run", "compare", "sweep", "merge", "bench",
+        ]
+        .contains(&name.as_str())
+        {
+            let on_disk: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&written).unwrap()).unwrap();
+            assert_eq!(doc, on_disk, "{name}");
+        }
+        // Without --json the summary is text, not JSON; without --quiet, `run` reports progress.
+        if name == "simulate" || name == "run" {
+            let mut plain: Vec<&str> = args.iter().map(String::as_str).collect();
+            plain.extend(["--out", path(&out)]);
+            let o = slipmpc(&d, &plain);
+            assert_eq!(o.status.code(), Some(0));
+            let text = String::from_utf8(o.stdout).unwrap();
+            assert!(
+                serde_json::from_str::<serde_json::Value>(&text).is_err(),
+                "{text}"
+            );
+            assert!(text.contains("wrote"), "{text}");
+            assert_eq!(!o.stderr.is_empty(), name == "run", "{name}");
+        }
+    }
+}
+
+#[test]
+fn no_two_commands_share_a_default_folder() {
+    let d = tmp("cli", "defaults");
+    let point = src("scenarios/paper-point.toml");
+    let sim = [
+        "simulate",
+        &point,
+        "--brake",
+        "--duration",
+        "0.2",
+        "--quiet",
+    ];
+    assert!(slipmpc(&d, &sim).status.success());
+    assert!(slipmpc(&d, &["solve", &point, "--quiet"]).status.success());
+    let short = src("sweeps/ci-short.toml");
+    assert!(slipmpc(&d, &["run", &short, "--no-plots", "--quiet"])
+        .status
+        .success());
+    for f in [
+        "out/simulate/paper-point/simulation.json",
+        "out/simulate/paper-point/simulation.csv",
+        "out/solve/paper-point/solution.json",
+        "out/run/ci-short/summary.json",
+        "out/run/ci-short/trajectory.csv",
+    ] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    // Each default folder holds one command's files only.
+    let names = |p: &str| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d.join(p))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        names("out/simulate/paper-point"),
+        ["events.csv", "simulation.csv", "simulation.json"]
+    );
+    assert_eq!(
+        names("out/solve/paper-point"),
+        ["solution.csv", "solution.json"]
+    );
+}
+
+#[test]
+fn exit_codes_are_0_done_1_error_2_usage() {
+    let d = tmp("cli", "codes");
+    let point = src("scenarios/paper-point.toml");
+    let code = |args: &[&str]| slipmpc(&d, args).status.code();
+    // Usage errors (clap's): unknown flags, missing arguments, values out of range.
+    let out = path(&d);
+    assert_eq!(code(&["solve"]), Some(2));
+    assert_eq!(code(&["solve", &point, "--frobnicate"]), Some(2));
+    assert_eq!(
+        code(&["compare", &point, "--jobs", "0", "--out", out]),
+        Some(2)
+    );
+    assert_eq!(code(&["compare", &point, "--intervals", "4,0"]), Some(2));
+    assert_eq!(code(&["zoo", "--jobs", "0", "--out", out]), Some(2));
+    let sweep = src("sweeps/ci.toml");
+    assert_eq!(
+        code(&["sweep", &sweep, "--jobs", "0", "--out", out]),
+        Some(2)
+    );
+    assert_eq!(
+        code(&["sweep", &sweep, "--shard", "2/2", "--out", out]),
+        Some(2)
+    );
+    assert_eq!(code(&["simulate", &point, "--duration", "1"]), Some(2));
+    // Errors: a missing file, a torque beyond the plant's limit; the message names the value.
+    assert_eq!(code(&["run", "nope.toml", "--quiet"]), Some(1));
+    let o = slipmpc(
+        &d,
+        &[
+            "simulate",
+            &point,
+            "--torque",
+            "0,99",
+            "--duration",
+            "1",
+            "--out",
+            out,
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.starts_with("error: ") && err.contains("99"), "{err}");
+    // A run that misses its target is done: exit 0, `success: false` in its summary.
+    let hard = d.join("hard.toml");
+    let text = std::fs::read_to_string(root().join("sweeps/ci-short.toml"))
+        .unwrap()
+        .replacen("tolerance = 0.1", "tolerance = 1e-9", 1);
+    std::fs::write(&hard, text).unwrap();
+    let o = slipmpc(
+        &d,
+        &[
+            "run",
+            path(&hard),
+            "--no-plots",
+            "--quiet",
+            "--json",
+            "--out",
+            out,
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["success"], false);
+    assert!(doc["final_error"].as_f64().unwrap() > 1e-9);
+}
