@@ -5,17 +5,22 @@
 //! "Hybrid Model Predictive Control for Stabilization of Wheeled Mobile Robots Subject to Wheel
 //! Slippage").
 //!
-//! Layout (dependencies point down the list):
+//! Layout, in layers: each module uses only the modules above it in this list (`tests/layers.rs`
+//! checks it):
 //! * [`model`]: the robot, its contact modes and brake, as pure functions generic over the scalar;
-//! * [`sim`]: the exact event-driven plant;
+//! * [`sim`]: the exact event-driven plant, the disturbances applied to it, the seeded generator;
 //! * [`solver`]: a general NLP solver (knows nothing of robots);
 //! * [`ocp`]: the embedded optimal control problem and its collocation transcription;
-//! * [`mpc`]: the steppable [`Controller`](mpc::Controller) and the closed-loop harness on the plant;
-//! * [`scenario`]: TOML scenario files, validated;
+//! * [`mpc`]: the steppable [`Controller`](mpc::Controller), the closed-loop harness on the plant
+//!   and the metrics of a finished loop;
+//! * [`scenario`]: TOML scenario files, validated, and the settings of the layers above they give;
 //! * [`report`]: CSV, JSON and figures from records;
 //! * [`compare`]: embedding against combinatorial search (sum-up rounding, enumeration, B&B);
-//! * [`sweep`]: Monte Carlo sweeps; [`bench`](mod@bench): speed measurements;
-//! * [`jobs`]: the library side of each command of the `slipmpc` binary.
+//! * [`sweep`]: Monte Carlo sweeps;
+//! * [`jobs`]: the library side of the `slipmpc` binary's commands `simulate`, `solve`, `run`, `zoo`;
+//! * [`bench`](mod@bench): speed measurements (of the solver and of the jobs).
+//!
+//! The `slipmpc` binary and the Python package (`python/`) are thin shells over these.
 //!
 //! # Your own loop
 //!

@@ -437,7 +437,7 @@ fn disturbed(seed: u64) -> Scenario {
     let mut s = ci_short();
     s.disturbance.seed = seed;
     s.disturbance.noise = [0.01, 0.01, 0.005, 0.01, 0.0, 0.01, 0.02, 0.02];
-    s.disturbance.push = Some(mpc::Push {
+    s.disturbance.push = Some(slipmpc::sim::disturbance::Push {
         time: 1.3,
         lateral: 0.4,
     });

@@ -2,15 +2,16 @@
 //! `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path,
 //! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`.
 
-use super::{median, mpc_settings, ocp_config, write_events, JobError};
+use super::{closed_loop_problem, mpc_settings, ocp_config, write_events, JobError};
 use crate::model::{slip_velocities, Mode, STATE_NAMES};
 use crate::mpc::{
-    self, ClosedLoop, ClosedLoopProblem, DisturbanceLog, FaultCounts, StepObserver, StepRecord,
+    self, ClosedLoop, FaultCounts, LoopMetrics, SolveTimes, StepObserver, StepRecord,
 };
 use crate::report::{
     create_output_dir, write_csv, write_figure, write_json, FigureData, LineTarget,
 };
 use crate::scenario::Scenario;
+use crate::sim::disturbance::DisturbanceLog;
 use crate::sim::{PatchCrossing, Sample};
 use serde::Serialize;
 use std::path::Path;
@@ -60,13 +61,6 @@ impl From<&StepRecord> for StepSummary {
             objective: r.objective,
         }
     }
-}
-
-/// Median and maximum of the per-step solve times (ms).
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct SolveTimes {
-    pub median: f64,
-    pub max: f64,
 }
 
 /// A mode change in `summary.json`.
@@ -187,63 +181,32 @@ pub fn tracking_summary(
         band,
         sliding_time: sliding,
         motor_energy: q.motor_effort[0] + q.motor_effort[1],
-        solve_ms: SolveTimes {
-            median: median(&times),
-            max: times.iter().copied().fold(f64::NAN, f64::max),
-        },
+        solve_ms: SolveTimes::of(&times),
         fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
         peak_lateral_acceleration: reference.peak_lateral_acceleration(),
         grip: scenario.plant.mu_static * scenario.plant.gravity,
     }
 }
 
-/// Summarises a finished closed loop.
+/// Summarises a finished closed loop (the measures of [`LoopMetrics`]).
 pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
     let plant = &run.plant;
-    let z = plant.state();
-    let final_error = scenario.task.terminal_error(&z);
-    let initial_modes = plant
-        .samples()
-        .first()
-        .map(|s| s.modes)
-        .unwrap_or([Mode::Sliding; 2]);
-    let mut first_rolling_time = [None, None];
-    for w in 0..2 {
-        if initial_modes[w] == Mode::Rolling {
-            first_rolling_time[w] = Some(0.0);
-        } else {
-            first_rolling_time[w] = plant
-                .events()
-                .iter()
-                .find(|e| e.wheel == w + 1 && e.to == Mode::Rolling)
-                .map(|e| e.t);
-        }
-    }
-    let q = plant.quadratures();
-    let c = &scenario.cost;
-    let closed_loop_cost = c.terminal * final_error * final_error
-        + c.motor[0] * q.motor_effort[0]
-        + c.motor[1] * q.motor_effort[1]
-        + c.slip * q.slip;
-    let times: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
+    let m = LoopMetrics::of(run, &ocp_config(scenario));
     RunSummary {
         scenario: scenario.name.clone(),
         plant: scenario.plant,
-        final_state: z,
-        final_error,
-        first_rolling_time,
-        motor_energy: q.motor_effort[0] + q.motor_effort[1],
-        closed_loop_cost,
-        success: final_error <= scenario.task.tolerance,
+        final_state: plant.state(),
+        final_error: m.final_error,
+        first_rolling_time: m.first_rolling_time,
+        motor_energy: m.motor_energy,
+        closed_loop_cost: m.closed_loop_cost,
+        success: m.success(scenario.task.tolerance),
         tolerance: scenario.task.tolerance,
         steps: run.steps.iter().map(StepSummary::from).collect(),
-        solve_ms: SolveTimes {
-            median: median(&times),
-            max: times.iter().copied().fold(f64::NAN, f64::max),
-        },
+        solve_ms: m.solve_ms,
         wall_ms: run.wall.as_secs_f64() * 1e3,
-        fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
-        cold_steps: run.steps.iter().filter(|s| s.cold).count(),
+        fallbacks: m.fallbacks,
+        cold_steps: m.cold_steps,
         faults: run.faults,
         disturbance: run.disturbance.clone(),
         patch_crossings: plant.patch_crossings().to_vec(),
@@ -272,11 +235,11 @@ pub fn run_closed_loop(
     scenario: &Scenario,
     observer: &mut dyn StepObserver,
 ) -> Result<ClosedLoop, JobError> {
-    let problem = ClosedLoopProblem {
-        ocp: ocp_config(scenario),
-        plant: scenario.plant,
-    };
-    Ok(mpc::run(&problem, &mpc_settings(scenario), observer)?)
+    Ok(mpc::run(
+        &closed_loop_problem(scenario),
+        &mpc_settings(scenario),
+        observer,
+    )?)
 }
 
 /// The plant's samples with non-increasing times removed (a sample on a phase boundary can repeat

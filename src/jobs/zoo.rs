@@ -27,8 +27,9 @@
 //! `<out>/<case>/` (`out` in the row), so that reports can link them.
 
 use super::run::{run_closed_loop, summarize, write_run, RunOptions};
-use super::{median, ocp_config, planner_settings, JobError};
+use super::{ocp_config, planner_settings, JobError};
 use crate::model::{Units, NX};
+use crate::mpc::metrics::median;
 use crate::mpc::Planner;
 use crate::report::{
     create_output_dir, write_csv_records, write_json, write_zoo_plot, ZooPlotData, ZooPoint,

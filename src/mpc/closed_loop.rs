@@ -8,7 +8,7 @@
 //!
 //! What the harness adds, kept apart from the controller:
 //! * the plant ([`Plant`], its integrator settings `MpcSettings::plant`);
-//! * disturbances ([`super::disturbance`], `MpcSettings::disturbance`): the controller is fed
+//! * disturbances ([`crate::sim::disturbance`], `MpcSettings::disturbance`): the controller is fed
 //!   `Disturber::measure(plant state)` (measurement noise), and each input phase goes through
 //!   `Disturber::advance` (the lateral push); the friction patch lives in the plant;
 //! * fault injection ([`Faults`]): iteration limits, time limits, a NaN in the predictor's model,
@@ -17,10 +17,10 @@
 //!   counters ([`FaultCounts`]), the friction estimates.
 
 use super::controller::{Controller, ControllerSettings, StepFaults};
-use super::disturbance::{Disturbance, DisturbanceLog, Disturber};
 use super::planner::{Plan, PlanError};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
+use crate::sim::disturbance::{Disturbance, DisturbanceLog, Disturber};
 use crate::sim::{self, Plant, SimError};
 use crate::solver::{Silent, SolverStatus};
 use serde::{Deserialize, Serialize};

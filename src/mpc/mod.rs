@@ -1,10 +1,11 @@
 //! Model predictive control: the open-loop [`planner`], the steppable [`controller`] for the user's
-//! own loop, and the shrinking-horizon [`closed_loop`] harness on the exact plant.
+//! own loop, the shrinking-horizon [`closed_loop`] harness on the exact plant, and the [`metrics`]
+//! of a finished loop.
 
 pub mod closed_loop;
 pub mod controller;
-pub mod disturbance;
 pub mod friction;
+pub mod metrics;
 pub mod planner;
 pub mod reference;
 
@@ -15,5 +16,5 @@ pub use closed_loop::{
 pub use controller::{
     realize, Command, Controller, ControllerSettings, Horizon, Phases, StepFaults, Tracking,
 };
-pub use disturbance::{Disturbance, DisturbanceLog, Push};
+pub use metrics::{LoopMetrics, SolveTimes};
 pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

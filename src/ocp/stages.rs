@@ -305,13 +305,8 @@ impl Stages {
 
     /// `|z_N − z_f|` over the non-free components, in SI.
     pub(crate) fn final_error(&self, x: &[f64]) -> f64 {
-        let z = self.node_si(x, self.layout.intervals());
-        let cfg = &self.config;
-        (0..NX)
-            .filter(|&i| !cfg.free[i])
-            .map(|i| (z[i] - cfg.target[i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        self.config
+            .terminal_error(&self.node_si(x, self.layout.intervals()))
     }
 
     /// Nodes `z_0..z_N` (with the measured `z_0`) and controls `u_0..u_{N−1}`, in SI.

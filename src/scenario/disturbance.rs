@@ -17,7 +17,8 @@
 
 use super::Invalid;
 use crate::model::{NX, STATE_NAMES};
-use crate::mpc::disturbance::{Disturbance, FrictionPatch, Push};
+use crate::sim::disturbance::{Disturbance, Push};
+use crate::sim::FrictionPatch;
 use serde::Deserialize;
 
 /// `[disturbance.patch]` as written.

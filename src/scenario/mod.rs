@@ -44,9 +44,10 @@
 //! [`Scenario`], and call its `validate` in [`Scenario::from_toml`].
 
 pub mod disturbance;
+pub mod settings;
 
 use crate::model::{Params, NX, STATE_NAMES};
-use crate::mpc::disturbance::Disturbance;
+use crate::sim::disturbance::Disturbance;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};

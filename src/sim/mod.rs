@@ -7,6 +7,8 @@
 //!   explicitly so that a wheel whose slip just began can be forced to slide).
 //! * [`events`]: witness functions with a direction and their localisation on the dense output.
 //! * [`plant`]: the stateful [`Plant`] that advances over piecewise-constant input [`Phase`]s.
+//! * [`disturbance`]: what the closed loop does to the plant only (measurement noise, a push, a
+//!   friction patch); [`rng`]: the seeded generator they (and sweeps) draw from.
 //!
 //! How a run proceeds: each accepted step is checked for witness crossings; the earliest crossing is
 //! localised on the interpolant to [`Settings::event_time_tol`], a last exact step lands on it, and the
@@ -17,11 +19,13 @@
 // Index loops over small fixed-size arrays read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod disturbance;
 pub mod events;
 pub mod field;
 pub mod integrator;
 pub mod modes;
 pub mod plant;
+pub mod rng;
 
 pub use plant::{PatchCrossing, Plant, Quadratures};
 

@@ -66,8 +66,9 @@ pub use summary::{
     SweepSummary, Timing,
 };
 
-use crate::jobs::run::{run_closed_loop, summarize};
+use crate::mpc::{self, LoopMetrics};
 use crate::report::{create_output_dir, ReportError};
+use crate::scenario::settings::{closed_loop_problem, mpc_settings};
 use crate::scenario::ScenarioError;
 use crate::solver::Silent;
 use serde::{Deserialize, Serialize};
@@ -287,15 +288,17 @@ pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
     };
     let start = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_closed_loop(&scenario, &mut Silent).map(|run| summarize(&scenario, &run))
+        let problem = closed_loop_problem(&scenario);
+        mpc::run(&problem, &mpc_settings(&scenario), &mut Silent)
+            .map(|run| (LoopMetrics::of(&run, &problem.ocp), run.faults))
     }));
     row.wall_ms = start.elapsed().as_secs_f64() * 1e3;
     match outcome {
-        Ok(Ok(s)) => {
+        Ok(Ok((s, faults))) => {
             let finite = |v: f64| v.is_finite().then_some(v);
-            let fb = s.faults.fallbacks;
+            let fb = faults.fallbacks;
             row.final_error = finite(s.final_error);
-            row.success = s.success && row.final_error.is_some();
+            row.success = s.success(scenario.task.tolerance) && row.final_error.is_some();
             if row.final_error.is_none() {
                 row.error = format!("non-finite final error ({})", s.final_error);
             }
@@ -307,7 +310,7 @@ pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
             row.fallbacks_time_limit = Some(fb.time_limit);
             row.fallbacks_stalled = Some(fb.stalled);
             row.fallbacks_numerical_failure = Some(fb.numerical_failure);
-            row.failed_solves = Some(s.faults.failed_solves.total());
+            row.failed_solves = Some(faults.failed_solves.total());
             row.cold_steps = Some(s.cold_steps);
             row.solve_ms_median = finite(s.solve_ms.median);
             row.solve_ms_max = finite(s.solve_ms.max);

@@ -3,8 +3,9 @@
 use super::grid::{apply_state, Grid, GridTarget};
 use super::SweepError;
 use crate::model::{NX, STATE_NAMES};
-use crate::mpc::disturbance::{Push, Rng};
 use crate::scenario::Scenario;
+use crate::sim::disturbance::Push;
+use crate::sim::rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,87 @@
+//! The library's settings of a scenario: the full-horizon OCP (the predictor's model, `[robot]`),
+//! the planner's (`[cost]` penalty schedule and friction law, `[mpc] predictor`), the controller's
+//! (`[mpc]`, `[cost]`, the estimator's noise level from `[disturbance]`) and the closed loop's
+//! (the plant's `[plant]` parameters and disturbances).
+
+use super::{Friction, PredictorKind, Scenario};
+use crate::mpc::{ClosedLoopProblem, ControllerSettings, MpcSettings, PlannerSettings, Predictor};
+use crate::ocp::OcpConfig;
+
+/// The full-horizon OCP of a scenario (the predictor's model: `[robot]`).
+pub fn ocp_config(s: &Scenario) -> OcpConfig {
+    OcpConfig {
+        params: s.robot,
+        horizon: s.task.horizon,
+        intervals: s.task.intervals,
+        initial_state: s.task.initial_state,
+        target: s.task.target,
+        free: s.task.free,
+        terminal: s.cost.terminal,
+        terminal_weights: s.cost.terminal_weights,
+        motor: s.cost.motor,
+        slip: s.cost.slip,
+        friction_smoothing: s.cost.friction_smoothing,
+    }
+}
+
+/// Planner settings of a scenario (`[cost]` penalty schedule and friction law).
+pub fn planner_settings(s: &Scenario) -> PlannerSettings {
+    let mut p = PlannerSettings::default();
+    p.scheme.schedule = s.cost.penalty_schedule.clone();
+    p.predictor = match (s.mpc.predictor, s.cost.friction) {
+        (PredictorKind::Rolling, _) => Predictor::Rolling,
+        (_, Friction::Smooth) => Predictor::Smooth,
+        (_, Friction::Complementarity) => Predictor::complementarity(),
+    };
+    p
+}
+
+/// Controller settings of a scenario (`[mpc]`, `[cost]`).
+pub fn controller_settings(s: &Scenario) -> ControllerSettings {
+    ControllerSettings {
+        realization: s.mpc.realization,
+        warm_start: s.mpc.warm_start,
+        guard_ratio: s.mpc.guard_ratio,
+        step_budget: s
+            .mpc
+            .step_budget_ms
+            .map(|ms| std::time::Duration::from_secs_f64(ms * 1e-3)),
+        planner: planner_settings(s),
+        adapt_friction: s.mpc.adapt_friction,
+        friction_margin: s.mpc.friction_margin,
+        estimator: crate::mpc::friction::EstimatorSettings {
+            // The estimator's slip threshold and bound margins follow the sensor noise on the
+            // velocities (the largest σ of vx, vy, ω, w1, w2).
+            velocity_noise: s.disturbance.noise[3..].iter().copied().fold(0.0, f64::max),
+            ..Default::default()
+        },
+        horizon: s.mpc.horizon_for(&s.task),
+        tracking: s
+            .task
+            .reference
+            .clone()
+            .map(|reference| crate::mpc::Tracking {
+                reference,
+                weights: s.cost.tracking_weights,
+            }),
+        ..ControllerSettings::default()
+    }
+}
+
+/// Closed-loop settings of a scenario: the controller's, and the plant's disturbances.
+pub fn mpc_settings(s: &Scenario) -> MpcSettings {
+    MpcSettings {
+        controller: controller_settings(s),
+        disturbance: s.disturbance.clone(),
+        duration: s.task.duration,
+        ..MpcSettings::default()
+    }
+}
+
+/// The closed-loop problem of a scenario: its full-horizon OCP and the plant's parameters.
+pub fn closed_loop_problem(s: &Scenario) -> ClosedLoopProblem {
+    ClosedLoopProblem {
+        ocp: ocp_config(s),
+        plant: s.plant,
+    }
+}
