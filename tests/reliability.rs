@@ -9,7 +9,7 @@ use slipmpc::jobs::run::{run, run_closed_loop, summarize, RunOptions};
 use slipmpc::jobs::{mpc_settings, ocp_config, planner_settings};
 use slipmpc::model::{Mode, Params};
 use slipmpc::mpc::{self, ClosedLoopProblem, Planner};
-use slipmpc::scenario::{Scenario, ScenarioError};
+use slipmpc::scenario::{InputError, Scenario};
 use slipmpc::sim::{FrictionPatch, Phase, Plant, Settings};
 use slipmpc::solver::{Silent, SolverStatus};
 use std::path::{Path, PathBuf};
@@ -44,7 +44,7 @@ time = 1.0
 lateral = 0.2
 "#;
 
-fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+fn parse(text: &str) -> Result<Scenario, InputError> {
     Scenario::from_toml(text, Path::new("dir/fuzz-case.toml"))
 }
 
@@ -55,7 +55,7 @@ fn ci_short() -> Scenario {
 /// The key of the `Invalid` error for `text` (and the message names the file and the value).
 fn invalid_key(text: &str) -> String {
     match parse(text) {
-        Err(e @ ScenarioError::Invalid { .. }) => {
+        Err(e @ InputError::Invalid { .. }) => {
             let msg = e.to_string();
             assert!(msg.contains("fuzz-case.toml"), "{msg}");
             e.key().unwrap().to_owned()
@@ -172,7 +172,7 @@ fn unknown_keys_and_wrong_types_are_parse_errors_naming_the_key() {
         ("[plant]\n", "[plant]\nmu_kinetic = 0.5\n", "mu_kinetic"),
     ] {
         match parse(&replace(old, new)) {
-            Err(e @ ScenarioError::Parse { .. }) => {
+            Err(e @ InputError::Parse { .. }) => {
                 let msg = e.to_string();
                 assert!(
                     msg.contains("fuzz-case.toml") && msg.contains(word),

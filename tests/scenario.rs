@@ -2,7 +2,7 @@
 //! files are rejected with an error that names the file, the key and the value.
 
 use slipmpc::model::Params;
-use slipmpc::scenario::{Friction, Scenario, ScenarioError};
+use slipmpc::scenario::{Friction, InputError, Scenario};
 use std::path::Path;
 
 fn shipped(name: &str) -> Scenario {
@@ -17,7 +17,7 @@ fn shipped(name: &str) -> Scenario {
 const TASK: &str = "[task]\ninitial_state = [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]\n\
                     target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nhorizon = 8.0\nintervals = 80\n";
 
-fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+fn parse(text: &str) -> Result<Scenario, InputError> {
     Scenario::from_toml(text, Path::new("some/dir/case-7.toml"))
 }
 
@@ -28,7 +28,7 @@ fn with(table_and_lines: &str) -> String {
 
 fn invalid_key(text: &str) -> String {
     match parse(text) {
-        Err(e @ ScenarioError::Invalid { .. }) => {
+        Err(e @ InputError::Invalid { .. }) => {
             let msg = e.to_string();
             assert!(msg.contains("case-7.toml"), "{msg}");
             e.key().unwrap().to_owned()
@@ -39,7 +39,7 @@ fn invalid_key(text: &str) -> String {
 
 fn parse_message(text: &str) -> String {
     match parse(text) {
-        Err(e @ ScenarioError::Parse { .. }) => {
+        Err(e @ InputError::Parse { .. }) => {
             let msg = e.to_string();
             assert!(msg.contains("case-7.toml"), "{msg}");
             msg
@@ -208,6 +208,6 @@ fn malformed_files_and_unknown_keys_are_rejected_with_the_key_named() {
 #[test]
 fn a_missing_file_names_the_path() {
     let e = Scenario::load("no/such/scenario.toml").unwrap_err();
-    assert!(matches!(e, ScenarioError::Io { .. }));
+    assert!(matches!(e, InputError::Io { .. }));
     assert!(e.to_string().contains("no/such/scenario.toml"));
 }

@@ -6,7 +6,8 @@
 mod common;
 
 use common::{csv_without_timings, json_without_timings, root};
-use slipmpc::sweep::{self, Shard, SweepError, SweepOptions, SweepSpec};
+use slipmpc::scenario::InputError;
+use slipmpc::sweep::{self, Shard, SweepOptions, SweepSpec};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -142,7 +143,7 @@ fn a_run_that_errors_is_a_failed_row() {
     assert!(!json.contains("NaN"), "{json}");
 }
 
-fn sweep_error(body: &str) -> SweepError {
+fn sweep_error(body: &str) -> InputError {
     let d = tmp("bad-files");
     let base = root().join("sweeps/ci-short.toml");
     let text = format!("scenario = {:?}\n{body}\n", base.to_str().unwrap());
@@ -186,7 +187,7 @@ fn bad_sweep_files_name_the_key() {
         ),
     ] {
         match sweep_error(body) {
-            SweepError::Invalid { key: k, path, .. } => {
+            InputError::Invalid { key: k, path, .. } => {
                 assert_eq!(k, key, "{body}");
                 assert!(path.ends_with("bad-sweep.toml"));
             }
@@ -194,12 +195,12 @@ fn bad_sweep_files_name_the_key() {
         }
     }
     match sweep_error("runs = 2\nrunz = 3") {
-        e @ SweepError::Parse { .. } => assert!(e.to_string().contains("runz"), "{e}"),
+        e @ InputError::Parse { .. } => assert!(e.to_string().contains("runz"), "{e}"),
         other => panic!("{other}"),
     }
     assert!(matches!(
         sweep_error("runs = 2\nscenario2 = 1"),
-        SweepError::Parse { .. }
+        InputError::Parse { .. }
     ));
     assert!(Shard::parse("2/2").is_err() && Shard::parse("x").is_err());
     assert_eq!(Shard::parse("1/3").unwrap().indices(8), vec![1, 4, 7]);

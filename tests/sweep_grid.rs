@@ -6,7 +6,8 @@
 mod common;
 
 use common::root;
-use slipmpc::sweep::{self, SweepError, SweepOptions, SweepSpec};
+use slipmpc::scenario::InputError;
+use slipmpc::sweep::{self, SweepOptions, SweepSpec};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -14,7 +15,7 @@ fn tmp(name: &str) -> PathBuf {
     common::tmp("grid", name)
 }
 
-fn spec_from(body: &str, name: &str) -> Result<SweepSpec, SweepError> {
+fn spec_from(body: &str, name: &str) -> Result<SweepSpec, InputError> {
     let d = tmp(name);
     let base = root().join("sweeps/ci-short-disturbed.toml");
     let path = d.join("grid-sweep.toml");
@@ -131,7 +132,7 @@ fn bad_grids_name_their_key() {
         ("seed = 1", "runs"),
     ] {
         match spec_from(body, "bad") {
-            Err(SweepError::Invalid { key: k, path, .. }) => {
+            Err(InputError::Invalid { key: k, path, .. }) => {
                 assert_eq!(k, key, "{body}");
                 assert!(path.ends_with("grid-sweep.toml"));
             }

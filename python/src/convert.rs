@@ -14,7 +14,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 use slipmpc::jobs::JobError;
 use slipmpc::model::{NX, STATE_NAMES};
-use slipmpc::scenario::ScenarioError;
+use slipmpc::scenario::InputError;
 use slipmpc::sim::SimError;
 
 /// A JSON value as a Python object (`null` → `None`; integers stay `int`).
@@ -181,9 +181,9 @@ pub fn finite(value: f64, what: &str) -> PyResult<f64> {
 
 /// A scenario error as the CLI reports it: `OSError` for a file that cannot be read, else
 /// `ValueError`.
-pub fn scenario_err(e: ScenarioError) -> PyErr {
+pub fn scenario_err(e: InputError) -> PyErr {
     match e {
-        ScenarioError::Io { .. } => PyOSError::new_err(e.to_string()),
+        InputError::Io { .. } => PyOSError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -205,7 +205,7 @@ pub fn sim_err(e: SimError) -> PyErr {
 /// CLI's.
 pub fn job_err(e: JobError) -> PyErr {
     match e {
-        JobError::Scenario(e) => scenario_err(e),
+        JobError::Input(e) => scenario_err(e),
         JobError::Report(_) => PyOSError::new_err(e.to_string()),
         JobError::Sim(s) => sim_err(s),
         JobError::Mpc(_) => PyRuntimeError::new_err(e.to_string()),

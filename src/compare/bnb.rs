@@ -7,7 +7,7 @@ use std::collections::BinaryHeap;
 use std::rc::Rc;
 use std::time::Instant;
 
-use super::worker::{Schedule, StatusCounts, Worker};
+use super::worker::{Schedule, StatusTally, Worker};
 use super::{ms, BnbStats, CompareConfig, CompareError, Method, MethodOutcome};
 
 /// A node waiting in the queue.
@@ -81,7 +81,7 @@ pub(crate) fn branch_and_bound(
         complete: true,
         ..BnbStats::default()
     };
-    let mut statuses = StatusCounts::default();
+    let mut statuses = StatusTally::default();
     let (mut nlps, mut iterations, mut seq) = (0, 0, 0);
     let mut incumbent: Option<(f64, u64)> = None;
     let prunes = |bound: f64, incumbent: Option<(f64, u64)>| {

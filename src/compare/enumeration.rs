@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::worker::{Schedule, StatusCounts, Worker};
+use super::worker::{Schedule, StatusTally, Worker};
 use super::{ms, CompareConfig, CompareError, Method, MethodOutcome};
 use crate::ocp::OcpConfig;
 
@@ -22,7 +22,7 @@ struct Leaf {
     objective: f64,
     nlps: usize,
     iterations: usize,
-    statuses: StatusCounts,
+    statuses: StatusTally,
 }
 
 /// Solves the NLP of every schedule of `ocp.intervals ≤ 63` intervals on `pool`; warm starts (if
@@ -71,7 +71,7 @@ pub(crate) fn enumerate(
             .collect::<Result<Vec<_>, CompareError>>()
     })?;
     let wall_ms = ms(t);
-    let mut statuses = StatusCounts::default();
+    let mut statuses = StatusTally::default();
     let (mut nlps, mut iterations) = (0, 0);
     let mut best: Option<(usize, f64)> = None;
     let mut unsolved = 0;

@@ -84,7 +84,7 @@ use serde::Serialize;
 
 pub use output::{compare_data, format_table, write_compare, CSV_HEADER};
 pub use sur::{deviation_bound, integral_deviation, sum_up_rounding, SurError};
-pub use worker::{fixed_alpha_bounds, StatusCounts};
+pub use worker::{fixed_alpha_bounds, StatusTally};
 
 use crate::mpc::{PlanError, PlannerSettings, Predictor};
 use crate::ocp::smooth::AlphaBoundsError;
@@ -197,7 +197,7 @@ impl Default for CompareConfig {
 }
 
 /// Why a comparison could not be run (bad input, or a solver that refused the problem). A solve
-/// that does not converge is not an error: it is counted in the [`StatusCounts`].
+/// that does not converge is not an error: it is counted in the [`StatusTally`].
 #[derive(Debug, thiserror::Error)]
 pub enum CompareError {
     /// The list of `N` is empty.
@@ -308,7 +308,7 @@ pub struct MethodOutcome {
     /// Solver iterations over all of them.
     pub iterations: usize,
     /// Their statuses; `statuses.failed()` is the number of non-converged NLPs.
-    pub statuses: StatusCounts,
+    pub statuses: StatusTally,
     /// The schedule `α_j` found: relaxed values for [`Method::Relaxed`], 0/1 otherwise; empty if
     /// none.
     pub schedule: Vec<f64>,
@@ -325,7 +325,7 @@ impl MethodOutcome {
             wall_ms: 0.0,
             nlps: 0,
             iterations: 0,
-            statuses: StatusCounts::default(),
+            statuses: StatusTally::default(),
             schedule: Vec::new(),
         }
     }

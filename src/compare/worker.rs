@@ -16,7 +16,7 @@ use crate::solver::{Continuation, ContinuationResult, Nlp, Silent, SolverStatus}
 
 /// How many solves ended with each [`SolverStatus`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct StatusCounts {
+pub struct StatusTally {
     /// Solves that met the tolerances.
     pub converged: usize,
     /// Solves stopped by the iteration limit.
@@ -29,7 +29,7 @@ pub struct StatusCounts {
     pub numerical_failure: usize,
 }
 
-impl StatusCounts {
+impl StatusTally {
     /// Counts one solve.
     pub fn add(&mut self, status: SolverStatus) {
         match status {
@@ -42,7 +42,7 @@ impl StatusCounts {
     }
 
     /// Adds another tally to this one.
-    pub fn merge(&mut self, other: &StatusCounts) {
+    pub fn merge(&mut self, other: &StatusTally) {
         self.converged += other.converged;
         self.iteration_limit += other.iteration_limit;
         self.time_limit += other.time_limit;
@@ -146,7 +146,7 @@ pub(crate) struct Attempt {
     /// NLPs solved.
     pub nlps: usize,
     /// Their statuses.
-    pub statuses: StatusCounts,
+    pub statuses: StatusTally,
     /// Solver iterations over all of them.
     pub iterations: usize,
 }
@@ -282,7 +282,7 @@ impl Worker {
         self.apply(schedule)?;
         let base = base.filter(|b| b.len() == self.guess.len());
         let start = if base.is_none() { Start::Cold } else { start };
-        let mut statuses = StatusCounts::default();
+        let mut statuses = StatusTally::default();
         let mut iterations = 0;
         let mut nlps = 0;
         let mut count = |plan: &Plan| {

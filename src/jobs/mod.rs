@@ -20,7 +20,7 @@ pub use crate::scenario::settings::{
 
 use crate::mpc::{MpcError, PlanError};
 use crate::report::{write_csv, ReportError};
-use crate::scenario::ScenarioError;
+use crate::scenario::InputError;
 use crate::sim::{Event, SimError};
 use std::path::Path;
 
@@ -29,7 +29,7 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Input(#[from] InputError),
     #[error(transparent)]
     Plan(#[from] PlanError),
     #[error(transparent)]

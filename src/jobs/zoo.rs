@@ -34,7 +34,7 @@ use crate::mpc::Planner;
 use crate::report::{
     create_output_dir, write_csv_records, write_json, write_zoo_plot, ZooPlotData, ZooPoint,
 };
-use crate::scenario::{Scenario, ScenarioError, Task};
+use crate::scenario::{InputError, Scenario, Task};
 use crate::solver::{Silent, SolverStatus};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -215,10 +215,7 @@ impl Default for ZooOptions {
 
 /// The robot scenarios of a folder, by name, sorted.
 pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
-    let io = |source| ScenarioError::Io {
-        path: dir.to_owned(),
-        source,
-    };
+    let io = InputError::io("robot folder", dir);
     let mut robots = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -231,7 +228,8 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
         }
     }
     if robots.is_empty() {
-        return Err(ScenarioError::Io {
+        return Err(InputError::Io {
+            what: "robot folder",
             path: dir.to_owned(),
             source: std::io::Error::new(
                 std::io::ErrorKind::NotFound,

@@ -36,7 +36,7 @@
 //! seed = 7
 //! ```
 //!
-//! Unknown keys are rejected everywhere; a value out of range gives a [`ScenarioError::Invalid`] that
+//! Unknown keys are rejected everywhere; a value out of range gives a [`InputError::Invalid`] that
 //! names the file, the dotted key (`task.horizon`) and the value.
 //!
 //! **Adding a table** (e.g. `[mpc]`): write a struct with `#[serde(deny_unknown_fields, default)]` and a
@@ -44,90 +44,15 @@
 //! [`Scenario`], and call its `validate` in [`Scenario::from_toml`].
 
 pub mod disturbance;
+pub mod input;
 pub mod settings;
+
+pub use input::{InputError, Invalid};
 
 use crate::model::{Params, NX, STATE_NAMES};
 use crate::sim::disturbance::Disturbance;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::path::{Path, PathBuf};
-
-/// A scenario file could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("cannot read scenario file {}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
-    #[error("{}: {message}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message (it names the key and shows the line).
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("{}: `{key}` = {value}: {reason}", path.display())]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// Dotted key, e.g. `task.horizon`.
-        key: String,
-        /// The offending value, as written.
-        value: String,
-        /// Why it was rejected.
-        reason: String,
-    },
-}
-
-impl ScenarioError {
-    /// The dotted key of an [`ScenarioError::Invalid`] error.
-    pub fn key(&self) -> Option<&str> {
-        match self {
-            ScenarioError::Invalid { key, .. } => Some(key),
-            _ => None,
-        }
-    }
-}
-
-/// A rejected value, before the file name is attached.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Invalid {
-    /// Dotted key.
-    pub key: String,
-    /// The value, formatted.
-    pub value: String,
-    /// Why it was rejected.
-    pub reason: String,
-}
-
-impl Invalid {
-    pub(crate) fn new(
-        key: impl Into<String>,
-        value: impl fmt::Debug,
-        reason: impl Into<String>,
-    ) -> Self {
-        Self {
-            key: key.into(),
-            value: format!("{value:?}"),
-            reason: reason.into(),
-        }
-    }
-
-    fn into_error(self, path: &Path) -> ScenarioError {
-        ScenarioError::Invalid {
-            path: path.to_owned(),
-            key: self.key,
-            value: self.value,
-            reason: self.reason,
-        }
-    }
-}
 
 fn finite(key: &str, v: f64) -> Result<(), Invalid> {
     if v.is_finite() {
@@ -615,31 +540,21 @@ fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
 
 impl Scenario {
     /// Reads and validates a scenario file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&input::read("scenario file", path)?, path)
     }
 
     /// Parses and validates scenario text; `path` names it in errors and gives the default name.
-    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let parse = |message: String| ScenarioError::Parse {
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, InputError> {
+        let parse = |message: String| InputError::Parse {
             path: path.to_owned(),
             message,
         };
-        let raw: RawScenario = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
-        let name = match raw.name {
-            Some(n) => n,
-            None => path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-        };
+        let raw: RawScenario = input::parse_toml(text, path)?;
+        let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
-        ok(validate_name(&name))?;
+        ok(input::check_name(&name))?;
         ok(raw.robot.validate().map_err(|e| param_error("robot", e)))?;
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
         let cost = raw.cost.resolve(&raw.robot);
@@ -703,18 +618,6 @@ impl MpcTable {
             crate::mpc::Horizon::Shrinking
         })
     }
-}
-
-fn validate_name(name: &str) -> Result<(), Invalid> {
-    let ok_char = |c: char| c.is_ascii_alphanumeric() || "-_.+".contains(c);
-    if name.is_empty() || name.starts_with('.') || !name.chars().all(ok_char) {
-        return Err(Invalid::new(
-            "name",
-            name,
-            "must be a non-empty folder name of letters, digits and - _ . + (not starting with .)",
-        ));
-    }
-    Ok(())
 }
 
 /// `robot` with the keys of `overrides` replaced.

@@ -21,11 +21,12 @@
 //! and largest final error) and the folder a `grid.png` heat map of success rate and median final
 //! error over the grid ([`crate::report::grid_plot`]).
 
-use super::spec::invalid;
 use super::summary::quantile_sorted;
-use super::{RunRow, SweepError};
+use super::RunRow;
 use crate::model::{NX, STATE_NAMES};
 use crate::report::{GridPlotAxis, GridPlotCell, GridPlotData};
+use crate::scenario::input::invalid;
+use crate::scenario::InputError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -76,7 +77,7 @@ impl Grid {
     pub(crate) fn parse(
         path: &Path,
         raw: &BTreeMap<String, Vec<f64>>,
-    ) -> Result<Option<Self>, SweepError> {
+    ) -> Result<Option<Self>, InputError> {
         if raw.is_empty() {
             return Ok(None);
         }

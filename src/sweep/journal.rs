@@ -29,6 +29,7 @@
 //! row in memory either.
 
 use super::{RunRow, Shard, SweepError};
+use crate::scenario::InputError;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::fs::{File, OpenOptions};
@@ -109,10 +110,8 @@ fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> SweepError + '_ {
-    move |source| SweepError::Io {
-        path: path.to_owned(),
-        source,
-    }
+    let io = InputError::io("journal", path);
+    move |source| SweepError::Input(io(source))
 }
 
 fn journal_err(path: &Path, message: impl std::fmt::Display) -> SweepError {

@@ -69,7 +69,7 @@ pub use summary::{
 use crate::mpc::{self, LoopMetrics};
 use crate::report::{create_output_dir, ReportError};
 use crate::scenario::settings::{closed_loop_problem, mpc_settings};
-use crate::scenario::ScenarioError;
+use crate::scenario::InputError;
 use crate::solver::Silent;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
@@ -80,37 +80,10 @@ use std::time::Instant;
 /// Why a sweep (or a merge) could not run or be written. A run that fails is a row, not an error.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// A file could not be read.
-    #[error("cannot read {}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, an unknown key, or a value of the wrong type.
-    #[error("{}: {message}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("{}: `{key}` = {value}: {reason}", path.display())]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// Dotted key.
-        key: String,
-        /// The value, formatted.
-        value: String,
-        /// Why it was rejected.
-        reason: String,
-    },
-    /// The base scenario is unusable.
+    /// The sweep file, its base scenario or a file read back (a shard's `sweep.json`, the
+    /// journal) is unusable.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Input(#[from] InputError),
     /// An output could not be written.
     #[error(transparent)]
     Report(#[from] ReportError),
@@ -544,10 +517,7 @@ fn merge_header(dirs: &[PathBuf]) -> Result<(SweepHeader, f64), SweepError> {
     let mut wall = 0.0;
     for dir in dirs {
         let json = dir.join("sweep.json");
-        let text = std::fs::read_to_string(&json).map_err(|source| SweepError::Io {
-            path: json.clone(),
-            source,
-        })?;
+        let text = crate::scenario::input::read("shard summary", &json)?;
         let head: ShardHead = serde_json::from_str(&text)
             .map_err(|e| SweepError::Merge(format!("{}: {e}", json.display())))?;
         match &header {

@@ -1,9 +1,9 @@
 //! Sweep files (TOML), validated, and the parameters of each run.
 
 use super::grid::{apply_state, Grid, GridTarget};
-use super::SweepError;
 use crate::model::{NX, STATE_NAMES};
-use crate::scenario::Scenario;
+use crate::scenario::input::{self, invalid};
+use crate::scenario::{InputError, Scenario};
 use crate::sim::disturbance::Push;
 use crate::sim::rng::Rng;
 use serde::{Deserialize, Serialize};
@@ -136,22 +136,7 @@ pub struct RunParams {
     pub push: Option<Push>,
 }
 
-/// A [`SweepError::Invalid`] for `key` of the file `path`.
-pub(crate) fn invalid(
-    path: &Path,
-    key: &str,
-    value: impl std::fmt::Debug,
-    reason: &str,
-) -> SweepError {
-    SweepError::Invalid {
-        path: path.to_owned(),
-        key: key.to_owned(),
-        value: format!("{value:?}"),
-        reason: reason.to_owned(),
-    }
-}
-
-fn range2(path: &Path, key: &str, v: &[f64]) -> Result<(f64, f64), SweepError> {
+fn range2(path: &Path, key: &str, v: &[f64]) -> Result<(f64, f64), InputError> {
     if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] > v[1] {
         return Err(invalid(
             path,
@@ -163,7 +148,7 @@ fn range2(path: &Path, key: &str, v: &[f64]) -> Result<(f64, f64), SweepError> {
     Ok((v[0], v[1]))
 }
 
-fn state_index(path: &Path, key: &str, name: &str) -> Result<usize, SweepError> {
+fn state_index(path: &Path, key: &str, name: &str) -> Result<usize, InputError> {
     STATE_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
         invalid(
             path,
@@ -176,38 +161,20 @@ fn state_index(path: &Path, key: &str, name: &str) -> Result<usize, SweepError> 
 
 impl SweepSpec {
     /// Reads and validates a sweep file and its base scenario.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, SweepError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&input::read("sweep file", path)?, path)
     }
 
     /// Parses and validates sweep text; `path` names it in errors, gives the default name and the
     /// folder the scenario path is relative to.
-    pub fn from_toml(text: &str, path: &Path) -> Result<Self, SweepError> {
-        let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Parse {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
-        let name = match raw.name.clone() {
-            Some(n) => n,
-            None => path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-        };
-        let ok_char = |c: char| c.is_ascii_alphanumeric() || "-_.+".contains(c);
-        if name.is_empty() || name.starts_with('.') || !name.chars().all(ok_char) {
-            return Err(invalid(
-                path,
-                "name",
-                &name,
-                "must be a non-empty folder name of letters, digits and - _ . + (not starting with .)",
-            ));
-        }
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, InputError> {
+        let raw: RawSweep = input::parse_toml(text, path)?;
+        let name = raw
+            .name
+            .clone()
+            .unwrap_or_else(|| input::default_name(path));
+        input::check_name(&name).map_err(|e| e.into_error(path))?;
         let grid = Grid::parse(path, &raw.grid)?;
         let runs = runs(path, raw.runs, grid.as_ref())?;
         if raw.seed < 0 {
@@ -435,7 +402,7 @@ impl SweepSpec {
 }
 
 /// `runs`: given (1 … [`MAX_RUNS`], a multiple of the grid's points) or, with a grid, its points.
-fn runs(path: &Path, runs: Option<i64>, grid: Option<&Grid>) -> Result<usize, SweepError> {
+fn runs(path: &Path, runs: Option<i64>, grid: Option<&Grid>) -> Result<usize, InputError> {
     let points = grid.map(|g| g.points());
     let runs = match (runs, points) {
         (Some(r), _) => r,
@@ -474,7 +441,7 @@ fn check_grid_conflicts(
     g: &Grid,
     raw: &RawSweep,
     ranges: &[Draw; NX],
-) -> Result<(), SweepError> {
+) -> Result<(), InputError> {
     let conflict = |key: &str, other: &str| {
         invalid(
             path,
