@@ -50,6 +50,30 @@ pub enum JobError {
     },
 }
 
+/// A mode change as it appears in `simulation.json` and `summary.json`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EventRecord {
+    /// Time (s).
+    pub t: f64,
+    /// Wheel 1 or 2.
+    pub wheel: usize,
+    /// `"rolling"` or `"sliding"`.
+    pub from: &'static str,
+    /// `"rolling"` or `"sliding"`.
+    pub to: &'static str,
+}
+
+impl From<&Event> for EventRecord {
+    fn from(e: &Event) -> Self {
+        Self {
+            t: e.t,
+            wheel: e.wheel,
+            from: e.from.name(),
+            to: e.to.name(),
+        }
+    }
+}
+
 /// Writes a plant's mode changes as `events.csv` (`t`, `wheel` (1 or 2), `from`, `to`), the same
 /// schema for `simulate` and `run`.
 pub fn write_events(path: &Path, events: &[Event]) -> Result<(), ReportError> {

@@ -2,7 +2,7 @@
 //! `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path,
 //! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`.
 
-use super::{closed_loop_problem, mpc_settings, ocp_config, write_events, JobError};
+use super::{closed_loop_problem, mpc_settings, ocp_config, write_events, EventRecord, JobError};
 use crate::model::{slip_velocities, Mode, STATE_NAMES};
 use crate::mpc::{
     self, ClosedLoop, FaultCounts, LoopMetrics, SolveTimes, StepObserver, StepRecord,
@@ -63,15 +63,6 @@ impl From<&StepRecord> for StepSummary {
     }
 }
 
-/// A mode change in `summary.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct EventSummary {
-    pub t: f64,
-    pub wheel: usize,
-    pub from: &'static str,
-    pub to: &'static str,
-}
-
 /// The contents of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -103,7 +94,7 @@ pub struct RunSummary {
     pub disturbance: DisturbanceLog,
     /// Crossings of the friction patch's boundary.
     pub patch_crossings: Vec<PatchCrossing>,
-    pub events: Vec<EventSummary>,
+    pub events: Vec<EventRecord>,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,
     /// The online friction estimate per step (`[mpc] adapt_friction = true` only).
@@ -210,16 +201,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         faults: run.faults,
         disturbance: run.disturbance.clone(),
         patch_crossings: plant.patch_crossings().to_vec(),
-        events: plant
-            .events()
-            .iter()
-            .map(|e| EventSummary {
-                t: e.t,
-                wheel: e.wheel,
-                from: e.from.name(),
-                to: e.to.name(),
-            })
-            .collect(),
+        events: plant.events().iter().map(EventRecord::from).collect(),
         energy_residual: plant.energy_residual(),
         friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
         tracking: scenario

@@ -3,11 +3,11 @@
 //! `simulation.csv` (t, the 8 states, each wheel's mode, the applied torques, the brake flag),
 //! `events.csv` (t, wheel, from, to) and `simulation.json` ([`SimulationSummary`], last).
 
-use super::{write_events, JobError};
+use super::{write_events, EventRecord, JobError};
 use crate::model::{Mode, NX, STATE_NAMES};
 use crate::report::{create_output_dir, write_csv, write_json};
 use crate::scenario::Scenario;
-use crate::sim::{Event, Phase, Plant, Quadratures, Sample, Settings};
+use crate::sim::{Phase, Plant, Quadratures, Sample, Settings};
 use serde::Serialize;
 use std::path::Path;
 
@@ -26,30 +26,6 @@ impl Input {
         match self {
             Self::Torque(u) => format!("torque {},{}", u[0], u[1]),
             Self::Brake => "brake".to_owned(),
-        }
-    }
-}
-
-/// An event as it appears in `simulation.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct EventRecord {
-    /// Time (s).
-    pub t: f64,
-    /// Wheel 1 or 2.
-    pub wheel: usize,
-    /// `"rolling"` or `"sliding"`.
-    pub from: &'static str,
-    /// `"rolling"` or `"sliding"`.
-    pub to: &'static str,
-}
-
-impl From<&Event> for EventRecord {
-    fn from(e: &Event) -> Self {
-        Self {
-            t: e.t,
-            wheel: e.wheel,
-            from: e.from.name(),
-            to: e.to.name(),
         }
     }
 }

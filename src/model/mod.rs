@@ -40,5 +40,15 @@ pub mod idx {
     pub const W2: usize = 7;
 }
 
+/// `|z − z_f|`: the Euclidean distance from `z` to `target` over the components not marked `free`
+/// (a task's final error).
+pub fn distance_to_target(z: &[f64; NX], target: &[f64; NX], free: &[bool; NX]) -> f64 {
+    (0..NX)
+        .filter(|&i| !free[i])
+        .map(|i| (z[i] - target[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// State names in order, as used in scenario files (`free = ["x"]`) and CSV headers.
 pub const STATE_NAMES: [&str; NX] = ["x", "y", "theta", "vx", "vy", "omega", "w1", "w2"];

@@ -112,11 +112,7 @@ impl OcpConfig {
 
     /// `|z − z_f|`: the Euclidean distance to the target over the non-free components.
     pub fn terminal_error(&self, z: &[f64; NX]) -> f64 {
-        (0..NX)
-            .filter(|&i| !self.free[i])
-            .map(|i| (z[i] - self.target[i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        crate::model::distance_to_target(z, &self.target, &self.free)
     }
 
     /// Step length `h = T / N`.

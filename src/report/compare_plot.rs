@@ -125,17 +125,17 @@ fn draw<DB: DrawingBackend>(
             (xr.0..xr.1).with_key_points(keys.clone()),
             (ylo..yhi).log_scale(),
         )?;
-    chart
-        .configure_mesh()
-        .x_desc("number of intervals N")
-        .y_desc("wall time [ms]")
-        .x_label_formatter(&n_fmt)
-        .y_label_formatter(&log_tick)
-        .label_style(text(TICK_SIZE + 1))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 1))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("number of intervals N")
+            .y_desc("wall time [ms]")
+            .x_label_formatter(&n_fmt)
+            .y_label_formatter(&log_tick),
+        TICK_SIZE + 1,
+        AXIS_DESC_SIZE + 1,
+    )
+    .draw()?;
     let mut crowd = Vec::new();
     for (i, m) in d.methods.iter().enumerate() {
         let color = pal::CYCLE[i % pal::CYCLE.len()];
@@ -159,14 +159,12 @@ fn draw<DB: DrawingBackend>(
                     + marker(shape, (12, 0), size, color)
             });
     }
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xrf, (0.0, 1.0)))
-        .margin(10)
-        .label_font(text(LEGEND_SIZE + 1))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xrf, (0.0, 1.0)),
+        10,
+        LEGEND_SIZE + 1,
+    )?;
 
     // Right: objective gap, linear.
     let gaps: Vec<f64> = d
@@ -185,18 +183,18 @@ fn draw<DB: DrawingBackend>(
         .x_label_area_size(X_AREA)
         .y_label_area_size(90)
         .build_cartesian_2d((xr.0..xr.1).with_key_points(keys), gr.0..gr.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("number of intervals N")
-        .y_desc("J(method) − J(enumerated)")
-        .x_label_formatter(&n_fmt)
-        .y_label_formatter(&tick)
-        .y_labels(8)
-        .label_style(text(TICK_SIZE + 1))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 1))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("number of intervals N")
+            .y_desc("J(method) − J(enumerated)")
+            .x_label_formatter(&n_fmt)
+            .y_label_formatter(&tick)
+            .y_labels(8),
+        TICK_SIZE + 1,
+        AXIS_DESC_SIZE + 1,
+    )
+    .draw()?;
     chart.draw_series(LineSeries::new(
         vec![(xr.0, 0.0), (xr.1, 0.0)],
         BLACK.mix(0.5).stroke_width(1),
@@ -219,14 +217,12 @@ fn draw<DB: DrawingBackend>(
                     + marker(shape, (12, 0), size, color)
             });
     }
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xrf, gr))
-        .margin(10)
-        .label_font(text(LEGEND_SIZE + 1))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xrf, gr),
+        10,
+        LEGEND_SIZE + 1,
+    )?;
     Ok(())
 }
 

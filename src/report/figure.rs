@@ -531,19 +531,19 @@ fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &FigureData) 
         .x_label_area_size(X_LABELS)
         .y_label_area_size(y_labels)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .x_labels((pw / 70.0) as usize)
-        .y_labels((ph / 70.0) as usize)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .x_labels((pw / 70.0) as usize)
+            .y_labels((ph / 70.0) as usize)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick),
+        TICK_SIZE,
+        AXIS_DESC_SIZE,
+    )
+    .draw()?;
 
     let n = d.t.len();
     let pts: Vec<(f64, f64)> = d.x.iter().copied().zip(d.y.iter().copied()).collect();
@@ -622,14 +622,7 @@ fn draw_path<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &FigureData) 
     let mut crowd = pts.clone();
     crowd.push(start);
     crowd.extend(d.target);
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xr, yr))
-        .margin(10)
-        .label_font(text(LEGEND_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+    draw_legend(&mut chart, legend_corner(crowd, xr, yr), 10, LEGEND_SIZE)?;
     Ok(())
 }
 
@@ -774,19 +767,19 @@ fn draw_lines<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let yr = y_range(lines);
     let mut chart = time_chart(area, caption, t_range, yr.0..yr.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(y_desc)
-        .x_labels(x_label_count(area))
-        .y_labels(6)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(y_desc)
+            .x_labels(x_label_count(area))
+            .y_labels(6)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick),
+        TICK_SIZE,
+        AXIS_DESC_SIZE,
+    )
+    .draw()?;
     let mut items = Vec::new();
     if let Some(on) = brake {
         let n = t.len();
@@ -914,29 +907,29 @@ fn draw_modes<DB: DrawingBackend>(
         t,
         (-3..30).with_key_points(keys),
     )?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .x_labels(x_label_count(area))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&|v: &i32| {
-            match v {
-                26 => "w1 rolling",
-                20 => "w1 sliding",
-                16 => "w2 rolling",
-                10 => "w2 sliding",
-                6 => "brake on",
-                0 => "brake off",
-                _ => "",
-            }
-            .to_string()
-        })
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .disable_y_mesh()
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .x_labels(x_label_count(area))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&|v: &i32| {
+                match v {
+                    26 => "w1 rolling",
+                    20 => "w1 sliding",
+                    16 => "w2 rolling",
+                    10 => "w2 sliding",
+                    6 => "brake on",
+                    0 => "brake off",
+                    _ => "",
+                }
+                .to_string()
+            }),
+        TICK_SIZE,
+        AXIS_DESC_SIZE,
+    )
+    .disable_y_mesh()
+    .draw()?;
     let mut items = Vec::new();
     for (name, flags, base, color) in lanes {
         let pts = step_points(&d.t, |i| base + if flags[i] { HIGH } else { 0 });
@@ -980,19 +973,19 @@ fn draw_friction<DB: DrawingBackend>(
     }
     let at = |v: &[f64], i: usize| v[i.min(v.len() - 1)];
     let mut chart = time_chart(area, "(e) friction estimate", t, yr.0..yr.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("friction coefficient")
-        .x_labels(x_label_count(area))
-        .y_labels(6)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(text(TICK_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc("friction coefficient")
+            .x_labels(x_label_count(area))
+            .y_labels(6)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick),
+        TICK_SIZE,
+        AXIS_DESC_SIZE,
+    )
+    .draw()?;
 
     let band = |low: &dyn Fn(usize) -> f64, high: &dyn Fn(usize) -> f64| {
         let mut poly = step_points(&ft, |i| clip(high(i)));

@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use plotters::chart::MeshStyle;
 use plotters::element::ComposedElement;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -318,6 +319,47 @@ where
         chart.draw_series(LineSeries::new(piece, style))?;
     }
     Ok(())
+}
+
+/// The house style of a chart's mesh: tick labels in `tick`-px text, axis descriptions in
+/// `desc`-px text, light grey grid lines (the caller adds the axes' descriptions and formatters
+/// and draws it).
+pub(crate) fn house_mesh<'m, 'a, 'b, X, Y, DB>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+    tick: u32,
+    desc: u32,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB>
+where
+    X: Ranged,
+    Y: Ranged,
+    DB: DrawingBackend,
+{
+    mesh.label_style(text(tick))
+        .axis_desc_style(text(desc))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(RGBColor(244, 244, 244))
+}
+
+/// Draws a chart's legend box in the house style: at `position`, `margin` px from its corner,
+/// labels in `size`-px text on translucent white with a grey border.
+pub(crate) fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    margin: u32,
+    size: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .margin(margin)
+        .label_font(text(size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(190, 190, 190))
+        .draw()
 }
 
 /// Adds a legend entry drawn by `legend` without drawing anything in the chart.

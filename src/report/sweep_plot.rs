@@ -120,18 +120,18 @@ fn draw<DB: DrawingBackend>(
         .x_label_area_size(64)
         .y_label_area_size(96)
         .build_cartesian_2d(xr.0..xr.1, (ylo..yhi).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("friction mismatch μ_d(plant) − μ_d(model)")
-        .y_desc("final error |z(T) − z_f|")
-        .x_labels(10)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&log_tick)
-        .label_style(text(TICK_SIZE + 2))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 2))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("friction mismatch μ_d(plant) − μ_d(model)")
+            .y_desc("final error |z(T) − z_f|")
+            .x_labels(10)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&log_tick),
+        TICK_SIZE + 2,
+        AXIS_DESC_SIZE + 2,
+    )
+    .draw()?;
     if let Some(tol) = d.tolerance {
         let style = pal::DARK.stroke_width(2);
         chart
@@ -170,13 +170,11 @@ fn draw<DB: DrawingBackend>(
             (err(p).log10() - ylo.log10()) / (yhi.log10() - ylo.log10()),
         )
     });
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xr, (0.0, 1.0)))
-        .margin(12)
-        .label_font(text(LEGEND_SIZE + 2))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xr, (0.0, 1.0)),
+        12,
+        LEGEND_SIZE + 2,
+    )?;
     Ok(())
 }

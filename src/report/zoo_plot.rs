@@ -111,25 +111,25 @@ fn draw<DB: DrawingBackend>(
         .y_label_area_size(96)
         .build_cartesian_2d(-0.5..n - 0.5, (ylo..yhi).log_scale())?;
     let labels = robots.clone();
-    chart
-        .configure_mesh()
-        .x_desc("robot (within a column: floor × task)")
-        .y_desc("solve time (ms)")
-        .x_labels(robots.len() * 2 + 1)
-        .x_label_formatter(&|x: &f64| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
-                labels[i as usize].to_string()
-            } else {
-                String::new()
-            }
-        })
-        .y_label_formatter(&log_tick)
-        .label_style(text(TICK_SIZE + 1))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 2))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("robot (within a column: floor × task)")
+            .y_desc("solve time (ms)")
+            .x_labels(robots.len() * 2 + 1)
+            .x_label_formatter(&|x: &f64| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                    labels[i as usize].to_string()
+                } else {
+                    String::new()
+                }
+            })
+            .y_label_formatter(&log_tick),
+        TICK_SIZE + 1,
+        AXIS_DESC_SIZE + 2,
+    )
+    .draw()?;
     let spread = 0.7 / cases.len().max(1) as f64;
     let x_of = |p: &ZooPoint| {
         let r = robots.iter().position(|&r| r == p.robot).unwrap_or(0) as f64;
@@ -166,13 +166,11 @@ fn draw<DB: DrawingBackend>(
         )?
         .label("failed case")
         .legend(|(x, y)| marker(Shape::Cross, (x + 12, y), 14, pal::RED));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .margin(12)
-        .label_font(text(LEGEND_SIZE + 2))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+    draw_legend(
+        &mut chart,
+        SeriesLabelPosition::UpperLeft,
+        12,
+        LEGEND_SIZE + 2,
+    )?;
     Ok(())
 }

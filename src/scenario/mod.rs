@@ -187,11 +187,7 @@ impl Task {
 
     /// Euclidean distance `|z − z_f|` over the non-free components.
     pub fn terminal_error(&self, z: &[f64; NX]) -> f64 {
-        (0..NX)
-            .filter(|&i| !self.free[i])
-            .map(|i| (z[i] - self.target[i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        crate::model::distance_to_target(z, &self.target, &self.free)
     }
 }
 
