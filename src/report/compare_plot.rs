@@ -136,29 +136,12 @@ fn draw<DB: DrawingBackend>(
         AXIS_DESC_SIZE + 1,
     )
     .draw()?;
-    let mut crowd = Vec::new();
-    for (i, m) in d.methods.iter().enumerate() {
-        let color = pal::CYCLE[i % pal::CYCLE.len()];
-        let shape = Shape::nth(i);
-        // Later methods get smaller markers, so that coinciding points stay visible.
-        let size = (14 - 2 * i as i32).max(7);
-        let pts = sorted(m, &m.wall_ms, TIME_FLOOR_MS);
-        crowd.extend(pts.iter().map(|&(n, w)| {
-            (
-                f64::from(n),
-                (w.log10() - ylo.log10()) / (yhi.log10() - ylo.log10()),
-            )
-        }));
-        chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
-        chart
-            .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
-            .label(&m.name)
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (24, 0)], color.stroke_width(2))
-                    + marker(shape, (12, 0), size, color)
-            });
-    }
+    let crowd = draw_methods(
+        &mut chart,
+        &d.methods,
+        |m| sorted(m, &m.wall_ms, TIME_FLOOR_MS),
+        |w| (w.log10() - ylo.log10()) / (yhi.log10() - ylo.log10()),
+    )?;
     draw_legend(
         &mut chart,
         legend_corner(crowd, xrf, (0.0, 1.0)),
@@ -199,14 +182,42 @@ fn draw<DB: DrawingBackend>(
         vec![(xr.0, 0.0), (xr.1, 0.0)],
         BLACK.mix(0.5).stroke_width(1),
     ))?;
+    let crowd = draw_methods(
+        &mut chart,
+        &d.methods,
+        |m| sorted(m, &m.gap, f64::NEG_INFINITY),
+        |g| g,
+    )?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xrf, gr),
+        10,
+        LEGEND_SIZE + 1,
+    )?;
+    Ok(())
+}
+
+/// Draws each method's points (`points` of it) as a line with markers and a legend entry, the
+/// markers of later methods smaller so that coinciding points stay visible; returns the points
+/// with `y` mapped by `crowd_y` (for placing the legend).
+fn draw_methods<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    methods: &[MethodSeries],
+    points: impl Fn(&MethodSeries) -> Vec<(i32, f64)>,
+    crowd_y: impl Fn(f64) -> f64,
+) -> Result<Vec<(f64, f64)>, DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = i32>,
+    Y: Ranged<ValueType = f64>,
+{
     let mut crowd = Vec::new();
-    for (i, m) in d.methods.iter().enumerate() {
+    for (i, m) in methods.iter().enumerate() {
         let color = pal::CYCLE[i % pal::CYCLE.len()];
         let shape = Shape::nth(i);
-        // Later methods get smaller markers, so that coinciding points stay visible.
         let size = (14 - 2 * i as i32).max(7);
-        let pts = sorted(m, &m.gap, f64::NEG_INFINITY);
-        crowd.extend(pts.iter().map(|&(n, g)| (f64::from(n), g)));
+        let pts = points(m);
+        crowd.extend(pts.iter().map(|&(n, v)| (f64::from(n), crowd_y(v))));
         chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
         chart
             .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
@@ -217,13 +228,7 @@ fn draw<DB: DrawingBackend>(
                     + marker(shape, (12, 0), size, color)
             });
     }
-    draw_legend(
-        &mut chart,
-        legend_corner(crowd, xrf, gr),
-        10,
-        LEGEND_SIZE + 1,
-    )?;
-    Ok(())
+    Ok(crowd)
 }
 
 /// Height of the x label area.

@@ -41,14 +41,19 @@ fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
     x
 }
 
+/// Three stages of `variables` variables and `constraints` constraints each, `link` shared.
+fn three_stages(variables: usize, constraints: usize, link: usize) -> StageLayout {
+    StageLayout {
+        variables: vec![variables; 3],
+        constraints: vec![constraints; 3],
+        link,
+    }
+}
+
 #[test]
 fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
     // Three stages of 4 variables (link 2) and 2 constraints each; random structured entries.
-    let layout = StageLayout {
-        variables: vec![4, 4, 4],
-        constraints: vec![2, 2, 2],
-        link: 2,
-    };
+    let layout = three_stages(4, 2, 2);
     let (n, m) = (12, 6);
     let mut rng = Lcg(7);
     let mut hp = Vec::new();
@@ -79,17 +84,14 @@ fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
         .collect();
     let jv: Vec<f64> = jp.iter().map(|_| rng.next()).collect();
     let sigma = vec![0.1; n];
+    let diagonal = |delta_w| KktDiagonal {
+        sigma: &sigma,
+        delta_w,
+        delta_c: 1e-9,
+        dual: &[],
+    };
     let mut kkt = StageKkt::new(&layout, n, m, &hp, &jp).unwrap();
-    let inertia = kkt.factorize(
-        &hv,
-        &jv,
-        KktDiagonal {
-            sigma: &sigma,
-            delta_w: 0.0,
-            delta_c: 1e-9,
-            dual: &[],
-        },
-    );
+    let inertia = kkt.factorize(&hv, &jv, diagonal(0.0));
     // Dense reference.
     let nt = n + m;
     let mut a = vec![vec![0.0; nt]; nt];
@@ -131,16 +133,7 @@ fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
     }
     // The same matrix as one dense stage has the same inertia.
     let mut single = StageKkt::new(&StageLayout::single(n, m), n, m, &hp, &jp).unwrap();
-    let dense_inertia = single.factorize(
-        &hv,
-        &jv,
-        KktDiagonal {
-            sigma: &sigma,
-            delta_w: 0.0,
-            delta_c: 1e-9,
-            dual: &[],
-        },
-    );
+    let dense_inertia = single.factorize(&hv, &jv, diagonal(0.0));
     assert_eq!(inertia, dense_inertia);
     // Diagonally dominant positive Hessian and full-rank J: inertia (n, m, 0).
     assert_eq!(
@@ -148,26 +141,13 @@ fn stage_kkt_solves_block_tridiagonal_systems_and_counts_inertia() {
         (n, m, 0)
     );
     // A strongly negative Hessian shift flips primal pivots: wrong inertia is detected.
-    let bad = kkt.factorize(
-        &hv,
-        &jv,
-        KktDiagonal {
-            sigma: &sigma,
-            delta_w: -10.0,
-            delta_c: 1e-9,
-            dual: &[],
-        },
-    );
+    let bad = kkt.factorize(&hv, &jv, diagonal(-10.0));
     assert_ne!((bad.positive, bad.negative, bad.zero), (n, m, 0));
 }
 
 #[test]
 fn structure_violations_are_errors() {
-    let layout = StageLayout {
-        variables: vec![2, 2, 2],
-        constraints: vec![0, 0, 0],
-        link: 1,
-    };
+    let layout = three_stages(2, 0, 1);
     // Couples stage 2 with stage 0.
     let err = StageKkt::new(&layout, 6, 0, &[(5, 0)], &[]).unwrap_err();
     assert!(matches!(
@@ -316,43 +296,25 @@ fn one_iteration_gives_a_status_not_a_panic() {
 fn impossible_tuning_constants_are_errors_naming_the_field() {
     assert_eq!(Settings::default().validate(), Ok(()));
     type Set = fn(&mut Settings, f64);
+    // (field, a setter of it, a bad value).
+    macro_rules! case {
+        ($field:ident, $bad:expr) => {
+            (stringify!($field), (|s, v| s.$field = v) as Set, $bad)
+        };
+    }
     let cases: [(&str, Set, f64); 12] = [
-        ("tiny_step_tol", |s, v| s.tiny_step_tol = v, -1e-15),
-        ("kappa_sigma", |s, v| s.kappa_sigma = v, 0.5),
-        (
-            "regularization_increase",
-            |s, v| s.regularization_increase = v,
-            1.0,
-        ),
-        (
-            "first_regularization_increase",
-            |s, v| s.first_regularization_increase = v,
-            0.9,
-        ),
-        (
-            "regularization_decrease",
-            |s, v| s.regularization_decrease = v,
-            0.5,
-        ),
-        (
-            "jacobian_regularization",
-            |s, v| s.jacobian_regularization = v,
-            0.0,
-        ),
-        (
-            "jacobian_regularization_exponent",
-            |s, v| s.jacobian_regularization_exponent = v,
-            2.0,
-        ),
-        ("backtracking", |s, v| s.backtracking = v, 1.0),
-        ("alpha_min_floor", |s, v| s.alpha_min_floor = v, 0.0),
-        ("alpha_min_fraction", |s, v| s.alpha_min_fraction = v, 0.0),
-        ("armijo_eta", |s, v| s.armijo_eta = v, 0.5),
-        (
-            "max_regularization",
-            |s, v| s.max_regularization = v,
-            f64::INFINITY,
-        ),
+        case!(tiny_step_tol, -1e-15),
+        case!(kappa_sigma, 0.5),
+        case!(regularization_increase, 1.0),
+        case!(first_regularization_increase, 0.9),
+        case!(regularization_decrease, 0.5),
+        case!(jacobian_regularization, 0.0),
+        case!(jacobian_regularization_exponent, 2.0),
+        case!(backtracking, 1.0),
+        case!(alpha_min_floor, 0.0),
+        case!(alpha_min_fraction, 0.0),
+        case!(armijo_eta, 0.5),
+        case!(max_regularization, f64::INFINITY),
     ];
     for (field, set, bad) in cases {
         for value in [bad, f64::NAN] {
