@@ -50,6 +50,7 @@
 //! ```
 
 // Index loops over small fixed-size vectors and matrices read like the equations they implement.
+#![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;

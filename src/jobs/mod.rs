@@ -29,14 +29,19 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
     #[error(transparent)]
+    /// The scenario file is unusable.
     Input(#[from] InputError),
     #[error(transparent)]
+    /// The planner could not be built or refused the problem.
     Plan(#[from] PlanError),
     #[error(transparent)]
+    /// The closed loop could not run.
     Mpc(#[from] MpcError),
     #[error(transparent)]
+    /// An output could not be written.
     Report(#[from] ReportError),
     #[error("plant: {0}")]
+    /// The plant refused a setting, an input or a state.
     Sim(#[from] SimError),
     /// A job option out of range.
     #[error("`{field}` = {value}: {reason}")]

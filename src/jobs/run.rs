@@ -32,15 +32,23 @@ impl Default for RunOptions {
 /// One step in `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct StepSummary {
+    /// Step index, from 0.
     pub k: usize,
+    /// The step's start time (s).
     pub t: f64,
+    /// Wall time of the step's solves (ms).
     pub solve_ms: f64,
+    /// Solver iterations of the step.
     pub iterations: usize,
+    /// The solver's status (`SolverStatus::name`).
     pub status: &'static str,
+    /// The step applied the shifted previous plan (its solve did not converge).
     pub fallback: bool,
     /// The cold scheme ran at this step (first step, warm start off, or the guard fired).
     pub cold: bool,
+    /// The brake duty `α` applied in the interval.
     pub alpha: f64,
+    /// The motor torques `u1`, `u2` of the interval (N m).
     pub torque: [f64; 2],
     /// Predicted cost of the plan on the remaining horizon.
     pub objective: f64,
@@ -66,10 +74,12 @@ impl From<&StepRecord> for StepSummary {
 /// The contents of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
+    /// Scenario name.
     pub scenario: String,
     /// The plant's parameters (the robot the trajectory was simulated with; `slipmpc report` draws
     /// it to scale from `half_track` and `wheel_radius`).
     pub plant: crate::model::Params,
+    /// The plant's state at the end of the run.
     pub final_state: [f64; 8],
     /// 2-norm of `z(T) − z_f` over the non-free components.
     pub final_error: f64,
@@ -79,10 +89,15 @@ pub struct RunSummary {
     pub motor_energy: f64,
     /// Eq. 25 on the plant trajectory, integrals in continuous time.
     pub closed_loop_cost: f64,
+    /// The final error is within the tolerance.
     pub success: bool,
+    /// `[task] tolerance` of the final error.
     pub tolerance: f64,
+    /// One record per step.
     pub steps: Vec<StepSummary>,
+    /// Per-step solve times.
     pub solve_ms: SolveTimes,
+    /// Wall time of the whole loop (ms).
     pub wall_ms: f64,
     /// Steps that applied the shifted previous plan.
     pub fallbacks: usize,
@@ -94,6 +109,7 @@ pub struct RunSummary {
     pub disturbance: DisturbanceLog,
     /// Crossings of the friction patch's boundary.
     pub patch_crossings: Vec<PatchCrossing>,
+    /// The plant's mode changes.
     pub events: Vec<EventRecord>,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,

@@ -16,31 +16,45 @@ use std::path::Path;
 pub struct StageSummary {
     /// The penalty weight, or `"hard"`.
     pub c4: serde_json::Value,
+    /// Solver iterations of the stage.
     pub iterations: usize,
+    /// The stage's solver status.
     pub status: &'static str,
+    /// Wall time of the stage (ms).
     pub ms: f64,
 }
 
 /// The contents of `solution.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolutionSummary {
+    /// Scenario name.
     pub scenario: String,
+    /// Status of the hard stage (the solve's outcome).
     pub status: &'static str,
     /// `J` without the penalty term.
     pub objective: f64,
+    /// The terms of `J`.
     pub terms: Terms,
+    /// Largest collocation defect of the solution (SI rate units).
     pub max_defect: f64,
+    /// `|z_N − z_f|` of the plan over the non-free components.
     pub final_error: f64,
+    /// Solver iterations over all stages.
     pub iterations: usize,
+    /// The stages of the scheme, in order.
     pub stages: Vec<StageSummary>,
+    /// Wall time of the whole scheme (ms).
     pub total_ms: f64,
 }
 
 /// The cost terms of Eq. 25.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Terms {
+    /// `c0 |z_N − z_f|²` (weighted per component).
     pub terminal: f64,
+    /// `∫ α (c1 u1² + c2 u2²) dt`.
     pub motor: f64,
+    /// `c3 ∫ slip dt`.
     pub slip: f64,
 }
 

@@ -154,10 +154,15 @@ impl ZooCase {
 /// One row of `zoo.csv` / `zoo.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct ZooRow {
+    /// The robot (its file's stem).
     pub robot: String,
+    /// The floor's name ([`FLOORS`]).
     pub floor: &'static str,
+    /// `point` or `line`.
     pub task: &'static str,
+    /// The floor's static friction coefficient.
     pub mu_static: f64,
+    /// The floor's dynamic friction coefficient.
     pub mu_dynamic: f64,
     /// Open loop: the hard stage of the cold scheme (with its rescues) converged.
     pub converged: bool,
@@ -322,6 +327,7 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
 
 /// Receives each finished case (progress reporting); the zoo itself never prints.
 pub trait ZooObserver: Sync {
+    /// Does nothing.
     fn case_done(&self, _row: &ZooRow, _done: usize, _total: usize) {}
 }
 

@@ -30,13 +30,21 @@ pub const NU: usize = 3;
 
 /// Index of each state component in `z`.
 pub mod idx {
+    /// `x` (m).
     pub const X: usize = 0;
+    /// `y` (m).
     pub const Y: usize = 1;
+    /// `θ` (rad).
     pub const THETA: usize = 2;
+    /// `vx` (m/s), body frame.
     pub const VX: usize = 3;
+    /// `vy` (m/s), body frame.
     pub const VY: usize = 4;
+    /// `ω` (rad/s).
     pub const OMEGA: usize = 5;
+    /// `w1` (rad/s).
     pub const W1: usize = 6;
+    /// `w2` (rad/s).
     pub const W2: usize = 7;
 }
 

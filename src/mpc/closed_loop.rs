@@ -179,6 +179,7 @@ pub struct StepRecord {
 
 /// Receives each step as it completes (progress reporting); the loop itself never prints.
 pub trait StepObserver {
+    /// Does nothing.
     fn step(&mut self, _record: &StepRecord, _total_steps: usize) {}
 }
 
@@ -197,8 +198,10 @@ pub struct ClosedLoopProblem {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MpcError {
     #[error(transparent)]
+    /// The planner failed (bad configuration or a solver that refused the problem).
     Plan(#[from] PlanError),
     #[error("plant: {0}")]
+    /// The plant refused an input or a state.
     Plant(#[from] SimError),
     /// The disturbances are invalid.
     #[error("{0}")]
@@ -207,11 +210,18 @@ pub enum MpcError {
     #[error(
         "the shrinking horizon ended after {steps} steps (reset the controller to start again)"
     )]
-    Finished { steps: usize },
+    Finished {
+        /// The horizon's steps.
+        steps: usize,
+    },
     #[error("mpc setting `{field}` = {value}: {reason}")]
+    /// A closed-loop setting is out of range.
     Settings {
+        /// The setting.
         field: &'static str,
+        /// Its value.
         value: f64,
+        /// Why it was rejected.
         reason: &'static str,
     },
 }

@@ -31,8 +31,10 @@ use crate::solver::{
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     #[error(transparent)]
+    /// The problem is not solvable as configured.
     Config(#[from] ConfigError),
     #[error(transparent)]
+    /// The solver refused the problem or its settings.
     Solver(#[from] SolverError),
 }
 
@@ -141,6 +143,7 @@ pub struct Plan {
 /// A primal-dual warm start: the shifted previous solution and, when known, its multipliers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WarmStart {
+    /// The solution vector (the transcription's variables).
     pub x: Vec<f64>,
     /// `(λ, z_L, z_U)` shifted like `x`.
     pub duals: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,

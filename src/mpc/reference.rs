@@ -38,28 +38,48 @@ pub const SHAPE_SAMPLE: f64 = 0.01;
 pub enum ReferenceError {
     /// The file could not be read or is not CSV.
     #[error("reference {}: {message}", file.display())]
-    File { file: PathBuf, message: String },
+    File {
+        /// The file.
+        file: PathBuf,
+        /// The reader's message.
+        message: String,
+    },
     /// A required column is missing from the header.
     #[error("reference {}: missing column `{column}` (the header needs t,x,y,theta; vx,omega optional)", file.display())]
-    MissingColumn { file: PathBuf, column: &'static str },
+    MissingColumn {
+        /// The file.
+        file: PathBuf,
+        /// The column.
+        column: &'static str,
+    },
     /// A value is not a finite number, or the times are not strictly increasing.
     #[error("reference {}: row {row} (line {}), column `{column}`: {reason}", file.display(), row + 1)]
     Value {
+        /// The file.
         file: PathBuf,
         /// Data row, 1-based (the header is line 1).
         row: usize,
+        /// The column.
         column: &'static str,
+        /// What is wrong with the value.
         reason: String,
     },
     /// Fewer than two samples.
     #[error("reference {}: needs at least two samples", file.display())]
-    TooShort { file: PathBuf },
+    TooShort {
+        /// The file.
+        file: PathBuf,
+    },
     /// A shape parameter is out of range.
     #[error("reference shape `{shape}`: `{field}` = {value}: {reason}")]
     Shape {
+        /// The shape.
         shape: &'static str,
+        /// The parameter.
         field: &'static str,
+        /// Its value.
         value: f64,
+        /// Why it was rejected.
         reason: &'static str,
     },
 }
@@ -68,26 +88,38 @@ pub enum ReferenceError {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Shape {
+    /// A circle from the origin heading along `x`, turning left: `(R sin(vt/R), R (1 − cos(vt/R)))`.
     Circle {
+        /// Radius (m); default 2.
         #[serde(default = "two")]
         radius: f64,
+        /// Speed along it (m/s); default 1.
         #[serde(default = "one")]
         speed: f64,
     },
+    /// A figure eight `(a sin ωt, (a/2) sin 2ωt)`, `ω = 2π / period`.
     #[serde(rename = "figure8")]
     Figure8 {
+        /// `a` (m); default 2.
         #[serde(default = "two")]
         size: f64,
+        /// Period of one eight (s); default 20.
         #[serde(default = "twenty")]
         period: f64,
     },
+    /// A lane change at constant speed along `x`: `y` rises by a half cosine from 0 to `offset`
+    /// over `x ∈ [start, start + length]`.
     LaneChange {
+        /// Speed (m/s); default 1.
         #[serde(default = "one")]
         speed: f64,
+        /// Lateral offset of the new lane (m); default 1.
         #[serde(default = "one")]
         offset: f64,
+        /// Length of the change along the road (m); default 4.
         #[serde(default = "four")]
         length: f64,
+        /// Where the change starts along the road (m); default 2.
         #[serde(default = "two")]
         start: f64,
     },

@@ -133,7 +133,9 @@ pub struct RawTask {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum RawReference {
+    /// A CSV file `t,x,y,theta[,vx,omega]`, relative to the scenario.
     File(PathBuf),
+    /// A built-in shape.
     Shape(crate::mpc::reference::Shape),
 }
 

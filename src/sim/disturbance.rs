@@ -9,7 +9,7 @@
 //! * **a friction patch**: `μ_s` and `μ_d` scaled inside a rectangle of the plane
 //!   ([`FrictionPatch`], handled exactly by the plant as a boundary witness).
 //!
-//! Everything random is drawn from [`Rng`](super::rng::Rng), seeded by [`Disturbance::seed`], so a
+//! Everything random is drawn from [`Rng`], seeded by [`Disturbance::seed`], so a
 //! run is reproducible bit for bit from its seed.
 
 use super::rng::Rng;

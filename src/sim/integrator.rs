@@ -75,7 +75,10 @@ pub struct Tolerances {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StepFailure {
     /// The step size fell below the resolution of the time variable.
-    Underflow { h: f64 },
+    Underflow {
+        /// The step size (s).
+        h: f64,
+    },
     /// The vector field or the new state is not finite.
     NonFinite,
 }

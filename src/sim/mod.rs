@@ -290,8 +290,11 @@ pub enum SimError {
     /// A setting is invalid.
     #[error("plant setting `{field}` = {value}: {reason}")]
     InvalidSettings {
+        /// The setting.
         field: &'static str,
+        /// Its value.
         value: f64,
+        /// Why it was rejected.
         reason: &'static str,
     },
     /// An input phase or state change is invalid (non-finite or negative duration, non-finite torque).
@@ -299,17 +302,42 @@ pub enum SimError {
     InvalidInput(String),
     /// The initial state is not finite.
     #[error("initial state component `{name}` = {value} is not finite")]
-    InvalidState { name: &'static str, value: f64 },
+    InvalidState {
+        /// The component's name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The state or vector field became non-finite.
     #[error("the state became non-finite at t = {t}")]
-    NonFinite { t: f64 },
+    NonFinite {
+        /// When (s).
+        t: f64,
+    },
     /// The step size fell below the resolution of time.
     #[error("step size {h:e} underflowed at t = {t}")]
-    StepUnderflow { t: f64, h: f64 },
+    StepUnderflow {
+        /// When (s).
+        t: f64,
+        /// The step size (s).
+        h: f64,
+    },
     /// Too many steps in one phase.
     #[error("more than {max} integration steps in one phase (at t = {t})")]
-    TooManySteps { t: f64, max: u64 },
+    TooManySteps {
+        /// When (s).
+        t: f64,
+        /// The limit.
+        max: u64,
+    },
     /// Too many events in too short a time.
     #[error("Zeno behaviour: {count} events within {window} s ending at t = {t}")]
-    Zeno { t: f64, count: usize, window: f64 },
+    Zeno {
+        /// When (s).
+        t: f64,
+        /// Events in the window.
+        count: usize,
+        /// The window (s).
+        window: f64,
+    },
 }

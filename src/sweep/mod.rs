@@ -163,15 +163,23 @@ pub struct RunRow {
     pub index: usize,
     /// Initial state.
     pub x: f64,
+    /// Initial `y`.
     pub y: f64,
+    /// Initial `θ`.
     pub theta: f64,
+    /// Initial `vx`.
     pub vx: f64,
+    /// Initial `vy`.
     pub vy: f64,
+    /// Initial `ω`.
     pub omega: f64,
+    /// Initial `w1`.
     pub w1: f64,
+    /// Initial `w2`.
     pub w2: f64,
     /// The plant's friction.
     pub mu_dynamic: f64,
+    /// The plant's `μ_s`.
     pub mu_static: f64,
     /// `μ_d(plant) − μ_d(model)`.
     pub mismatch: f64,
@@ -179,6 +187,7 @@ pub struct RunRow {
     pub noise_seed: u64,
     /// The push, if any.
     pub push_time: Option<f64>,
+    /// The push's `Δvy` (m/s), if any.
     pub push_lateral: Option<f64>,
     /// Final error within the tolerance (and no error).
     pub success: bool,
@@ -186,14 +195,19 @@ pub struct RunRow {
     pub final_error: Option<f64>,
     /// First time each wheel rolls (s) (empty: never, or the run failed).
     pub first_rolling_1: Option<f64>,
+    /// First roll of wheel 2 (s).
     pub first_rolling_2: Option<f64>,
     /// `∫ u1² + u2² dt` on the plant.
     pub motor_energy: Option<f64>,
     /// Steps that applied the fallback plan, in all and by status.
     pub fallbacks: Option<usize>,
+    /// Fallbacks after the iteration limit.
     pub fallbacks_iteration_limit: Option<usize>,
+    /// Fallbacks after the time limit.
     pub fallbacks_time_limit: Option<usize>,
+    /// Fallbacks after a stall.
     pub fallbacks_stalled: Option<usize>,
+    /// Fallbacks after a numerical failure.
     pub fallbacks_numerical_failure: Option<usize>,
     /// Solves that did not converge (including those rescued within their step).
     pub failed_solves: Option<usize>,
@@ -203,6 +217,7 @@ pub struct RunRow {
     pub error: String,
     /// Median and maximum solve time per step (ms) (timing).
     pub solve_ms_median: Option<f64>,
+    /// Largest solve time of a step (ms) (timing).
     pub solve_ms_max: Option<f64>,
     /// Wall time of the run (ms) (timing).
     pub wall_ms: f64,

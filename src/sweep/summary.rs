@@ -18,12 +18,19 @@ use std::path::Path;
 /// Quantiles of a sample (linear interpolation between order statistics; `null` for none).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quantiles {
+    /// Smallest.
     pub min: Option<f64>,
+    /// 5th percentile.
     pub p05: Option<f64>,
+    /// Median.
     pub median: Option<f64>,
+    /// 90th percentile.
     pub p90: Option<f64>,
+    /// 95th percentile.
     pub p95: Option<f64>,
+    /// 99th percentile.
     pub p99: Option<f64>,
+    /// Largest.
     pub max: Option<f64>,
 }
 
@@ -73,8 +80,11 @@ pub struct FallbackTotals {
     pub runs_with_fallbacks: usize,
     /// Fallback steps by status.
     pub iteration_limit: usize,
+    /// After the time limit.
     pub time_limit: usize,
+    /// After a stall.
     pub stalled: usize,
+    /// After a numerical failure.
     pub numerical_failure: usize,
     /// Solves that did not converge, in all runs.
     pub failed_solves: usize,

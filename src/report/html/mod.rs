@@ -42,6 +42,7 @@ pub enum Written {
     Run(PathBuf),
     /// A table page and the reports of the runs whose outputs were kept.
     Table {
+        /// The table page.
         page: PathBuf,
         /// The runs' reports written.
         run_reports: Vec<PathBuf>,

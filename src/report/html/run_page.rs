@@ -12,73 +12,108 @@ use std::path::Path;
 /// The robot's geometry (m): wheels at body `y = ±half_track`, each `2 wheel_radius` long.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Geometry {
+    /// `L`: half the wheel track (m).
     pub half_track: f64,
+    /// `r`: the wheel radius (m).
     pub wheel_radius: f64,
 }
 
 /// `trajectory.csv` by columns; modes as 1 (rolling) / 0 (sliding), the brake as 1 (on) / 0.
 #[derive(Debug, Clone, Serialize)]
 pub struct Trajectory {
+    /// Time (s).
     pub t: Vec<f64>,
+    /// `x` (m).
     pub x: Vec<f64>,
+    /// `y` (m).
     pub y: Vec<f64>,
+    /// `θ` (rad).
     pub theta: Vec<f64>,
+    /// `vx` (m/s).
     pub vx: Vec<f64>,
+    /// `vy` (m/s).
     pub vy: Vec<f64>,
+    /// `ω` (rad/s).
     pub omega: Vec<f64>,
+    /// `w1` (rad/s).
     pub w1: Vec<f64>,
+    /// `w2` (rad/s).
     pub w2: Vec<f64>,
+    /// Wheel 1's mode: 1 rolling, 0 sliding.
     pub mode1: Vec<u8>,
+    /// Wheel 2's mode: 1 rolling, 0 sliding.
     pub mode2: Vec<u8>,
+    /// Motor torque of wheel 1 (N m).
     pub u1: Vec<f64>,
+    /// Motor torque of wheel 2 (N m).
     pub u2: Vec<f64>,
     /// The step's relaxed brake input (absent in plant-only outputs).
     pub alpha: Option<Vec<f64>>,
+    /// The brake: 1 on, 0 off.
     pub brake: Vec<u8>,
 }
 
 /// One line of `events.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Event {
+    /// Time (s).
     pub t: f64,
+    /// Wheel 1 or 2.
     pub wheel: u8,
+    /// The mode before.
     pub from: String,
+    /// The mode after.
     pub to: String,
 }
 
 /// The predicted poses of one MPC step (`plans.csv` rows with this `k`, ordered by node `j`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Plan {
+    /// The MPC step.
     pub k: usize,
     /// The step's start (s): the plan is in force from here to the next plan's start.
     pub t: f64,
+    /// Predicted `x` per node (m).
     pub x: Vec<f64>,
+    /// Predicted `y` per node (m).
     pub y: Vec<f64>,
+    /// Predicted `θ` per node (rad).
     pub theta: Vec<f64>,
 }
 
 /// `reference.csv` of a tracking run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Reference {
+    /// Time (s).
     pub t: Vec<f64>,
+    /// Reference `x` (m).
     pub x: Vec<f64>,
+    /// Reference `y` (m).
     pub y: Vec<f64>,
+    /// Reference `θ` (rad).
     pub theta: Vec<f64>,
 }
 
 /// Everything the run page shows besides the summary (which is inlined as written).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunPage {
+    /// The page's title (the scenario).
     pub title: String,
+    /// The robot's size, to scale.
     pub geometry: Geometry,
+    /// The plant's log.
     pub trajectory: Trajectory,
+    /// Mode changes.
     pub events: Vec<Event>,
+    /// Each step's plan (`plans.csv`), when present.
     pub plans: Option<Vec<Plan>>,
+    /// The tracking reference (`reference.csv`), when present.
     pub reference: Option<Reference>,
 }
 
 /// A run's outputs as read from its folder.
 pub struct RunInput {
+    /// What the page shows.
     pub page: RunPage,
     /// `summary.json` as written (inlined verbatim, so its key order is kept).
     pub summary_json: String,

@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TableKind {
+    /// A sweep folder (`sweep.json`, `runs.csv`).
     Sweep,
+    /// A zoo folder (`zoo.json`).
     Zoo,
 }
 
@@ -61,7 +63,9 @@ impl Serialize for Row {
 /// The page's description of the table (the rows travel separately).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct TablePage {
+    /// The page's title.
     pub title: String,
+    /// Sweep or zoo.
     pub kind: TableKind,
     /// Per row, the link to its run's report (`null`: outputs not kept).
     pub links: Vec<Option<String>>,
@@ -73,6 +77,7 @@ pub struct TablePage {
 
 /// A table's inputs as read from its folder.
 pub struct TableInput {
+    /// What the page shows.
     pub page: TablePage,
     /// `{"rows": [...]}` as JSON text (for the zoo: `zoo.json` as written).
     pub source_json: String,
