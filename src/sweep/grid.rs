@@ -99,7 +99,7 @@ impl Grid {
                     path,
                     &dotted,
                     key,
-                    &format!(
+                    format!(
                         "is not a grid key (one of mu_dynamic mu_static_offset {})",
                         STATE_NAMES.join(" ")
                     ),
@@ -115,7 +115,7 @@ impl Grid {
                     path,
                     &dotted,
                     values,
-                    &format!(
+                    format!(
                         "must be 1 … {MAX_AXIS_VALUES} finite numbers in strictly increasing order"
                     ),
                 ));

@@ -154,7 +154,7 @@ fn state_index(path: &Path, key: &str, name: &str) -> Result<usize, InputError> 
             path,
             key,
             name,
-            &format!("is not a state name (one of {})", STATE_NAMES.join(" ")),
+            format!("is not a state name (one of {})", STATE_NAMES.join(" ")),
         )
     })
 }
@@ -421,7 +421,7 @@ fn runs(path: &Path, runs: Option<i64>, grid: Option<&Grid>) -> Result<usize, In
             path,
             "runs",
             runs,
-            &format!("must be in 1 … {MAX_RUNS}"),
+            format!("must be in 1 … {MAX_RUNS}"),
         ));
     }
     if let Some(g) = points.filter(|&g| runs % g as i64 != 0) {
@@ -429,7 +429,7 @@ fn runs(path: &Path, runs: Option<i64>, grid: Option<&Grid>) -> Result<usize, In
             path,
             "runs",
             runs,
-            &format!("must be a multiple of the grid's {g} points"),
+            format!("must be a multiple of the grid's {g} points"),
         ));
     }
     Ok(runs as usize)
@@ -447,7 +447,7 @@ fn check_grid_conflicts(
             path,
             &format!("grid.{key}"),
             key,
-            &format!("is also drawn by {other} (give one of them)"),
+            format!("is also drawn by {other} (give one of them)"),
         )
     };
     for (i, name) in STATE_NAMES.iter().enumerate() {
