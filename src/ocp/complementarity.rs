@@ -34,6 +34,7 @@ use super::dual::{
 };
 use super::layout::Layout;
 use super::stages::Stages;
+use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
 use crate::model::{slip_velocities, state_derivative, NU, NX};
 use crate::solver::Nlp;
@@ -370,18 +371,10 @@ impl super::transcription::sealed::Staged for ComplementarityTranscription {
 }
 
 impl Nlp for ComplementarityTranscription {
-    fn num_variables(&self) -> usize {
-        self.layout().num_variables()
-    }
-
-    fn num_constraints(&self) -> usize {
-        ROWS * self.layout().intervals()
-    }
+    staged_nlp_methods!(ROWS);
 
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        lower.fill(f64::NEG_INFINITY);
-        upper.fill(f64::INFINITY);
-        self.stages.control_bounds(lower, upper);
+        self.stages.bounds(lower, upper);
         for j in 0..self.layout().intervals() {
             let o = self.layout().algebraic(j);
             for i in 0..2 {
@@ -392,37 +385,10 @@ impl Nlp for ComplementarityTranscription {
         }
     }
 
-    fn stage_layout(&self) -> crate::solver::StageLayout {
-        // Interval j owns [u_j, w_j, z_{j+1}] and its constraints; it touches z_j of interval j − 1.
-        let n = self.layout().intervals();
-        crate::solver::StageLayout {
-            variables: vec![self.layout().stride(); n],
-            constraints: vec![self.num_constraints() / n; n],
-            link: NX,
-        }
-    }
-
-    /// Every constraint has the weight `h` (the penalty approximates a time integral).
-    fn constraint_weights(&self, weights: &mut [f64]) {
-        weights.fill(self.stages.scaled.step());
-    }
-
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        self.stages.cost_terms(x).total()
-    }
-
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.stages.gradient(x, grad);
-    }
-
     fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
         for j in 0..self.layout().intervals() {
             c[ROWS * j..ROWS * (j + 1)].copy_from_slice(&self.residual(&self.interval(x, j)));
         }
-    }
-
-    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        self.jacobian.pattern()
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -482,10 +448,6 @@ impl Nlp for ComplementarityTranscription {
             }
             self.jacobian.add(j, block, values);
         }
-    }
-
-    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        self.hessian.pattern()
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {

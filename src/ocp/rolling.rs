@@ -26,6 +26,7 @@ use super::dual::{hessian_entry, seed_second, state_with_active};
 use super::layout::Layout;
 use super::smooth::{assemble_hessian, assemble_jacobian, hessian_pairs, jacobian_pairs, LOCALS};
 use super::stages::Stages;
+use super::transcription::staged_nlp_methods;
 use crate::model::{embedded_torque, idx, Params, Scalar, NU, NX};
 use crate::solver::Nlp;
 
@@ -117,50 +118,16 @@ impl super::Transcription for RollingTranscription {
 }
 
 impl Nlp for RollingTranscription {
-    fn num_variables(&self) -> usize {
-        self.stages.layout.num_variables()
-    }
-
-    fn num_constraints(&self) -> usize {
-        NX * self.stages.layout.intervals()
-    }
+    staged_nlp_methods!(NX);
 
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        lower.fill(f64::NEG_INFINITY);
-        upper.fill(f64::INFINITY);
-        self.stages.control_bounds(lower, upper);
-    }
-
-    fn stage_layout(&self) -> crate::solver::StageLayout {
-        let layout = &self.stages.layout;
-        let n = layout.intervals();
-        crate::solver::StageLayout {
-            variables: vec![layout.stride(); n],
-            constraints: vec![NX; n],
-            link: NX,
-        }
-    }
-
-    fn constraint_weights(&self, weights: &mut [f64]) {
-        weights.fill(self.stages.scaled.step());
-    }
-
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        self.stages.cost_terms(x).total()
-    }
-
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.stages.gradient(x, grad);
+        self.stages.bounds(lower, upper);
     }
 
     fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
         for j in 0..self.stages.layout.intervals() {
             c[NX * j..NX * (j + 1)].copy_from_slice(&self.defect(x, j));
         }
-    }
-
-    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        self.jacobian.pattern()
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -173,10 +140,6 @@ impl Nlp for RollingTranscription {
             values,
             |z, u| rolling_dynamics(&p, z, u),
         );
-    }
-
-    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        self.hessian.pattern()
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {

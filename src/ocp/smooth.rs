@@ -16,6 +16,7 @@ use super::dual::{first_derivative, is_active, midpoint_inputs, seed_first, stat
 use super::layout::Layout;
 use super::sensitivity::InitialStateStep;
 use super::stages::Stages;
+use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
 use crate::model::{self, NU, NX};
 use crate::solver::Nlp;
@@ -332,18 +333,10 @@ impl super::transcription::sealed::Staged for SmoothTranscription {
 }
 
 impl Nlp for SmoothTranscription {
-    fn num_variables(&self) -> usize {
-        self.layout().num_variables()
-    }
-
-    fn num_constraints(&self) -> usize {
-        NX * self.layout().intervals()
-    }
+    staged_nlp_methods!(NX);
 
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        lower.fill(f64::NEG_INFINITY);
-        upper.fill(f64::INFINITY);
-        self.stages.control_bounds(lower, upper);
+        self.stages.bounds(lower, upper);
         for (j, &(lo, hi)) in self.alpha_bounds.iter().enumerate() {
             let o = self.layout().control(j);
             lower[o] = lo;
@@ -351,36 +344,10 @@ impl Nlp for SmoothTranscription {
         }
     }
 
-    fn stage_layout(&self) -> crate::solver::StageLayout {
-        // Interval j owns [u_j, w_j, z_{j+1}] and its constraints; it touches z_j of interval j − 1.
-        let n = self.layout().intervals();
-        crate::solver::StageLayout {
-            variables: vec![self.layout().stride(); n],
-            constraints: vec![NX; n],
-            link: NX,
-        }
-    }
-
-    fn constraint_weights(&self, weights: &mut [f64]) {
-        weights.fill(self.stages.scaled.step());
-    }
-
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        self.stages.cost_terms(x).total()
-    }
-
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.stages.gradient(x, grad);
-    }
-
     fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
         for j in 0..self.layout().intervals() {
             c[NX * j..NX * (j + 1)].copy_from_slice(&self.defect(x, j));
         }
-    }
-
-    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        self.jacobian.pattern()
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -396,10 +363,6 @@ impl Nlp for SmoothTranscription {
             values,
             |z, u| model::smooth_dynamics(&p, z, u, eps),
         );
-    }
-
-    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
-        self.hessian.pattern()
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {

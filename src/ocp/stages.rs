@@ -172,6 +172,26 @@ impl Stages {
         }
     }
 
+    /// The bounds of a transcription's variables: the controls' bounds in every `u_j` block, every
+    /// other variable free (a transcription adds its own, e.g. slacks ≥ 0).
+    pub(crate) fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+        self.control_bounds(lower, upper);
+    }
+
+    /// The solver's stage layout of a transcription with `rows` constraints per interval:
+    /// interval `j` owns `[u_j, w_j, z_{j+1}]` and its constraints and touches `z_j` of interval
+    /// `j − 1`.
+    pub(crate) fn stage_layout(&self, rows: usize) -> crate::solver::StageLayout {
+        let n = self.layout.intervals();
+        crate::solver::StageLayout {
+            variables: vec![self.layout.stride(); n],
+            constraints: vec![rows; n],
+            link: NX,
+        }
+    }
+
     /// The bounds of the controls, written into every `u_j` block; other entries are left alone.
     pub(crate) fn control_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         let umax = self.scaled.params.torque_limit;

@@ -149,3 +149,45 @@ impl Transcription for ComplementarityTranscription {
         Some(self.lift_smooth(smooth_x, eps))
     }
 }
+
+/// The [`Nlp`] methods every collocation transcription shares, for a transcription with the fields
+/// `stages` ([`Stages`](super::stages::Stages)), `jacobian` and `hessian` (the assemblies' scatter
+/// patterns) and `$rows` constraints per interval: the sizes, the stage layout, every constraint
+/// weighted by `h` (the penalty approximates a time integral), the cost and its gradient, and the
+/// derivative patterns. An implementation writes its bounds, constraints and derivative values.
+macro_rules! staged_nlp_methods {
+    ($rows:expr) => {
+        fn num_variables(&self) -> usize {
+            self.stages.layout.num_variables()
+        }
+
+        fn num_constraints(&self) -> usize {
+            $rows * self.stages.layout.intervals()
+        }
+
+        fn stage_layout(&self) -> crate::solver::StageLayout {
+            self.stages.stage_layout($rows)
+        }
+
+        fn constraint_weights(&self, weights: &mut [f64]) {
+            weights.fill(self.stages.scaled.step());
+        }
+
+        fn objective(&mut self, x: &[f64]) -> f64 {
+            self.stages.cost_terms(x).total()
+        }
+
+        fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+            self.stages.gradient(x, grad);
+        }
+
+        fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+            self.jacobian.pattern()
+        }
+
+        fn hessian_pattern(&self) -> Vec<(usize, usize)> {
+            self.hessian.pattern()
+        }
+    };
+}
+pub(crate) use staged_nlp_methods;
