@@ -752,6 +752,27 @@ fn time_legend<'a, DB: DrawingBackend + 'a, Y: Ranged>(
     Ok(())
 }
 
+/// The mesh of a time panel: `t [s]` below, `y_desc` on the left, six value ticks.
+fn draw_time_mesh<DB: DrawingBackend>(
+    chart: &mut TimeChart<'_, DB, plotters::coord::types::RangedCoordf64>,
+    area: &DrawingArea<DB, Shift>,
+    y_desc: &str,
+) -> DrawResult<DB> {
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(y_desc)
+            .x_labels(x_label_count(area))
+            .y_labels(6)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick),
+        TICK_SIZE,
+        AXIS_DESC_SIZE,
+    )
+    .draw()
+}
+
 fn x_label_count<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> usize {
     (area.dim_in_pixel().0.saturating_sub(LEGEND_W) / 75).max(4) as usize
 }
@@ -767,19 +788,7 @@ fn draw_lines<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let yr = y_range(lines);
     let mut chart = time_chart(area, caption, t_range, yr.0..yr.1)?;
-    house_mesh(
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(y_desc)
-            .x_labels(x_label_count(area))
-            .y_labels(6)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick),
-        TICK_SIZE,
-        AXIS_DESC_SIZE,
-    )
-    .draw()?;
+    draw_time_mesh(&mut chart, area, y_desc)?;
     let mut items = Vec::new();
     if let Some(on) = brake {
         let n = t.len();
@@ -973,19 +982,7 @@ fn draw_friction<DB: DrawingBackend>(
     }
     let at = |v: &[f64], i: usize| v[i.min(v.len() - 1)];
     let mut chart = time_chart(area, "(e) friction estimate", t, yr.0..yr.1)?;
-    house_mesh(
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc("friction coefficient")
-            .x_labels(x_label_count(area))
-            .y_labels(6)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick),
-        TICK_SIZE,
-        AXIS_DESC_SIZE,
-    )
-    .draw()?;
+    draw_time_mesh(&mut chart, area, "friction coefficient")?;
 
     let band = |low: &dyn Fn(usize) -> f64, high: &dyn Fn(usize) -> f64| {
         let mut poly = step_points(&ft, |i| clip(high(i)));
