@@ -1,23 +1,25 @@
 //! Exact derivatives of both transcriptions against finite differences at random points, and the
 //! sanity of their sparsity patterns.
 
+mod common;
+
 use proptest::prelude::*;
 use slipmpc::ocp::{ComplementarityTranscription, OcpConfig, SmoothTranscription};
 use slipmpc::solver::Nlp;
 use std::collections::HashSet;
 
-/// A small deterministic generator (xorshift) so one proptest seed gives one whole random point.
-struct Rng(u64);
+/// The tests' generator (`tests/common`), so that one proptest seed gives one whole random point.
+struct Rng(common::Rng);
 
 impl Rng {
+    fn new(seed: u64) -> Self {
+        Self(common::Rng(seed))
+    }
     fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        self.0.next()
     }
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
+        self.0.range(lo, hi)
     }
     fn state(&mut self) -> [f64; 8] {
         let mut z: [f64; 8] = std::array::from_fn(|_| self.uniform(-2.0, 2.0));
@@ -208,7 +210,7 @@ proptest! {
 
     #[test]
     fn smooth_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=4) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let cfg = random_config(&mut rng, intervals);
         let mut nlp = SmoothTranscription::new(cfg).unwrap();
         let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
@@ -219,7 +221,7 @@ proptest! {
 
     #[test]
     fn complementarity_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let cfg = random_config(&mut rng, intervals);
         let tau = rng.uniform(0.0, 1e-2);
         let mut nlp = ComplementarityTranscription::new(cfg, tau).unwrap();

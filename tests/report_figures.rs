@@ -3,6 +3,8 @@
 //!
 //! The images are left under `$TMPDIR/slipmpc-report-tests/` for a look.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -340,13 +342,8 @@ fn figure_into_missing_folder_fails_cleanly() {
 
 /// A 200-run sweep: plant μ_d in [0.4, 0.8] against the model's 0.6; a few failures.
 fn sweep() -> SweepPlotData {
-    let mut state = 12345u64;
-    let mut rand = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = common::Rng(12345);
+    let mut rand = move || rng.next();
     let points = (0..200)
         .map(|i| {
             let mismatch = 0.4 * rand() - 0.2;
