@@ -251,3 +251,40 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     assert_eq!(doc["success"], false);
     assert!(doc["final_error"].as_f64().unwrap() > 1e-9);
 }
+
+/// The library's messages name no command-line flags (the binary adds them where they help): the
+/// only `--name` in the code of `src/` outside the binary are whole arguments passed on to another
+/// program (`"--repeat"` for the IPOPT reference script).
+#[test]
+fn library_messages_name_no_flags() {
+    fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() && !p.ends_with("bin") {
+                files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut all = Vec::new();
+    files(&root().join("src"), &mut all);
+    let mut found = Vec::new();
+    for f in all {
+        for (i, line) in std::fs::read_to_string(&f).unwrap().lines().enumerate() {
+            let code = line.split("//").next().unwrap();
+            for (at, _) in code.match_indices("--") {
+                let flag: String = code[at + 2..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+                    .collect();
+                let whole =
+                    code[..at].ends_with('"') && code[at + 2 + flag.len()..].starts_with('"');
+                if !flag.is_empty() && !whole {
+                    found.push(format!("{}:{}: {}", f.display(), i + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(found.is_empty(), "{}", found.join("\n"));
+}

@@ -19,7 +19,7 @@ pub const OBJECTIVE_TOLERANCE: f64 = 1e-4;
 #[derive(Debug, thiserror::Error)]
 pub enum IpoptError {
     /// The interpreter could not be started.
-    #[error("cannot run `{python}`: {source} (install Python 3, or pass --python PATH)")]
+    #[error("cannot run `{python}`: {source} (install Python 3, or name another interpreter)")]
     Python {
         /// The interpreter tried.
         python: String,
@@ -35,7 +35,7 @@ pub enum IpoptError {
         stderr: String,
     },
     /// The script is not where it should be.
-    #[error("reference script {0} not found (pass --ipopt-script PATH)")]
+    #[error("reference script {0} not found")]
     Script(PathBuf),
     /// The script failed.
     #[error("the reference script failed ({status}): {stderr}")]

@@ -744,7 +744,9 @@ fn bench(args: &BenchArgs) -> CliResult {
         t
     })?;
     match comparison {
-        Some(Err(e)) => Err(format!("ipopt reference: {e}").into()),
+        Some(Err(e)) => {
+            Err(format!("ipopt reference: {e} (see --python and --ipopt-script)").into())
+        }
         Some(Ok(c)) if !c.objectives_agree => {
             Err("the objectives of slipmpc and IPOPT disagree".into())
         }

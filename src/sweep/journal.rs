@@ -346,8 +346,8 @@ fn check_header(
             path,
             format!(
                 "was written by a different sweep (spec hash {} in the journal, {} now; first \
-                 difference at `{key}`): refusing to resume; use another --out folder or run \
-                 without --resume to start afresh",
+                 difference at `{key}`): refusing to resume; use another output folder or \
+                 start afresh (no resume)",
                 found.spec_hash, expected.spec_hash
             ),
         ));
