@@ -84,7 +84,7 @@ use serde::Serialize;
 
 pub use output::{compare_data, format_table, write_compare, CSV_HEADER};
 pub use sur::{deviation_bound, integral_deviation, sum_up_rounding, SurError};
-pub use worker::{fixed_alpha_bounds, StatusCounts};
+pub use worker::{fixed_alpha_bounds, StatusTally};
 
 use crate::mpc::{PlanError, PlannerSettings, Predictor};
 use crate::ocp::smooth::AlphaBoundsError;
@@ -142,7 +142,7 @@ pub struct CompareConfig {
     /// [`SmoothTranscription::set_alpha_bounds`](crate::ocp::SmoothTranscription::set_alpha_bounds).
     pub planner: PlannerSettings,
     /// Threads of the enumeration's rayon pool; `None` for rayon's default (one per core).
-    pub threads: Option<usize>,
+    pub threads: Option<std::num::NonZeroUsize>,
     /// Start of the SUR re-solve. Default [`Start::WarmThenCold`]: measured on task 1,
     /// N = 4…14, the warm hard stage from the relaxed solution converged in 6 of 6 cases, the cold
     /// scheme in 5 of 6 (stalled at N = 12), with the same objective where both converged.
@@ -197,7 +197,7 @@ impl Default for CompareConfig {
 }
 
 /// Why a comparison could not be run (bad input, or a solver that refused the problem). A solve
-/// that does not converge is not an error: it is counted in the [`StatusCounts`].
+/// that does not converge is not an error: it is counted in the [`StatusTally`].
 #[derive(Debug, thiserror::Error)]
 pub enum CompareError {
     /// The list of `N` is empty.
@@ -308,7 +308,7 @@ pub struct MethodOutcome {
     /// Solver iterations over all of them.
     pub iterations: usize,
     /// Their statuses; `statuses.failed()` is the number of non-converged NLPs.
-    pub statuses: StatusCounts,
+    pub statuses: StatusTally,
     /// The schedule `α_j` found: relaxed values for [`Method::Relaxed`], 0/1 otherwise; empty if
     /// none.
     pub schedule: Vec<f64>,
@@ -325,7 +325,7 @@ impl MethodOutcome {
             wall_ms: 0.0,
             nlps: 0,
             iterations: 0,
-            statuses: StatusCounts::default(),
+            statuses: StatusTally::default(),
             schedule: Vec::new(),
         }
     }
@@ -451,12 +451,6 @@ fn validate(config: &CompareConfig) -> Result<(), CompareError> {
             reason: "the comparison fixes α through the smooth transcription's bounds: use the smooth predictor",
         });
     }
-    if config.threads == Some(0) {
-        return Err(CompareError::Setting {
-            field: "threads",
-            reason: "must be at least 1",
-        });
-    }
     if config.max_bnb_nodes == 0 {
         return Err(CompareError::Setting {
             field: "max_bnb_nodes",
@@ -491,7 +485,7 @@ pub fn run_compare_with(
     validate(config)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = config.threads {
-        builder = builder.num_threads(t);
+        builder = builder.num_threads(t.get());
     }
     let pool = builder
         .build()

@@ -2,16 +2,16 @@
 //! `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path,
 //! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`.
 
-use super::{median, mpc_settings, ocp_config, JobError};
+use super::{closed_loop_problem, mpc_settings, ocp_config, write_events, EventRecord, JobError};
 use crate::model::{slip_velocities, Mode, STATE_NAMES};
 use crate::mpc::{
-    self, ClosedLoop, ClosedLoopProblem, DisturbanceLog, FaultCounts, StepObserver, StepRecord,
+    self, ClosedLoop, FaultCounts, LoopMetrics, SolveTimes, StepObserver, StepRecord,
 };
 use crate::report::{
-    create_output_dir, write_bytes, write_csv, write_figure, write_json, FigureData, LineTarget,
+    create_output_dir, write_csv, write_figure, write_json, FigureData, LineTarget,
 };
 use crate::scenario::Scenario;
-use crate::sim::record::events_csv;
+use crate::sim::disturbance::DisturbanceLog;
 use crate::sim::{PatchCrossing, Sample};
 use serde::Serialize;
 use std::path::Path;
@@ -32,15 +32,23 @@ impl Default for RunOptions {
 /// One step in `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct StepSummary {
+    /// Step index, from 0.
     pub k: usize,
+    /// The step's start time (s).
     pub t: f64,
+    /// Wall time of the step's solves (ms).
     pub solve_ms: f64,
+    /// Solver iterations of the step.
     pub iterations: usize,
+    /// The solver's status (`SolverStatus::name`).
     pub status: &'static str,
+    /// The step applied the shifted previous plan (its solve did not converge).
     pub fallback: bool,
     /// The cold scheme ran at this step (first step, warm start off, or the guard fired).
     pub cold: bool,
+    /// The brake duty `α` applied in the interval.
     pub alpha: f64,
+    /// The motor torques `u1`, `u2` of the interval (N m).
     pub torque: [f64; 2],
     /// Predicted cost of the plan on the remaining horizon.
     pub objective: f64,
@@ -69,29 +77,15 @@ impl From<&StepRecord> for StepSummary {
     }
 }
 
-/// Median and maximum of the per-step solve times (ms).
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct SolveTimes {
-    pub median: f64,
-    pub max: f64,
-}
-
-/// A mode change in `summary.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct EventSummary {
-    pub t: f64,
-    pub wheel: usize,
-    pub from: &'static str,
-    pub to: &'static str,
-}
-
 /// The contents of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
+    /// Scenario name.
     pub scenario: String,
     /// The plant's parameters (the robot the trajectory was simulated with; `slipmpc report` draws
     /// it to scale from `half_track` and `wheel_radius`).
     pub plant: crate::model::Params,
+    /// The plant's state at the end of the run.
     pub final_state: [f64; 8],
     /// 2-norm of `z(T) − z_f` over the non-free components; in a tracking run the final position
     /// error `|p(T) − p_r(T)|` against the reference (m).
@@ -107,8 +101,11 @@ pub struct RunSummary {
     pub success: bool,
     /// `[task] tolerance`; in a tracking run the band (m).
     pub tolerance: f64,
+    /// One record per step.
     pub steps: Vec<StepSummary>,
+    /// Per-step solve times.
     pub solve_ms: SolveTimes,
+    /// Wall time of the whole loop (ms).
     pub wall_ms: f64,
     /// Steps that applied the shifted previous plan.
     pub fallbacks: usize,
@@ -120,7 +117,8 @@ pub struct RunSummary {
     pub disturbance: DisturbanceLog,
     /// Crossings of the friction patch's boundary.
     pub patch_crossings: Vec<PatchCrossing>,
-    pub events: Vec<EventSummary>,
+    /// The plant's mode changes.
+    pub events: Vec<EventRecord>,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,
     /// The online friction estimate per step (`[mpc] adapt_friction = true` only).
@@ -196,10 +194,7 @@ pub fn tracking_summary(
         band,
         sliding_time: e.sliding_time,
         motor_energy: q.motor_effort[0] + q.motor_effort[1],
-        solve_ms: SolveTimes {
-            median: median(&times),
-            max: times.iter().copied().fold(f64::NAN, f64::max),
-        },
+        solve_ms: SolveTimes::of(&times),
         fallbacks,
         peak_lateral_acceleration: reference.peak_lateral_acceleration(),
         grip: scenario.plant.mu_static * scenario.plant.gravity,
@@ -209,10 +204,10 @@ pub fn tracking_summary(
     }
 }
 
-/// Summarises a finished closed loop.
+/// Summarises a finished closed loop (the measures of [`LoopMetrics`]).
 pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
     let plant = &run.plant;
-    let z = plant.state();
+    let m = LoopMetrics::of(run, &ocp_config(scenario));
     let tracking = scenario
         .task
         .reference
@@ -220,66 +215,31 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         .map(|r| tracking_summary(scenario, run, r));
     let (final_error, success, tolerance) = match &tracking {
         Some(t) => (t.final_position_error, t.success, t.band),
-        None => {
-            let e = scenario.task.terminal_error(&z);
-            (e, e <= scenario.task.tolerance, scenario.task.tolerance)
-        }
+        None => (
+            m.final_error,
+            m.success(scenario.task.tolerance),
+            scenario.task.tolerance,
+        ),
     };
-    let initial_modes = plant
-        .samples()
-        .first()
-        .map(|s| s.modes)
-        .unwrap_or([Mode::Sliding; 2]);
-    let mut first_rolling_time = [None, None];
-    for w in 0..2 {
-        if initial_modes[w] == Mode::Rolling {
-            first_rolling_time[w] = Some(0.0);
-        } else {
-            first_rolling_time[w] = plant
-                .events()
-                .iter()
-                .find(|e| e.wheel == w + 1 && e.to == Mode::Rolling)
-                .map(|e| e.t);
-        }
-    }
-    let q = plant.quadratures();
-    let c = &scenario.cost;
-    let closed_loop_cost = c.terminal * final_error * final_error
-        + c.motor[0] * q.motor_effort[0]
-        + c.motor[1] * q.motor_effort[1]
-        + c.slip * q.slip;
-    let times: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
     RunSummary {
         scenario: scenario.name.clone(),
         plant: scenario.plant,
-        final_state: z,
+        final_state: plant.state(),
         final_error,
-        first_rolling_time,
-        motor_energy: q.motor_effort[0] + q.motor_effort[1],
-        closed_loop_cost,
+        first_rolling_time: m.first_rolling_time,
+        motor_energy: m.motor_energy,
+        closed_loop_cost: m.closed_loop_cost,
         success,
         tolerance,
         steps: run.steps.iter().map(StepSummary::from).collect(),
-        solve_ms: SolveTimes {
-            median: median(&times),
-            max: times.iter().copied().fold(f64::NAN, f64::max),
-        },
+        solve_ms: m.solve_ms,
         wall_ms: run.wall.as_secs_f64() * 1e3,
-        fallbacks: run.steps.iter().filter(|s| s.fallback).count(),
-        cold_steps: run.steps.iter().filter(|s| s.cold).count(),
+        fallbacks: m.fallbacks,
+        cold_steps: m.cold_steps,
         faults: run.faults,
         disturbance: run.disturbance.clone(),
         patch_crossings: plant.patch_crossings().to_vec(),
-        events: plant
-            .events()
-            .iter()
-            .map(|e| EventSummary {
-                t: e.t,
-                wheel: e.wheel,
-                from: e.from.name(),
-                to: e.to.name(),
-            })
-            .collect(),
+        events: plant.events().iter().map(EventRecord::from).collect(),
         energy_residual: plant.energy_residual(),
         friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
         tracking,
@@ -291,10 +251,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
 /// Median and maximum of `times` (`None` for none).
 fn times_of(times: impl Iterator<Item = f64>) -> Option<SolveTimes> {
     let times: Vec<f64> = times.collect();
-    (!times.is_empty()).then(|| SolveTimes {
-        median: median(&times),
-        max: times.iter().copied().fold(f64::NAN, f64::max),
-    })
+    (!times.is_empty()).then(|| SolveTimes::of(&times))
 }
 
 /// Runs the closed loop of a scenario (no files written).
@@ -302,11 +259,11 @@ pub fn run_closed_loop(
     scenario: &Scenario,
     observer: &mut dyn StepObserver,
 ) -> Result<ClosedLoop, JobError> {
-    let problem = ClosedLoopProblem {
-        ocp: ocp_config(scenario),
-        plant: scenario.plant,
-    };
-    Ok(mpc::run(&problem, &mpc_settings(scenario), observer)?)
+    Ok(mpc::run(
+        &closed_loop_problem(scenario),
+        &mpc_settings(scenario),
+        observer,
+    )?)
 }
 
 /// The plant's samples with non-increasing times removed (a sample on a phase boundary can repeat
@@ -507,10 +464,7 @@ pub fn write_run(
         });
         write_csv(&out.join("reference.csv"), &["t", "x", "y", "theta"], rows)?;
     }
-    write_bytes(
-        &out.join("events.csv"),
-        events_csv(run.plant.events()).as_bytes(),
-    )?;
+    write_events(&out.join("events.csv"), run.plant.events())?;
     if options.plots {
         write_figure(out, &figure_data(scenario, run))?;
     }

@@ -27,13 +27,14 @@
 //! `<out>/<case>/` (`out` in the row), so that reports can link them.
 
 use super::run::{run_closed_loop, summarize, write_run, RunOptions};
-use super::{median, ocp_config, planner_settings, JobError};
+use super::{ocp_config, planner_settings, JobError};
 use crate::model::{Units, NX};
+use crate::mpc::metrics::median;
 use crate::mpc::Planner;
 use crate::report::{
     create_output_dir, write_csv_records, write_json, write_zoo_plot, ZooPlotData, ZooPoint,
 };
-use crate::scenario::{Scenario, ScenarioError, Task};
+use crate::scenario::{InputError, Scenario, Task};
 use crate::solver::{Silent, SolverStatus};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -155,10 +156,15 @@ impl ZooCase {
 /// One row of `zoo.csv` / `zoo.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct ZooRow {
+    /// The robot (its file's stem).
     pub robot: String,
+    /// The floor's name ([`FLOORS`]).
     pub floor: &'static str,
+    /// `point` or `line`.
     pub task: &'static str,
+    /// The floor's static friction coefficient.
     pub mu_static: f64,
+    /// The floor's dynamic friction coefficient.
     pub mu_dynamic: f64,
     /// Open loop: the hard stage of the cold scheme (with its rescues) converged.
     pub converged: bool,
@@ -198,7 +204,7 @@ pub struct ZooOptions {
     /// Only robots whose name contains one of these (all when empty).
     pub only: Vec<String>,
     /// Parallel cases (1 keeps the timings clean). Default 1.
-    pub jobs: usize,
+    pub jobs: std::num::NonZeroUsize,
     /// Figures of each case's closed loop. Default false.
     pub plots: bool,
 }
@@ -208,7 +214,7 @@ impl Default for ZooOptions {
         Self {
             robots: PathBuf::from("scenarios/robots"),
             only: Vec::new(),
-            jobs: 1,
+            jobs: std::num::NonZeroUsize::MIN,
             plots: false,
         }
     }
@@ -216,10 +222,7 @@ impl Default for ZooOptions {
 
 /// The robot scenarios of a folder, by name, sorted.
 pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
-    let io = |source| ScenarioError::Io {
-        path: dir.to_owned(),
-        source,
-    };
+    let io = InputError::io("robot folder", dir);
     let mut robots = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let path = entry.map_err(io)?.path();
@@ -232,7 +235,8 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
         }
     }
     if robots.is_empty() {
-        return Err(ScenarioError::Io {
+        return Err(InputError::Io {
+            what: "robot folder",
             path: dir.to_owned(),
             source: std::io::Error::new(
                 std::io::ErrorKind::NotFound,
@@ -325,6 +329,7 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
 
 /// Receives each finished case (progress reporting); the zoo itself never prints.
 pub trait ZooObserver: Sync {
+    /// Does nothing.
     fn case_done(&self, _row: &ZooRow, _done: usize, _total: usize) {}
 }
 
@@ -337,13 +342,6 @@ pub fn zoo(
     out: &Path,
     observer: &dyn ZooObserver,
 ) -> Result<Vec<ZooRow>, JobError> {
-    if options.jobs == 0 {
-        return Err(JobError::Invalid {
-            field: "jobs",
-            value: "0".into(),
-            reason: "must be at least 1".into(),
-        });
-    }
     let mut robots = load_robots(&options.robots)?;
     if !options.only.is_empty() {
         robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
@@ -351,7 +349,7 @@ pub fn zoo(
     let cases = cases(&robots);
     create_output_dir(out)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
+        .num_threads(options.jobs.get())
         .build()
         .map_err(|e| JobError::Invalid {
             field: "jobs",

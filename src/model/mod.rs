@@ -30,14 +30,32 @@ pub const NU: usize = 3;
 
 /// Index of each state component in `z`.
 pub mod idx {
+    /// `x` (m).
     pub const X: usize = 0;
+    /// `y` (m).
     pub const Y: usize = 1;
+    /// `θ` (rad).
     pub const THETA: usize = 2;
+    /// `vx` (m/s), body frame.
     pub const VX: usize = 3;
+    /// `vy` (m/s), body frame.
     pub const VY: usize = 4;
+    /// `ω` (rad/s).
     pub const OMEGA: usize = 5;
+    /// `w1` (rad/s).
     pub const W1: usize = 6;
+    /// `w2` (rad/s).
     pub const W2: usize = 7;
+}
+
+/// `|z − z_f|`: the Euclidean distance from `z` to `target` over the components not marked `free`
+/// (a task's final error).
+pub fn distance_to_target(z: &[f64; NX], target: &[f64; NX], free: &[bool; NX]) -> f64 {
+    (0..NX)
+        .filter(|&i| !free[i])
+        .map(|i| (z[i] - target[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// State names in order, as used in scenario files (`free = ["x"]`) and CSV headers.

@@ -8,7 +8,7 @@
 //!
 //! What the harness adds, kept apart from the controller:
 //! * the plant ([`Plant`], its integrator settings `MpcSettings::plant`);
-//! * disturbances ([`super::disturbance`], `MpcSettings::disturbance`): the controller is fed
+//! * disturbances ([`crate::sim::disturbance`], `MpcSettings::disturbance`): the controller is fed
 //!   `Disturber::measure(plant state)` (measurement noise), and each input phase goes through
 //!   `Disturber::advance` (the lateral push); the friction patch lives in the plant;
 //! * fault injection ([`Faults`]): iteration limits, time limits, a NaN in the predictor's model,
@@ -17,10 +17,10 @@
 //!   counters ([`FaultCounts`]), the friction estimates.
 
 use super::controller::{Controller, ControllerSettings, StepFaults};
-use super::disturbance::{Disturbance, DisturbanceLog, Disturber};
 use super::planner::{Plan, PlanError};
 use crate::model::{Params, NX};
 use crate::ocp::OcpConfig;
+use crate::sim::disturbance::{Disturbance, DisturbanceLog, Disturber};
 use crate::sim::{self, Plant, SimError};
 use crate::solver::{Silent, SolverStatus};
 use serde::{Deserialize, Serialize};
@@ -183,6 +183,7 @@ pub struct StepRecord {
 
 /// Receives each step as it completes (progress reporting); the loop itself never prints.
 pub trait StepObserver {
+    /// Does nothing.
     fn step(&mut self, _record: &StepRecord, _total_steps: usize) {}
 }
 
@@ -201,8 +202,10 @@ pub struct ClosedLoopProblem {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MpcError {
     #[error(transparent)]
+    /// The planner failed (bad configuration or a solver that refused the problem).
     Plan(#[from] PlanError),
     #[error("plant: {0}")]
+    /// The plant refused an input or a state.
     Plant(#[from] SimError),
     /// The disturbances are invalid.
     #[error("{0}")]
@@ -211,11 +214,18 @@ pub enum MpcError {
     #[error(
         "the shrinking horizon ended after {steps} steps (reset the controller to start again)"
     )]
-    Finished { steps: usize },
+    Finished {
+        /// The horizon's steps.
+        steps: usize,
+    },
     #[error("mpc setting `{field}` = {value}: {reason}")]
+    /// A closed-loop setting is out of range.
     Settings {
+        /// The setting.
         field: &'static str,
+        /// Its value.
         value: f64,
+        /// Why it was rejected.
         reason: &'static str,
     },
 }

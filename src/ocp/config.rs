@@ -110,6 +110,11 @@ impl OcpConfig {
         }
     }
 
+    /// `|z − z_f|`: the Euclidean distance to the target over the non-free components.
+    pub fn terminal_error(&self, z: &[f64; NX]) -> f64 {
+        crate::model::distance_to_target(z, &self.target, &self.free)
+    }
+
     /// Step length `h = T / N`.
     pub fn step(&self) -> f64 {
         self.horizon / self.intervals as f64

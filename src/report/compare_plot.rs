@@ -125,48 +125,29 @@ fn draw<DB: DrawingBackend>(
             (xr.0..xr.1).with_key_points(keys.clone()),
             (ylo..yhi).log_scale(),
         )?;
-    chart
-        .configure_mesh()
-        .x_desc("number of intervals N")
-        .y_desc("wall time [ms]")
-        .x_label_formatter(&n_fmt)
-        .y_label_formatter(&log_tick)
-        .label_style(text(TICK_SIZE + 1))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 1))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
-    let mut crowd = Vec::new();
-    for (i, m) in d.methods.iter().enumerate() {
-        let color = pal::CYCLE[i % pal::CYCLE.len()];
-        let shape = Shape::nth(i);
-        // Later methods get smaller markers, so that coinciding points stay visible.
-        let size = (14 - 2 * i as i32).max(7);
-        let pts = sorted(m, &m.wall_ms, TIME_FLOOR_MS);
-        crowd.extend(pts.iter().map(|&(n, w)| {
-            (
-                f64::from(n),
-                (w.log10() - ylo.log10()) / (yhi.log10() - ylo.log10()),
-            )
-        }));
-        chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
+    house_mesh(
         chart
-            .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
-            .label(&m.name)
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (24, 0)], color.stroke_width(2))
-                    + marker(shape, (12, 0), size, color)
-            });
-    }
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xrf, (0.0, 1.0)))
-        .margin(10)
-        .label_font(text(LEGEND_SIZE + 1))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
+            .configure_mesh()
+            .x_desc("number of intervals N")
+            .y_desc("wall time [ms]")
+            .x_label_formatter(&n_fmt)
+            .y_label_formatter(&log_tick),
+        TICK_SIZE + 1,
+        AXIS_DESC_SIZE + 1,
+    )
+    .draw()?;
+    let crowd = draw_methods(
+        &mut chart,
+        &d.methods,
+        |m| sorted(m, &m.wall_ms, TIME_FLOOR_MS),
+        |w| (w.log10() - ylo.log10()) / (yhi.log10() - ylo.log10()),
+    )?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xrf, (0.0, 1.0)),
+        10,
+        LEGEND_SIZE + 1,
+    )?;
 
     // Right: objective gap, linear.
     let gaps: Vec<f64> = d
@@ -185,30 +166,58 @@ fn draw<DB: DrawingBackend>(
         .x_label_area_size(X_AREA)
         .y_label_area_size(90)
         .build_cartesian_2d((xr.0..xr.1).with_key_points(keys), gr.0..gr.1)?;
-    chart
-        .configure_mesh()
-        .x_desc("number of intervals N")
-        .y_desc("J(method) − J(enumerated)")
-        .x_label_formatter(&n_fmt)
-        .y_label_formatter(&tick)
-        .y_labels(8)
-        .label_style(text(TICK_SIZE + 1))
-        .axis_desc_style(text(AXIS_DESC_SIZE + 1))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()?;
+    house_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("number of intervals N")
+            .y_desc("J(method) − J(enumerated)")
+            .x_label_formatter(&n_fmt)
+            .y_label_formatter(&tick)
+            .y_labels(8),
+        TICK_SIZE + 1,
+        AXIS_DESC_SIZE + 1,
+    )
+    .draw()?;
     chart.draw_series(LineSeries::new(
         vec![(xr.0, 0.0), (xr.1, 0.0)],
         BLACK.mix(0.5).stroke_width(1),
     ))?;
+    let crowd = draw_methods(
+        &mut chart,
+        &d.methods,
+        |m| sorted(m, &m.gap, f64::NEG_INFINITY),
+        |g| g,
+    )?;
+    draw_legend(
+        &mut chart,
+        legend_corner(crowd, xrf, gr),
+        10,
+        LEGEND_SIZE + 1,
+    )?;
+    Ok(())
+}
+
+/// Draws each method's points (`points` of it) as a line with markers and a legend entry, the
+/// markers of later methods smaller so that coinciding points stay visible; returns the points
+/// with `y` mapped by `crowd_y` (for placing the legend).
+fn draw_methods<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    methods: &[MethodSeries],
+    points: impl Fn(&MethodSeries) -> Vec<(i32, f64)>,
+    crowd_y: impl Fn(f64) -> f64,
+) -> Result<Vec<(f64, f64)>, DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = i32>,
+    Y: Ranged<ValueType = f64>,
+{
     let mut crowd = Vec::new();
-    for (i, m) in d.methods.iter().enumerate() {
+    for (i, m) in methods.iter().enumerate() {
         let color = pal::CYCLE[i % pal::CYCLE.len()];
         let shape = Shape::nth(i);
-        // Later methods get smaller markers, so that coinciding points stay visible.
         let size = (14 - 2 * i as i32).max(7);
-        let pts = sorted(m, &m.gap, f64::NEG_INFINITY);
-        crowd.extend(pts.iter().map(|&(n, g)| (f64::from(n), g)));
+        let pts = points(m);
+        crowd.extend(pts.iter().map(|&(n, v)| (f64::from(n), crowd_y(v))));
         chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
         chart
             .draw_series(pts.iter().map(|&c| marker(shape, c, size, color)))?
@@ -219,15 +228,7 @@ fn draw<DB: DrawingBackend>(
                     + marker(shape, (12, 0), size, color)
             });
     }
-    chart
-        .configure_series_labels()
-        .position(legend_corner(crowd, xrf, gr))
-        .margin(10)
-        .label_font(text(LEGEND_SIZE + 1))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(190, 190, 190))
-        .draw()?;
-    Ok(())
+    Ok(crowd)
 }
 
 /// Height of the x label area.

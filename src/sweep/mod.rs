@@ -66,53 +66,28 @@ pub use summary::{
     SweepSummary, Timing,
 };
 
-use crate::jobs::run::{run_closed_loop, summarize};
+use crate::mpc::{self, LoopMetrics};
 use crate::report::{create_output_dir, ReportError};
-use crate::scenario::ScenarioError;
+use crate::scenario::settings::{closed_loop_problem, mpc_settings};
+use crate::scenario::InputError;
 use crate::solver::Silent;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Why a sweep (or a merge) could not run or be written. A run that fails is a row, not an error.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// A file could not be read.
-    #[error("cannot read {}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, an unknown key, or a value of the wrong type.
-    #[error("{}: {message}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("{}: `{key}` = {value}: {reason}", path.display())]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// Dotted key.
-        key: String,
-        /// The value, formatted.
-        value: String,
-        /// Why it was rejected.
-        reason: String,
-    },
-    /// The base scenario is unusable.
+    /// The sweep file, its base scenario or a file read back (a shard's `sweep.json`, the
+    /// journal) is unusable.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Input(#[from] InputError),
     /// An output could not be written.
     #[error(transparent)]
     Report(#[from] ReportError),
-    /// `--shard` or `--jobs` is invalid.
+    /// A shard that is not `K/M` with `0 ≤ K < M`, or a worker pool that cannot start.
     #[error("{0}")]
     Options(String),
     /// Shard folders that do not belong together, or that leave runs out.
@@ -138,7 +113,7 @@ impl Shard {
 
     /// Parses `K/M` with `0 ≤ K < M`.
     pub fn parse(s: &str) -> Result<Self, SweepError> {
-        let bad = || SweepError::Options(format!("--shard `{s}`: expected K/M with 0 ≤ K < M"));
+        let bad = || SweepError::Options(format!("shard `{s}`: expected K/M with 0 ≤ K < M"));
         let (k, m) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
         let count: usize = m.trim().parse().map_err(|_| bad())?;
@@ -162,7 +137,7 @@ impl Shard {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SweepOptions {
     /// Worker threads (a local rayon pool). Default: the available parallelism.
-    pub jobs: usize,
+    pub jobs: NonZeroUsize,
     /// The slice to run. Default: all runs.
     pub shard: Shard,
     /// Keep the runs already in the output folder's journal and run only the others. Default
@@ -173,7 +148,7 @@ pub struct SweepOptions {
 impl Default for SweepOptions {
     fn default() -> Self {
         Self {
-            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            jobs: std::thread::available_parallelism().unwrap_or(NonZeroUsize::MIN),
             shard: Shard::ALL,
             resume: false,
         }
@@ -188,15 +163,23 @@ pub struct RunRow {
     pub index: usize,
     /// Initial state.
     pub x: f64,
+    /// Initial `y`.
     pub y: f64,
+    /// Initial `θ`.
     pub theta: f64,
+    /// Initial `vx`.
     pub vx: f64,
+    /// Initial `vy`.
     pub vy: f64,
+    /// Initial `ω`.
     pub omega: f64,
+    /// Initial `w1`.
     pub w1: f64,
+    /// Initial `w2`.
     pub w2: f64,
     /// The plant's friction.
     pub mu_dynamic: f64,
+    /// The plant's `μ_s`.
     pub mu_static: f64,
     /// `μ_d(plant) − μ_d(model)`.
     pub mismatch: f64,
@@ -204,6 +187,7 @@ pub struct RunRow {
     pub noise_seed: u64,
     /// The push, if any.
     pub push_time: Option<f64>,
+    /// The push's `Δvy` (m/s), if any.
     pub push_lateral: Option<f64>,
     /// Final error within the tolerance (and no error).
     pub success: bool,
@@ -211,14 +195,19 @@ pub struct RunRow {
     pub final_error: Option<f64>,
     /// First time each wheel rolls (s) (empty: never, or the run failed).
     pub first_rolling_1: Option<f64>,
+    /// First roll of wheel 2 (s).
     pub first_rolling_2: Option<f64>,
     /// `∫ u1² + u2² dt` on the plant.
     pub motor_energy: Option<f64>,
     /// Steps that applied the fallback plan, in all and by status.
     pub fallbacks: Option<usize>,
+    /// Fallbacks after the iteration limit.
     pub fallbacks_iteration_limit: Option<usize>,
+    /// Fallbacks after the time limit.
     pub fallbacks_time_limit: Option<usize>,
+    /// Fallbacks after a stall.
     pub fallbacks_stalled: Option<usize>,
+    /// Fallbacks after a numerical failure.
     pub fallbacks_numerical_failure: Option<usize>,
     /// Solves that did not converge (including those rescued within their step).
     pub failed_solves: Option<usize>,
@@ -228,6 +217,7 @@ pub struct RunRow {
     pub error: String,
     /// Median and maximum solve time per step (ms) (timing).
     pub solve_ms_median: Option<f64>,
+    /// Largest solve time of a step (ms) (timing).
     pub solve_ms_max: Option<f64>,
     /// Wall time of the run (ms) (timing).
     pub wall_ms: f64,
@@ -286,15 +276,17 @@ pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
     };
     let start = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_closed_loop(&scenario, &mut Silent).map(|run| summarize(&scenario, &run))
+        let problem = closed_loop_problem(&scenario);
+        mpc::run(&problem, &mpc_settings(&scenario), &mut Silent)
+            .map(|run| (LoopMetrics::of(&run, &problem.ocp), run.faults))
     }));
     row.wall_ms = start.elapsed().as_secs_f64() * 1e3;
     match outcome {
-        Ok(Ok(s)) => {
+        Ok(Ok((s, faults))) => {
             let finite = |v: f64| v.is_finite().then_some(v);
-            let fb = s.faults.fallbacks;
+            let fb = faults.fallbacks;
             row.final_error = finite(s.final_error);
-            row.success = s.success && row.final_error.is_some();
+            row.success = s.success(scenario.task.tolerance) && row.final_error.is_some();
             if row.final_error.is_none() {
                 row.error = format!("non-finite final error ({})", s.final_error);
             }
@@ -306,7 +298,7 @@ pub fn run_one(spec: &SweepSpec, index: usize) -> RunRow {
             row.fallbacks_time_limit = Some(fb.time_limit);
             row.fallbacks_stalled = Some(fb.stalled);
             row.fallbacks_numerical_failure = Some(fb.numerical_failure);
-            row.failed_solves = Some(s.faults.failed_solves.total());
+            row.failed_solves = Some(faults.failed_solves.total());
             row.cold_steps = Some(s.cold_steps);
             row.solve_ms_median = finite(s.solve_ms.median);
             row.solve_ms_max = finite(s.solve_ms.max);
@@ -336,14 +328,8 @@ pub fn run_sweep(
     on_done: &(dyn Fn(&RunRow) + Sync),
 ) -> Result<SweepRun, SweepError> {
     use rayon::prelude::*;
-    if options.jobs == 0 {
-        return Err(SweepError::Options("--jobs must be at least 1".into()));
-    }
     let indices = options.shard.indices(spec.runs);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .map_err(|e| SweepError::Options(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let pool = worker_pool(options.jobs)?;
     let start = Instant::now();
     let rows = pool.install(|| {
         indices
@@ -358,8 +344,16 @@ pub fn run_sweep(
     Ok(SweepRun {
         rows,
         wall_ms: start.elapsed().as_secs_f64() * 1e3,
-        jobs: options.jobs,
+        jobs: options.jobs.get(),
     })
+}
+
+/// A local rayon pool of `jobs` worker threads.
+fn worker_pool(jobs: NonZeroUsize) -> Result<rayon::ThreadPool, SweepError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.get())
+        .build()
+        .map_err(|e| SweepError::Options(format!("cannot start {jobs} threads: {e}")))
 }
 
 /// What the sweep was: enough for [`merge`] to check that shards belong together.
@@ -436,9 +430,6 @@ pub fn sweep(
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
-    if options.jobs == 0 {
-        return Err(SweepError::Options("--jobs must be at least 1".into()));
-    }
     // Fail on an unwritable folder before the runs, not after.
     create_output_dir(out)?;
     let journal = Journal::open(
@@ -460,10 +451,7 @@ pub fn sweep(
         resumed_failed: journal.resumed_failed(),
         total: journal.resumed() + todo.len(),
     });
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .map_err(|e| SweepError::Options(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let pool = worker_pool(options.jobs)?;
     let every = (todo.len() / 10).max(1);
     let rss = Mutex::new(Vec::from_iter(
         resident_kib().map(|rss_kib| RssSample { runs: 0, rss_kib }),
@@ -490,7 +478,7 @@ pub fn sweep(
     rss.sort_by_key(|s| s.runs);
     let session = SessionTiming {
         wall_ms: start.elapsed().as_secs_f64() * 1e3,
-        jobs: Some(options.jobs),
+        jobs: Some(options.jobs.get()),
         runs_resumed: journal.resumed(),
         runs_run: todo.len(),
         rss,
@@ -544,10 +532,7 @@ fn merge_header(dirs: &[PathBuf]) -> Result<(SweepHeader, f64), SweepError> {
     let mut wall = 0.0;
     for dir in dirs {
         let json = dir.join("sweep.json");
-        let text = std::fs::read_to_string(&json).map_err(|source| SweepError::Io {
-            path: json.clone(),
-            source,
-        })?;
+        let text = crate::scenario::input::read("shard summary", &json)?;
         let head: ShardHead = serde_json::from_str(&text)
             .map_err(|e| SweepError::Merge(format!("{}: {e}", json.display())))?;
         match &header {
