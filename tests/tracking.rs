@@ -1,7 +1,7 @@
 //! Receding-horizon tracking (issue 13): the slip-unaware baseline plans the unicycle's motion, a
 //! reachable reference is tracked exactly, bad references are clear errors.
 
-use slipmpc::jobs::run::{run_closed_loop, summarize};
+use slipmpc::jobs::run::{run_closed_loop, summarize, TrackingSummary};
 use slipmpc::jobs::{controller_settings, ocp_config};
 use slipmpc::model::{slip_velocities, Params};
 use slipmpc::mpc::{Controller, ControllerSettings, Horizon, Predictor};
@@ -223,26 +223,32 @@ fn a_receding_controller_keeps_its_window() {
     }
 }
 
+/// The tracking summary of the closed loop of `scenarios/{name}.toml`, a reference whose peak lateral
+/// acceleration reaches 0.9 of the floor's grip.
+fn ice_tracking(name: &str) -> TrackingSummary {
+    let s = Scenario::load(format!(
+        "{}/scenarios/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let r = s.task.reference.as_ref().unwrap();
+    assert!(r.peak_lateral_acceleration() >= 0.9 * s.plant.mu_static * s.plant.gravity);
+    let run = run_closed_loop(&s, &mut Silent).unwrap();
+    summarize(&s, &run).tracking.unwrap()
+}
+
 /// The ice targets on the paper's robot (`scenarios/track-eight-ice-offset*.toml`): a constant-speed
 /// figure-eight at 0.904 μ_s g, started 0.3 m beside the path. The rolling baseline corrects as if the
 /// grip were unlimited, the wheels slide and it spins off the path; the hybrid predictor knows the
 /// friction limit, rejoins the path within the band and stays there.
 #[test]
 fn on_ice_the_hybrid_predictor_tracks_where_the_rolling_baseline_spins_out() {
-    let run = |name: &str| {
-        let s = Scenario::load(format!(
-            "{}/scenarios/{name}.toml",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap();
-        let r = s.task.reference.as_ref().unwrap();
-        assert!(r.peak_lateral_acceleration() >= 0.9 * s.plant.mu_static * s.plant.gravity);
-        let run = run_closed_loop(&s, &mut Silent).unwrap();
-        summarize(&s, &run).tracking.unwrap()
-    };
     let (hybrid, rolling) = std::thread::scope(|s| {
-        let rolling = s.spawn(|| run("track-eight-ice-offset-rolling"));
-        (run("track-eight-ice-offset"), rolling.join().unwrap())
+        let rolling = s.spawn(|| ice_tracking("track-eight-ice-offset-rolling"));
+        (
+            ice_tracking("track-eight-ice-offset"),
+            rolling.join().unwrap(),
+        )
     });
     eprintln!("hybrid {hybrid:?}\nrolling {rolling:?}");
     assert!(hybrid.in_band_fraction >= 0.9, "{hybrid:?}");
@@ -252,4 +258,29 @@ fn on_ice_the_hybrid_predictor_tracks_where_the_rolling_baseline_spins_out() {
         hybrid.rms_lateral_error,
         rolling.rms_lateral_error
     );
+}
+
+/// The same ice target on zoo robots (`scenarios/track-eight-ice-offset-<robot>.toml`): started 0.3 m
+/// beside the path, the hybrid predictor rejoins it and meets the tracking criterion (in band for at
+/// least 90 % of the time, no fallback step). Their rolling baselines, which spin off the path with a
+/// fallback at most steps, take minutes each and are measured in the README instead.
+#[test]
+fn on_ice_the_hybrid_predictor_tracks_on_zoo_robots_without_a_fallback() {
+    let names = [
+        "track-eight-ice-offset-jackal",
+        "track-eight-ice-offset-pioneer-3dx",
+        "track-eight-ice-offset-husky",
+    ];
+    let results: Vec<TrackingSummary> = std::thread::scope(|s| {
+        let handles: Vec<_> = names
+            .iter()
+            .map(|name| s.spawn(move || ice_tracking(name)))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (name, t) in names.iter().zip(&results) {
+        assert!(t.in_band_fraction >= 0.9, "{name}: {t:?}");
+        assert_eq!(t.fallbacks, 0, "{name}: {t:?}");
+        assert!(t.success, "{name}: {t:?}");
+    }
 }
