@@ -1008,3 +1008,39 @@ fn shift(horizon: Horizon, plan: &Plan, intervals: usize, out: &mut WarmStart) {
 fn control_of(units: &Units, x: &[f64]) -> [f64; 3] {
     units.control_to_si(&[x[0], x[1], x[2]])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::BudgetEstimate;
+    use crate::solver::Deadline;
+    use std::time::{Duration, Instant};
+
+    /// An outlier prediction longer than the budget stops every later step before its first
+    /// iteration, so those steps observe nothing; the prediction must still fall below the budget
+    /// (halving: within ⌈log₂(outlier / budget)⌉ + 1 steps), or the controller would fall back for
+    /// the rest of the run.
+    #[test]
+    fn a_prediction_above_the_budget_decays_below_it_without_iterations() {
+        let budget = Duration::from_millis(5);
+        let outlier = Duration::from_millis(40);
+        let mut estimate = BudgetEstimate {
+            iteration: outlier,
+            reserve: Duration::ZERO,
+        };
+        let mut steps = 0;
+        while estimate.iteration >= budget {
+            let start = Instant::now();
+            // The step's solves start no iteration: the deadline observes none.
+            let deadline = Deadline::new(start + budget, estimate.iteration);
+            estimate.learn(Some(deadline), start);
+            steps += 1;
+            assert!(
+                steps <= 4,
+                "still {:?} after {steps} steps",
+                estimate.iteration
+            );
+        }
+        assert_eq!(steps, 4, "40 ms → 20 → 10 → 5 → 2.5 ms");
+        assert_eq!(estimate.iteration, outlier / 16);
+    }
+}
