@@ -1,6 +1,8 @@
 //! The embedded OCP solved by the paper's scheme against MODEL.md's reference optima, and the
 //! solver's behaviour on degenerate and unfinishable problems.
 
+mod common;
+
 use slipmpc::mpc::{Planner, PlannerSettings};
 use slipmpc::ocp::OcpConfig;
 use slipmpc::solver::{Silent, SolverStatus};
@@ -119,13 +121,8 @@ fn perturbed_starts_penalty_tolerance() {
         s
     };
     let default = PlannerSettings::default();
-    let mut seed = 12345u64;
-    let mut uniform = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut rng = common::Rng(12345);
+    let mut uniform = move || rng.range(-1.0, 1.0);
     let mut totals = [(0.0, 0usize, 0usize); 2];
     for trial in 0..30 {
         let mut cfg = if trial % 2 == 0 {
