@@ -48,12 +48,16 @@
 //! * [`ControllerSettings::step_budget`]: a wall-clock deadline for every step after the first,
 //!   shared by its solves, with a prediction of the next iteration's length
 //!   ([`crate::solver::deadline`]).
+//! * [`ControllerSettings::background_candidates`]: the guard's restart and cold schemes run on a
+//!   worker thread for the predicted next state, their plan offered to the next step
+//!   (`background`: which problem, and how the next step accepts it).
 //!
 //! A Python binding wraps [`Controller::new`], [`Controller::step`], [`Controller::feedback`] and
 //! [`Controller::prepare`] and copies the [`Command`]'s fields (`alpha`, `torque`, `phases()`,
 //! `plan_states()`, `plan_controls()`, `status`, `iterations`, `solve_ms`, `feedback`,
 //! `prepare_ms`).
 
+mod background;
 pub mod rti;
 
 use super::closed_loop::{snap_alpha, FrictionRecord, MpcError, Realization, StatusCounts};
@@ -63,7 +67,7 @@ use super::reference::Reference;
 use crate::model::{Params, Units, NU, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::Phase;
-use crate::solver::{ContinuationSettings, Deadline, PenaltyForm, Settings, Silent, SolverStatus};
+use crate::solver::{Deadline, Settings, Silent, SolverStatus};
 use std::time::{Duration, Instant};
 
 /// How the prediction horizon moves from step to step.
@@ -155,6 +159,13 @@ pub struct ControllerSettings {
     /// robot starts (or with its own, longer budget via [`Settings::time_limit`]). Its
     /// iterations are timed to seed the first budgeted step's prediction.
     pub step_budget: Option<Duration>,
+    /// Run the guard's expensive candidates (restart, cold schemes) on a worker thread instead of
+    /// in the step (default false): a step whose converged warm plan the guard rejects adopts it at once, and
+    /// the worker solves the next step's problem for the predicted state; the next step
+    /// warm-starts from the worker's plan for its measured state when that plan's cost is below
+    /// its warm plan's (module `background`). While the worker is busy, a cold step runs its
+    /// candidates itself. The worker and its planners are built with the controller.
+    pub background_candidates: bool,
 }
 
 impl Default for ControllerSettings {
@@ -177,6 +188,7 @@ impl Default for ControllerSettings {
             estimator: EstimatorSettings::default(),
             tracking: None,
             step_budget: None,
+            background_candidates: false,
         }
     }
 }
@@ -459,6 +471,8 @@ pub struct Controller {
     reference_nodes: Vec<[f64; NX]>,
     /// The real-time iteration's preparation for the next step ([`Scheme::Rti`]).
     prepared: Option<rti::Prepared>,
+    /// The thread of the guard's candidates ([`ControllerSettings::background_candidates`]).
+    worker: Option<background::Worker>,
 }
 
 impl Controller {
@@ -492,24 +506,38 @@ impl Controller {
             Horizon::Shrinking => 1..=ocp.intervals,
             Horizon::Receding => ocp.intervals..=ocp.intervals,
         };
-        let planners = lengths
-            .map(|m| {
-                let config = OcpConfig {
-                    intervals: m,
-                    horizon: h * m as f64,
-                    ..*ocp
-                };
-                Planner::new(config, &settings.planner)
+        let configs: Vec<OcpConfig> = lengths
+            .map(|m| OcpConfig {
+                intervals: m,
+                horizon: h * m as f64,
+                ..*ocp
             })
+            .collect();
+        let planners = configs
+            .iter()
+            .map(|config| Planner::new(*config, &settings.planner))
             .collect::<Result<Vec<_>, _>>()?;
         let planner = &settings.planner;
+        let restart = settings.restart.as_ref().map(|r| PlannerSettings {
+            warm: r.clone(),
+            ..planner.clone()
+        });
+        let worker = settings
+            .background_candidates
+            .then(|| {
+                background::Worker::spawn(background::WorkerSettings {
+                    configs,
+                    planner: planner.clone(),
+                    restart: restart.clone(),
+                    guard_ratio: settings.guard_ratio,
+                    tracking_weights: settings.tracking.as_ref().map(|t| t.weights),
+                })
+            })
+            .transpose()?;
         Ok(Self {
             ocp: *ocp,
             units: Units::of(&ocp.params),
-            restart: settings.restart.as_ref().map(|r| PlannerSettings {
-                warm: r.clone(),
-                ..planner.clone()
-            }),
+            restart,
             rti_planner: PlannerSettings {
                 warm: Settings {
                     max_iterations: settings
@@ -532,6 +560,7 @@ impl Controller {
             command: Command::new(Some(ocp.intervals)),
             reference_nodes: Vec::with_capacity(ocp.intervals + 1),
             prepared: None,
+            worker,
         })
     }
 
@@ -572,6 +601,9 @@ impl Controller {
         self.memory = Memory::new();
         self.prepared = None;
         self.faults = StepFaults::default();
+        if let Some(w) = self.worker.as_mut() {
+            w.discard();
+        }
         if let Some(e) = self.estimator.as_mut() {
             e.reset();
         }
@@ -759,7 +791,7 @@ impl Controller {
         let memory = &mut self.memory;
         let guard = self.settings.guard_ratio;
         let mut iterations = 0;
-        let cold;
+        let mut cold;
         let mut chosen: Option<Plan> = None;
         let mut last_status = SolverStatus::NumericalFailure;
         if let (true, Some((pplan, pobj))) = (self.settings.warm_start, memory.prev.as_ref()) {
@@ -786,9 +818,56 @@ impl Controller {
             (Some(_), None) => false,
             (None, _) => true,
         };
-        let mut run_schemes = cold;
+        let finished = self.worker.as_mut().and_then(|w| w.take()).transpose()?;
+        let shrinking = horizon == Horizon::Shrinking;
+        if let Some(offered) = finished
+            .filter(|o| o.step == memory.k || (shrinking && o.step < memory.k))
+            .and_then(|o| o.plan)
+            .filter(|p| {
+                in_time(planner) && chosen.as_ref().is_none_or(|c| p.objective < c.objective)
+            })
+        {
+            // The worker's plan for the predicted state (shifted to this step when it came late),
+            // corrected for the measured one.
+            let mut start = WarmStart {
+                x: Vec::new(),
+                duals: None,
+            };
+            offered.shift_into(remaining, &mut start);
+            let mut plan = Plan::empty();
+            planner.solve_warm_start_into(&start, settings, &mut Silent, &mut plan)?;
+            iterations += plan.result.iterations;
+            last_status = plan.status();
+            cmd.failed_solves.add(last_status);
+            if last_status == SolverStatus::Converged
+                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
+            {
+                chosen = Some(plan);
+                cold = shrinking && above_guard(&chosen, &memory.prev);
+            }
+        }
+        // When the guard fires on a converged warm plan, its candidates go to the worker (if idle):
+        // the restart's guess (the plan in use shifted to the next step) and the guard's baseline.
+        let next_intervals = match horizon {
+            Horizon::Shrinking => remaining - 1,
+            Horizon::Receding => remaining,
+        };
+        let deferred = match (&self.worker, memory.prev.as_ref()) {
+            (Some(w), Some((pplan, pobj)))
+                if cold && chosen.is_some() && !w.busy() && next_intervals > 0 =>
+            {
+                let mut guess = WarmStart {
+                    x: Vec::new(),
+                    duals: None,
+                };
+                shift(horizon, pplan, next_intervals, &mut guess);
+                Some((guess.x, *pobj))
+            }
+            _ => None,
+        };
+        let mut run_schemes = cold && deferred.is_none();
         if let (true, true, Some(restart), Some((pplan, _))) = (
-            cold && in_time(planner),
+            run_schemes && in_time(planner),
             self.settings.warm_start,
             restart,
             memory.prev.as_ref(),
@@ -809,13 +888,7 @@ impl Controller {
         if run_schemes && in_time(planner) {
             // The paper's scheme; when its plan is still above the guard (a worse local optimum of
             // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
-            let alternative = ContinuationSettings {
-                form: match settings.scheme.form {
-                    PenaltyForm::PrimalDual => PenaltyForm::Primal,
-                    PenaltyForm::Primal => PenaltyForm::PrimalDual,
-                },
-                ..settings.scheme.clone()
-            };
+            let alternative = background::alternative_scheme(&settings.scheme);
             for (attempt, scheme) in [&settings.scheme, &alternative].into_iter().enumerate() {
                 let plan = planner.solve_scheme(scheme, &mut Silent)?;
                 iterations += plan.result.iterations;
@@ -862,6 +935,9 @@ impl Controller {
             chosen = None;
         }
         self.adopt(chosen, last_status, config, cmd);
+        if let Some((guess, baseline)) = deferred {
+            self.launch(config, cmd.t, guess, baseline);
+        }
         if budgeted {
             let planner = &mut self.planners[index];
             self.memory.budget.learn(planner.deadline(), Instant::now());
@@ -956,6 +1032,47 @@ impl Controller {
         }
     }
 
+    /// Hands the guard's candidates of the step after this one (its problem from the predicted
+    /// state, node 1 of the plan in use) to the worker (module `background`).
+    fn launch(&mut self, config: &OcpConfig, t: f64, guess: Vec<f64>, baseline: f64) {
+        let (Some(worker), Some((plan, _))) = (self.worker.as_mut(), self.memory.prev.as_ref())
+        else {
+            return;
+        };
+        let stride = plan.x.len() / plan.intervals;
+        let predicted = self
+            .units
+            .state_to_si(&std::array::from_fn(|i| plan.x[stride - NX + i]));
+        let h = self.ocp.step();
+        let intervals = match self.settings.horizon {
+            Horizon::Shrinking => config.intervals - 1,
+            Horizon::Receding => config.intervals,
+        };
+        let reference_nodes = match &self.settings.tracking {
+            Some(tracking) => (0..=intervals)
+                .map(|j| {
+                    tracking
+                        .reference
+                        .state(t + (j + 1) as f64 * h, &self.ocp.params)
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        worker.launch(background::Job {
+            step: self.memory.k + 1,
+            index: self.planners.len().min(intervals) - 1,
+            config: OcpConfig {
+                intervals,
+                horizon: h * intervals as f64,
+                initial_state: predicted,
+                ..*config
+            },
+            reference_nodes,
+            guess,
+            baseline,
+        });
+    }
+
     /// The planner settings of a step with injected faults, and of its restart candidate: every
     /// solve limited as the faults say.
     fn limited_settings(&self, faults: StepFaults) -> (PlannerSettings, Option<PlannerSettings>) {
@@ -1042,5 +1159,68 @@ mod tests {
         }
         assert_eq!(steps, 4, "40 ms → 20 → 10 → 5 → 2.5 ms");
         assert_eq!(estimate.iteration, outlier / 16);
+    }
+
+    /// Background candidates (module `background`) at step 1 of task 1, where the warm plan
+    /// lands on a worse local optimum: the step keeps the warm plan and defers its restart; the
+    /// next step takes the worker's plan, so its cost is that of a restart solved directly from
+    /// the step's measured state out of the step-0 plan (the guess the restart of step 1 would
+    /// have used, one interval further), far below the warm start's optimum.
+    #[test]
+    fn the_next_step_takes_the_workers_restart_optimum() {
+        use super::*;
+        let cfg = OcpConfig::default();
+        let settings = ControllerSettings {
+            background_candidates: true,
+            ..ControllerSettings::default()
+        };
+        let mut ctrl = Controller::new(&cfg, &settings).expect("controller");
+        let sim_settings = crate::sim::Settings::default();
+        let mut plant = crate::sim::Plant::new(Params::default(), cfg.initial_state, sim_settings)
+            .expect("plant");
+        let mut steps = Vec::new();
+        for k in 0..3 {
+            let (t, z) = (plant.time(), plant.state());
+            let cmd = ctrl.step(t, &z).expect("step");
+            steps.push((z, cmd.objective, cmd.cold, cmd.fallback));
+            let phases = cmd.phases().to_vec();
+            plant.run(&phases).expect("plant");
+            if k == 1 {
+                ctrl.worker.as_mut().expect("worker").wait();
+            }
+        }
+        let first = ctrl.first_plan().expect("step 0").clone();
+        let n = cfg.intervals - 2;
+        let config = OcpConfig {
+            intervals: n,
+            horizon: cfg.step() * n as f64,
+            initial_state: steps[2].0,
+            ..cfg
+        };
+        let mut planner = Planner::new(config, &settings.planner).expect("planner");
+        let mut guess = WarmStart {
+            x: Vec::new(),
+            duals: None,
+        };
+        first.shift_into(n, &mut guess);
+        let restart = PlannerSettings {
+            warm: settings.restart.clone().expect("restart"),
+            ..settings.planner.clone()
+        };
+        let direct = planner
+            .solve_warm(&guess.x, &restart, &mut Silent)
+            .expect("direct restart");
+        assert_eq!(direct.status(), SolverStatus::Converged);
+        // Step 1 kept its warm plan (the candidates went to the worker) …
+        assert!(steps[1].2 && !steps[1].3);
+        assert!(steps[1].1 > 1.3 * direct.objective, "{steps:?}");
+        // … and step 2 has the restart's optimum.
+        let gap = (steps[2].1 - direct.objective).abs();
+        assert!(
+            gap < 1e-6 * direct.objective,
+            "{} vs {}",
+            steps[2].1,
+            direct.objective
+        );
     }
 }

@@ -450,6 +450,9 @@ pub struct MpcTable {
     /// Wall-clock budget of every step after the first (ms; default none): see
     /// [`crate::mpc::ControllerSettings::step_budget`]. Positive.
     pub step_budget_ms: Option<f64>,
+    /// Run the guard's restart and cold schemes on a worker thread, their plan taken at the next
+    /// step (default false): see [`crate::mpc::ControllerSettings::background_candidates`].
+    pub background_candidates: bool,
     /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
     /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
     /// back-substitution; [`crate::mpc::controller::rti`]).
@@ -482,6 +485,7 @@ impl Default for MpcTable {
             horizon: None,
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
+            background_candidates: false,
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
         }

@@ -57,6 +57,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
         },
         horizon: s.mpc.horizon_for(&s.task),
         scheme: s.mpc.scheme,
+        background_candidates: s.mpc.background_candidates,
         rti_iterations: Some(s.mpc.rti_iterations),
         tracking: s
             .task
