@@ -1162,12 +1162,14 @@ mod tests {
     }
 
     /// Background candidates (module `background`) at step 1 of task 1, where the warm plan
-    /// lands on a worse local optimum: the step keeps the warm plan and defers its restart; the
-    /// next step takes the worker's plan, so its cost is that of a restart solved directly from
-    /// the step's measured state out of the step-0 plan (the guess the restart of step 1 would
-    /// have used, one interval further), far below the warm start's optimum.
+    /// lands on a worse local optimum (119.56 against the restart's 85.48): the step keeps the
+    /// warm plan and defers its candidates to the worker, which solves step 2 for the predicted
+    /// state. Step 2, measured at exactly that state and with its own solves limited to one
+    /// iteration (so that it can only fall back or take the worker's plan), must return the plan of
+    /// a restart solved directly for that state from the step-0 plan (the guess step 1's restart
+    /// would have used, one interval further).
     #[test]
-    fn the_next_step_takes_the_workers_restart_optimum() {
+    fn the_next_step_takes_the_workers_plan() {
         use super::*;
         let cfg = OcpConfig::default();
         let settings = ControllerSettings {
@@ -1178,23 +1180,33 @@ mod tests {
         let sim_settings = crate::sim::Settings::default();
         let mut plant = crate::sim::Plant::new(Params::default(), cfg.initial_state, sim_settings)
             .expect("plant");
-        let mut steps = Vec::new();
-        for k in 0..3 {
+        let h = cfg.step();
+        for _ in 0..2 {
             let (t, z) = (plant.time(), plant.state());
             let cmd = ctrl.step(t, &z).expect("step");
-            steps.push((z, cmd.objective, cmd.cold, cmd.fallback));
             let phases = cmd.phases().to_vec();
             plant.run(&phases).expect("plant");
-            if k == 1 {
-                ctrl.worker.as_mut().expect("worker").wait();
-            }
         }
-        let first = ctrl.first_plan().expect("step 0").clone();
+        let step1 = ctrl.last_command();
+        assert!(step1.cold && !step1.fallback, "step 1 keeps its warm plan");
+        assert!(
+            step1.objective > 1.3 * 85.0,
+            "the warm optimum: {}",
+            step1.objective
+        );
+        let predicted = step1.plan_states()[1];
+        ctrl.worker.as_mut().expect("worker").wait();
+        ctrl.inject_faults(StepFaults {
+            iteration_limit: true,
+            ..StepFaults::default()
+        });
+        let step2 = ctrl.step(2.0 * h, &predicted).expect("step 2").clone();
+
         let n = cfg.intervals - 2;
         let config = OcpConfig {
             intervals: n,
-            horizon: cfg.step() * n as f64,
-            initial_state: steps[2].0,
+            horizon: h * n as f64,
+            initial_state: predicted,
             ..cfg
         };
         let mut planner = Planner::new(config, &settings.planner).expect("planner");
@@ -1202,7 +1214,7 @@ mod tests {
             x: Vec::new(),
             duals: None,
         };
-        first.shift_into(n, &mut guess);
+        ctrl.first_plan().expect("step 0").shift_into(n, &mut guess);
         let restart = PlannerSettings {
             warm: settings.restart.clone().expect("restart"),
             ..settings.planner.clone()
@@ -1211,16 +1223,21 @@ mod tests {
             .solve_warm(&guess.x, &restart, &mut Silent)
             .expect("direct restart");
         assert_eq!(direct.status(), SolverStatus::Converged);
-        // Step 1 kept its warm plan (the candidates went to the worker) …
-        assert!(steps[1].2 && !steps[1].3);
-        assert!(steps[1].1 > 1.3 * direct.objective, "{steps:?}");
-        // … and step 2 has the restart's optimum.
-        let gap = (steps[2].1 - direct.objective).abs();
+        assert!(!step2.fallback && step2.status == SolverStatus::Converged);
+        // The worker's cost …
+        let gap = (step2.objective - direct.objective).abs();
         assert!(
-            gap < 1e-6 * direct.objective,
+            gap < 1e-9 * direct.objective,
             "{} vs {}",
-            steps[2].1,
+            step2.objective,
             direct.objective
         );
+        // … and the same plan (its end state, in SI).
+        let end = ctrl
+            .units
+            .state_to_si(&std::array::from_fn(|i| direct.x[direct.x.len() - NX + i]));
+        for (a, b) in step2.plan_states()[n].iter().zip(end) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{a} vs {b}");
+        }
     }
 }

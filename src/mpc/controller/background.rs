@@ -6,9 +6,8 @@
 //! the candidates to a worker thread owned by the controller, which has its own planners (built on
 //! the thread once, when the controller is built) and runs with no deadline. A warm solve that
 //! failed (or ran out of a step budget) keeps the candidates in the step, as without the option:
-//! its fallback is the shifted converged plan, and handing each such step's candidates to the
-//! worker kept the worker busy on the second core, which the steps share on a loaded 2-core machine
-//! (measured: a run of 24 fallbacks after step 1 of task 1 at a 5 ms budget).
+//! its fallback is the shifted converged plan, and the worker would otherwise be relaunched on
+//! every step of a run of fallbacks, competing with the steps for the machine's cores.
 //!
 //! # Which problem the worker solves
 //!
@@ -35,6 +34,16 @@
 //! receding, it is dropped), and compared by its own cost, which then also counts the intervals
 //! already run (a conservative test). While the worker is busy a cold step runs its candidates
 //! itself, as without the option.
+//!
+//! # What it does not do (task 1, measured)
+//!
+//! The plan taken at step `k + 1` cannot undo the control of the warm plan applied at step `k`.
+//! At step 1 of task 1 that control alone costs the closed loop: with the warm plan at step 1
+//! (119.56) and the lower optimum from step 2 on, the run ends with closed-loop cost 126.77 and
+//! motor energy 418.67, against 88.14 and 289.85 when step 1 uses the restart's 85.48; and from
+//! step 2 on the warm solve finds the lower optimum by itself (70.79). With a 5 ms budget step 1's
+//! warm solve does not converge in time, the step falls back on the step-0 plan, and the option
+//! does not engage.
 
 use super::super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::NX;
