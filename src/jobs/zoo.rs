@@ -34,7 +34,7 @@ use crate::mpc::Planner;
 use crate::report::{
     create_output_dir, write_csv_records, write_json, write_zoo_plot, ZooPlotData, ZooPoint,
 };
-use crate::scenario::{InputError, Scenario, Task};
+use crate::scenario::{InputError, Scenario, Task, DEFAULT_BAND, DEFAULT_MIN_IN_BAND};
 use crate::solver::{Silent, SolverStatus};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -97,20 +97,21 @@ impl ZooTask {
     pub fn task(self, units: &Units, wheel_radius: f64, mu_dynamic: f64) -> Task {
         let (l, w, v) = (units.length, units.rate(), units.velocity());
         let horizon = 8.0 * units.time * (0.6 / mu_dynamic).sqrt();
+        let point = Task {
+            initial_state: [0.0, 4.0 * l, 1.0, 0.0, 0.0, 0.0, w, w],
+            target: [0.0; NX],
+            free: [false; NX],
+            horizon,
+            intervals: 80,
+            tolerance: 0.05,
+            reference_source: None,
+            reference: None,
+            duration: None,
+            band: DEFAULT_BAND,
+            min_in_band: DEFAULT_MIN_IN_BAND,
+        };
         match self {
-            ZooTask::Point => Task {
-                initial_state: [0.0, 4.0 * l, 1.0, 0.0, 0.0, 0.0, w, w],
-                target: [0.0; NX],
-                free: [false; NX],
-                horizon,
-                intervals: 80,
-                tolerance: 0.05,
-                reference_source: None,
-                reference: None,
-                duration: None,
-                band: 0.05,
-                min_in_band: 0.9,
-            },
+            ZooTask::Point => point,
             ZooTask::Line => {
                 let mut free = [false; NX];
                 free[0] = true;
@@ -119,14 +120,8 @@ impl ZooTask {
                     initial_state: [0.0, l, 1.0, 0.0, 0.0, 0.0, -w, -2.0 * w],
                     target: [0.0, 0.0, 0.0, v, 0.0, 0.0, roll, roll],
                     free,
-                    horizon,
                     intervals: 50,
-                    tolerance: 0.05,
-                    reference_source: None,
-                    reference: None,
-                    duration: None,
-                    band: 0.05,
-                    min_in_band: 0.9,
+                    ..point
                 }
             }
         }

@@ -150,6 +150,12 @@ fn default_tolerance() -> f64 {
 /// fit in memory).
 pub const MAX_INTERVALS: i64 = 100_000;
 
+/// Default `[task] band`: the in-band threshold on the lateral tracking error (m).
+pub const DEFAULT_BAND: f64 = 0.05;
+
+/// Default `[task] min_in_band`: the share of the time a tracking run must stay within the band.
+pub const DEFAULT_MIN_IN_BAND: f64 = 0.9;
+
 /// The control task: from `initial_state` to `target` in `horizon` seconds over `intervals`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Task {
@@ -242,9 +248,9 @@ impl RawTask {
         if let Some(d) = self.duration {
             positive("task.duration", d)?;
         }
-        let band = self.band.unwrap_or(0.05);
+        let band = self.band.unwrap_or(DEFAULT_BAND);
         positive("task.band", band)?;
-        let min_in_band = self.min_in_band.unwrap_or(0.9);
+        let min_in_band = self.min_in_band.unwrap_or(DEFAULT_MIN_IN_BAND);
         if !(min_in_band > 0.0 && min_in_band <= 1.0) {
             return Err(Invalid::new(
                 "task.min_in_band",
