@@ -128,3 +128,46 @@ fn the_advanced_step_feedback_for_the_predicted_state_is_the_converged_step() {
         );
     }
 }
+
+#[test]
+fn capped_preparations_keep_their_plans_through_the_50hz_braking_phase() {
+    // The 50 Hz figure-eight (h = 0.02 s, N = 50) brakes partly (0 < α < 1) from t ≈ 4.5 s, where
+    // warm solves need many iterations. Its first 8 s with the real-time iteration of 5 capped
+    // preparation iterations: every step after step 0 is a feedback on a prepared plan (no cold
+    // re-solve, no fallback), the reference tracked as closely as by the converged scheme and with
+    // its motor energy within 5 %.
+    use slipmpc::jobs::run::{run_closed_loop, summarize};
+    use slipmpc::scenario::Scenario;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/track-figure8-dry-50hz.toml"
+    );
+    let mut rti = Scenario::load(path).expect("scenario");
+    rti.task.duration = Some(8.0);
+    assert_eq!((rti.mpc.scheme, rti.mpc.rti_iterations), (Scheme::Rti, 5));
+    let mut converged = rti.clone();
+    converged.mpc.scheme = Scheme::Converged;
+    let run = run_closed_loop(&rti, &mut Silent).expect("runs");
+    let r = summarize(&rti, &run);
+    let c = summarize(
+        &converged,
+        &run_closed_loop(&converged, &mut Silent).expect("runs"),
+    );
+    assert!(run.steps[1..]
+        .iter()
+        .all(|s| s.feedback && !s.cold && !s.fallback));
+    let (rt, ct) = (r.tracking.expect("tracking"), c.tracking.expect("tracking"));
+    assert!(rt.success, "{rt:?}");
+    assert!(
+        rt.rms_lateral_error <= 2.0 * ct.rms_lateral_error.max(1e-3),
+        "RMS {} vs converged {}",
+        rt.rms_lateral_error,
+        ct.rms_lateral_error
+    );
+    assert!(
+        (r.motor_energy - c.motor_energy).abs() <= 0.05 * c.motor_energy,
+        "motor energy {} vs converged {}",
+        r.motor_energy,
+        c.motor_energy
+    );
+}

@@ -356,3 +356,88 @@ fn planner_feedback_corrects_the_first_control_as_a_re_solve_does() {
         "error {error:e} of a change {moved:e}"
     );
 }
+
+#[test]
+fn after_a_capped_solve_the_feedback_is_the_tangent_step_at_a_point_the_newton_step() {
+    // A solve capped at two iterations for a moved z_0 ends at an iterate with a residual. Prepared
+    // after that solve, the feedback is the tangential predictor: no change of z_0, no step. Prepared
+    // at the same point (`prepare_feedback_at`), it is the Newton step, which moves the iterate by
+    // its residual's step; both come from the same matrix, so for a small change of z_0 the Newton
+    // step minus its zero-change step is the tangent step.
+    let cfg = OcpConfig::default();
+    let (mut t, mut ipm, s) = solved(cfg);
+    let moved = perturbed(&cfg, 2e-2);
+    t.set_initial_state(&moved);
+    let capped = Settings {
+        max_iterations: 2,
+        ..s.clone()
+    };
+    let info = ipm.solve(&mut t, &capped, &mut Silent).expect("solve");
+    assert_eq!(info.status, SolverStatus::IterationLimit);
+    let x = ipm.x().to_vec();
+    let step_of = |ipm: &Ipm| -> Vec<f64> {
+        ipm.feedback_point()
+            .x
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| a - b)
+            .collect()
+    };
+    let probe = {
+        let d = perturbed(&cfg, 1e-6);
+        std::array::from_fn::<f64, NX, _>(|i| moved[i] + d[i] - cfg.initial_state[i])
+    };
+
+    let prep = ipm.prepare_feedback(&mut t, &s).expect("inputs");
+    assert!(matches!(prep, Preparation::Ready { .. }), "{prep:?}");
+    let mu = ipm.last_barrier_parameter();
+    feed(&mut t, &mut ipm, &moved);
+    assert_eq!(
+        max_abs(step_of(&ipm).into_iter()),
+        0.0,
+        "tangent, no change"
+    );
+    let (zl, zu) = (ipm.bound_duals().0.to_vec(), ipm.bound_duals().1.to_vec());
+    let fb = ipm.feedback_point();
+    assert_eq!((fb.bound_duals.0, fb.bound_duals.1), (&zl[..], &zu[..]));
+    let tangent_info = feed(&mut t, &mut ipm, &probe);
+    let tangent = step_of(&ipm);
+    t.set_initial_state(&moved);
+
+    let prep = ipm.prepare_feedback_at(&mut t, &s, mu).expect("inputs");
+    assert!(matches!(prep, Preparation::Ready { .. }), "{prep:?}");
+    let own_info = feed(&mut t, &mut ipm, &moved);
+    let own = step_of(&ipm);
+    let newton_info = feed(&mut t, &mut ipm, &probe);
+    let newton = step_of(&ipm);
+    t.set_initial_state(&moved);
+    let clipped = |i: FeedbackInfo| i.clipped + i.clipped_duals;
+    assert_eq!(
+        (
+            clipped(tangent_info),
+            clipped(own_info),
+            clipped(newton_info)
+        ),
+        (0, 0, 0),
+        "the identity below holds without clipping"
+    );
+    let residual_step = max_abs(own.iter().copied());
+    let tangent_step = max_abs(tangent.iter().copied());
+    assert!(
+        residual_step > 1e-6,
+        "the capped iterate has a residual: {residual_step:e}"
+    );
+    assert!(
+        tangent_step > 1e-9,
+        "the probe moves the point: {tangent_step:e}"
+    );
+    let gap = max_abs(
+        newton
+            .iter()
+            .zip(&own)
+            .zip(&tangent)
+            .map(|((n, o), g)| n - o - g),
+    );
+    eprintln!("residual step {residual_step:e}, tangent step {tangent_step:e}, gap {gap:e}");
+    assert!(gap <= 1e-6 * tangent_step.max(residual_step), "gap {gap:e}");
+}

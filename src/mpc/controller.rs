@@ -114,7 +114,8 @@ pub struct ControllerSettings {
     /// Solver iterations of each real-time-iteration preparation ([`rti`]): `Some(0)` (default)
     /// none, the feedback's Newton step being the one iteration per sample (Diehl's RTI);
     /// `Some(k)` at most `k` iterations of the warm solve for the predicted state before the
-    /// linearisation; `None` that solve to convergence (Zavala and Biegler's advanced step).
+    /// linearisation, the feedback then being the tangential predictor; `None` that solve to
+    /// convergence (Zavala and Biegler's advanced step).
     pub rti_iterations: Option<usize>,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
@@ -153,6 +154,9 @@ pub struct ControllerSettings {
     /// half the previous step's prediction (a decay, so that one pre-empted iteration does not
     /// stop every later step before it starts). The solves take no copy of the planner settings
     /// (a budgeted warm step allocates nothing).
+    ///
+    /// With [`Scheme::Rti`] the budget bounds a step's feedback and the preparation after it
+    /// together (module `rti`, "Under a step budget").
     ///
     /// Step 0 is not budgeted: there is no plan yet to fall back on, and a plan cut short would
     /// start the robot on a point that is no plan at all; a deployment computes step 0 before the
@@ -400,6 +404,8 @@ struct Memory {
     last: Option<([f64; NX], Phases)>,
     /// What the last budgeted step measured, for the next one's deadline.
     budget: BudgetEstimate,
+    /// What the last budgeted preparation measured (the real-time iteration), for the next one's.
+    preparation_budget: BudgetEstimate,
     /// The barrier parameter at the end of the last solve (the real-time iteration's `μ`).
     barrier: f64,
 }
@@ -412,15 +418,16 @@ struct BudgetEstimate {
     /// previous prediction if that is longer.
     iteration: Duration,
     /// The time from the last solver return to the end of the last budgeted step (the plan's
-    /// evaluation and adoption, the command's realisation).
+    /// evaluation and adoption, the command's realisation; a preparation's factorisation), or
+    /// half the previous reserve if that is longer.
     reserve: Duration,
 }
 
 impl BudgetEstimate {
     /// Learns from the deadline of a step that ended at `end`: the longer of its longest iteration
     /// and half the previous prediction (so that a long outlier, which may stop every later step
-    /// before its first iteration, is forgotten within a few steps), and the time from its last
-    /// solver return to `end`.
+    /// before its first iteration, is forgotten within a few steps), and likewise the longer of the
+    /// time from its last solver return to `end` and half the previous reserve.
     fn learn(&mut self, deadline: Option<Deadline>, end: Instant) {
         let Some(d) = deadline else { return };
         self.iteration = d.longest_observed().max(self.iteration / 2);
@@ -439,6 +446,7 @@ impl Memory {
             sur_deviation: 0.0,
             last: None,
             budget: BudgetEstimate::default(),
+            preparation_budget: BudgetEstimate::default(),
             barrier: f64::NAN,
         }
     }

@@ -21,8 +21,19 @@
 //! the Newton matrix of the last iteration, evaluated at the solution. The caller, who knows how
 //! `p` enters, supplies the right-hand side ([`ParameterStep`]); the solver knows no parameter.
 //!
-//! **Newton form.** The step solved is the full Newton step of the barrier problem at the prepared
-//! `μ` for the new parameter: the prepared point's own residual is added to the caller's,
+//! **Two forms.** A preparation after a solve ([`Ipm::prepare_feedback`]) takes the solve's
+//! iterate as the solution and its feedback is the *tangential predictor* above: the caller's
+//! right-hand side only, and `dz_L = −Σ_L dx`, `dz_U = Σ_U dx`. Whatever residual the iterate still
+//! has (a solve capped at a few iterations) is left to the next solve, whose line search globalises
+//! its steps; an unglobalised Newton step from such an iterate can leave the region where the
+//! linearisation holds, and a controller that keeps the corrected point as its next start then
+//! drifts (measured: a real-time iteration with 3 capped iterations per sample on a 50 Hz
+//! figure-eight needed 25 cold restarts with the Newton form and none with this one, at
+//! `rti_iterations = 5`).
+//!
+//! A preparation at a given point ([`Ipm::prepare_feedback_at`]) takes the *Newton form*: the step
+//! solved is the full Newton step of the barrier problem at the prepared `μ` for the new parameter,
+//! the prepared point's own residual added to the caller's,
 //!
 //! ```text
 //! rhs_x = −(∇φ_μ + Jᵀλ) + r_x,    rhs_c = −c + r_c,    dz_L = μ/s_L − z_L − Σ_L dx,   dz_U = μ/s_U − z_U + Σ_U dx
@@ -111,9 +122,20 @@ pub struct FeedbackPoint<'a> {
     pub bound_duals: (&'a [f64], &'a [f64]),
 }
 
+/// Which step a feedback takes (module docs, "Two forms").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Form {
+    /// The sensitivity step for the parameter change only.
+    Tangent,
+    /// The Newton step of the barrier problem, the point's own residual included.
+    Newton,
+}
+
 /// The prepared factorisation's data that the feedback needs.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Prepared {
+    /// The step the feedback takes.
+    form: Form,
     /// Fraction-to-the-boundary parameter `τ` of the feedback.
     tau: f64,
     /// The barrier parameter of the step.
@@ -121,15 +143,17 @@ pub(super) struct Prepared {
 }
 
 impl Ipm {
-    /// Prepares the feedback at the current point (normally the solution of the last solve):
-    /// evaluates `∇f, J, ∇²L, Σ` there and factorises the KKT matrix at the last solve's barrier
-    /// parameter (module docs). Any later solve or start discards the preparation.
+    /// Prepares the feedback at the current point, taken as the solution of the last solve
+    /// (converged, or the iterate a capped solve ended at): evaluates `∇f, J, ∇²L, Σ` there and
+    /// factorises the KKT matrix at the last solve's barrier parameter; the feedback is the
+    /// tangential predictor (module docs, "Two forms"). Any later solve or start discards the
+    /// preparation.
     pub fn prepare_feedback<P: Nlp + ?Sized>(
         &mut self,
         nlp: &mut P,
         settings: &Settings,
     ) -> Result<Preparation, SolverError> {
-        self.prepare_feedback_at(nlp, settings, self.last_mu)
+        self.prepare(nlp, settings, self.last_mu, Form::Tangent)
     }
 
     /// The barrier parameter at the end of the last solve.
@@ -147,6 +171,17 @@ impl Ipm {
         nlp: &mut P,
         settings: &Settings,
         mu: f64,
+    ) -> Result<Preparation, SolverError> {
+        self.prepare(nlp, settings, mu, Form::Newton)
+    }
+
+    /// The derivatives and the factorisation at the current point for a feedback of `form`.
+    fn prepare<P: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut P,
+        settings: &Settings,
+        mu: f64,
+        form: Form,
     ) -> Result<Preparation, SolverError> {
         settings.validate()?;
         self.prepared = None;
@@ -171,7 +206,7 @@ impl Ipm {
         ws.fb_lambda.copy_from_slice(&ws.lambda);
         ws.fb_zl.copy_from_slice(&ws.zl);
         ws.fb_zu.copy_from_slice(&ws.zu);
-        self.prepared = Some(Prepared { tau, mu });
+        self.prepared = Some(Prepared { form, tau, mu });
         Ok(Preparation::Ready {
             delta_w: reg.delta_w,
             mu,
@@ -201,15 +236,20 @@ impl Ipm {
                 what: "sensitivity right-hand side",
             });
         }
+        // The Newton form adds the prepared point's own residual (module docs).
+        let own = match prepared.form {
+            Form::Tangent => 0.0,
+            Form::Newton => 1.0,
+        };
         for i in 0..ws.n {
-            ws.dx[i] = ws.rx[i] + rhs.primal[i];
+            ws.dx[i] = own * ws.rx[i] + rhs.primal[i];
         }
         for i in 0..ws.m {
-            ws.dl[i] = ws.ry[i] + rhs.constraints[i];
+            ws.dl[i] = own * ws.ry[i] + rhs.constraints[i];
         }
         ws.kkt.solve(&mut ws.dx, &mut ws.dl);
         let step_norm = ws.dx.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let (clipped, clipped_duals) = apply(ws, prepared.tau, prepared.mu);
+        let (clipped, clipped_duals) = apply(ws, &prepared);
         Ok(FeedbackInfo {
             clipped,
             clipped_duals,
@@ -254,10 +294,16 @@ fn residual(ws: &mut Workspace, mu: f64) {
 }
 
 /// The corrected point into the feedback vectors: `x + dx` with each bound slack kept at least
-/// `(1 − τ)` of itself, `λ + dλ`, and `z + dz` (`dz_L = μ/s_L − z_L − Σ_L dx`,
-/// `dz_U = μ/s_U − z_U + Σ_U dx`, from the clipped `dx`) likewise kept at least `(1 − τ) z`; the
-/// numbers of clipped primal and dual components.
-fn apply(ws: &mut Workspace, tau: f64, mu: f64) -> (usize, usize) {
+/// `(1 − τ)` of itself, `λ + dλ`, and `z + dz` (`dz_L = r_L − Σ_L dx`, `dz_U = r_U + Σ_U dx`, from
+/// the clipped `dx`, with the complementarity residuals `r = μ/s − z` in the Newton form and 0 in
+/// the tangent form) likewise kept at least `(1 − τ) z`; the numbers of clipped primal and dual
+/// components.
+fn apply(ws: &mut Workspace, prepared: &Prepared) -> (usize, usize) {
+    let (tau, mu) = (prepared.tau, prepared.mu);
+    let residual = |s: f64, z: f64| match prepared.form {
+        Form::Tangent => 0.0,
+        Form::Newton => mu / s - z,
+    };
     let keep = 1.0 - tau;
     let (mut clipped, mut clipped_duals) = (0, 0);
     let mut clip_dual = |z: f64, dz: f64| {
@@ -290,14 +336,14 @@ fn apply(ws: &mut Workspace, tau: f64, mu: f64) -> (usize, usize) {
         ws.fb_zl[i] = match ws.has_l(i) {
             true => {
                 let (s, z) = (x - ws.lower[i], ws.zl[i]);
-                clip_dual(z, mu / s - z - z / s * dx)
+                clip_dual(z, residual(s, z) - z / s * dx)
             }
             false => 0.0,
         };
         ws.fb_zu[i] = match ws.has_u(i) {
             true => {
                 let (s, z) = (ws.upper[i] - x, ws.zu[i]);
-                clip_dual(z, mu / s - z + z / s * dx)
+                clip_dual(z, residual(s, z) + z / s * dx)
             }
             false => 0.0,
         };

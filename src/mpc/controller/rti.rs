@@ -18,13 +18,18 @@
 //!   - `Some(k)`: the iterate after at most `k` iterations of the warm solve from the shifted plan
 //!     (its filter line search globalises them), at that solve's barrier parameter;
 //!   - `None` (Zavala and Biegler's advanced step): that warm solve run to convergence.
-//! * **Feedback** (once `z_{k+1}` is measured): the right-hand side of the change `ẑ → z` (interval
-//!   0's constraint change and its Lagrangian-gradient change) plus the prepared point's own
-//!   barrier-KKT residual, and ONE back-substitution on the prepared factorisation
-//!   ([`crate::solver::sensitivity`]): the Newton step of the barrier problem for the measured
-//!   state. At a converged preparation the residual vanishes and this is the tangential predictor,
-//!   exact to `O(|z − ẑ|²)`; from a shifted plan it is one Newton iteration, so over the samples
-//!   the plans converge as Newton's method does while the measurements move them. Its first
+//! * **Feedback** (once `z_{k+1}` is measured): ONE back-substitution on the prepared
+//!   factorisation ([`crate::solver::sensitivity`]) with the right-hand side of the change `ẑ → z`
+//!   (interval 0's constraint change and its Lagrangian-gradient change). With `Some(0)` the
+//!   prepared point's own barrier-KKT residual is added: the step is the Newton step of the barrier
+//!   problem for the measured state, so over the samples the plans converge as Newton's method
+//!   does while the measurements move them (Diehl's RTI). With `Some(k)` and `None` the prepared
+//!   point is the solve's iterate and the feedback is the *tangential predictor* alone, exact to
+//!   `O(|z − ẑ|²)` at a converged preparation; a capped solve's remaining residual is left to the
+//!   next preparation, whose line search globalises its steps. (Adding it, i.e. an unglobalised
+//!   Newton step after the capped ones, was measured to drift: on the 50 Hz figure-eight the plans'
+//!   cost grew a thousandfold within 0.2 s of a braking phase and the preparations stalled, 25
+//!   cold re-solves in 60 s with 3 iterations; with the tangent step none with 5.) Its first
 //!   control is realised and returned; its primal-dual point becomes the plan in use, from which
 //!   the next preparation starts. No solve, no factorisation, no allocation.
 //!
@@ -45,7 +50,8 @@
 //! scheme's closed loops (final error 0.00372 / 0.00892, motor energy 289.85 / 306.24) with a
 //! preparation of ~0.2 ms at N = 80; on the receding-horizon figure-eight it doubles the motor
 //! energy (a clipped Newton step per sample does not follow the moving active set), where
-//! `Some(3)` is within 0.1 % of the converged scheme's energy and lateral error.
+//! `Some(3)` is within 0.1 % of the converged scheme's energy and lateral error (20 Hz); at 50 Hz
+//! `Some(5)` matches the converged scheme's motor energy (386.9) with no cold step after step 0.
 //!
 //! **When there is nothing prepared** the feedback is the converged scheme's step (warm start,
 //! guard, candidates, fallback): at step 0 (no plan to shift yet; a deployment computes it before
@@ -53,6 +59,15 @@
 //! `None`, did not converge) or its KKT matrix could not be factorised with the right inertia, when the feedback's control is not finite, and for a step
 //! with injected faults. The model the feedback plans with is the prepared one; a friction
 //! estimate learnt from the measurement (`adapt_friction`) enters at the next preparation.
+//!
+//! **Under a step budget** ([`ControllerSettings::step_budget`](super::ControllerSettings::step_budget))
+//! a step's feedback and the preparation after it share the budget: the preparation's solve runs
+//! under a deadline at `start + budget − feedback time − reserve` (the reserve, for the
+//! factorisation after the solve, learnt from the previous preparation), a solve that runs out is
+//! still prepared at its iterate (status `time_limit`, as `iteration_limit` for `Some(k)`), and the
+//! preparation after step 0 is not budgeted (step 0 is not). Measured on the 50 Hz figure-eight
+//! with a 2 ms budget: every step within 2.1–2.8 ms, but in the braking phases the iterations that
+//! fit (about five) do not keep the plans, and the run falls back step after step.
 //!
 //! The preparation assumes the next feedback comes at `t_k + h` (the tracking reference is set up
 //! for that time).
@@ -62,8 +77,8 @@ use crate::model::{Params, NX};
 use crate::mpc::closed_loop::MpcError;
 use crate::mpc::planner::Plan;
 use crate::ocp::OcpConfig;
-use crate::solver::{Preparation, Silent, SolverStatus};
-use std::time::Instant;
+use crate::solver::{Deadline, Preparation, Silent, SolverStatus};
+use std::time::{Duration, Instant};
 
 /// A preparation for the next step.
 #[derive(Debug, Clone, Copy)]
@@ -113,6 +128,7 @@ impl Controller {
             return Ok(());
         };
         shift(self.settings.horizon, plan, remaining, &mut self.warm_start);
+        let deadline = self.preparation_deadline(start);
         let planner = &mut self.planners[index];
         let (status, preparation) = match self.settings.rti_iterations {
             Some(0) => {
@@ -122,6 +138,7 @@ impl Controller {
                 (SolverStatus::IterationLimit, Some(prep))
             }
             capped => {
+                planner.set_deadline(deadline);
                 let settings = &self.rti_planner;
                 let candidate = &mut self.candidate;
                 planner.solve_warm_start_into(
@@ -131,12 +148,21 @@ impl Controller {
                     candidate,
                 )?;
                 let status = candidate.status();
+                // A capped preparation may end at its cap or at the step budget.
                 let usable = status == SolverStatus::Converged
-                    || (capped.is_some() && status == SolverStatus::IterationLimit);
+                    || (capped.is_some()
+                        && matches!(
+                            status,
+                            SolverStatus::IterationLimit | SolverStatus::TimeLimit
+                        ));
                 self.memory.barrier = planner.barrier_parameter();
                 let prep = usable
                     .then(|| planner.prepare_feedback(settings))
                     .transpose()?;
+                self.memory
+                    .preparation_budget
+                    .learn(planner.deadline(), Instant::now());
+                planner.set_deadline(None);
                 (status, prep)
             }
         };
@@ -150,6 +176,24 @@ impl Controller {
         }
         self.command.prepare_ms = Some(start.elapsed().as_secs_f64() * 1e3);
         Ok(())
+    }
+
+    /// The deadline of a preparation that started at `start` under
+    /// [`ControllerSettings::step_budget`](super::ControllerSettings::step_budget): the step's
+    /// feedback and preparation share the budget, the preparation keeping a reserve for its
+    /// factorisation after the solve (learnt from the previous preparation). The preparation after
+    /// step 0 is not budgeted (step 0 is not) but is timed, with a deadline an hour away.
+    fn preparation_deadline(&self, start: Instant) -> Option<Deadline> {
+        let budget = self.settings.step_budget?;
+        let estimate = self.memory.preparation_budget;
+        let available = match self.command.k {
+            0 => Duration::from_secs(3600),
+            _ => {
+                let spent = Duration::from_secs_f64(self.command.solve_ms.max(0.0) / 1e3);
+                budget.saturating_sub(spent + estimate.reserve)
+            }
+        };
+        Some(Deadline::new(start + available, estimate.iteration))
     }
 
     /// The command for the measured state `z` at time `t`: with a preparation for this step, the
