@@ -148,7 +148,11 @@ pub struct ControllerSettings {
     /// (warm, restart, cold schemes, rescue) shares one [`Deadline`] (`crate::solver::deadline`):
     /// a solve ends `time_limit` before an iteration predicted to overrun it, a candidate that
     /// cannot start in time is not tried, and the step uses the best converged plan it has (else
-    /// the fallback). The deadline is `start + budget − reserve`, the reserve being the time the
+    /// the fallback). A warm solve the budget cut resumes at the next step: its iterate (shifted),
+    /// not the plan in use, is that step's warm start, so the iterations of a run of fallbacks add
+    /// up instead of restarting from the same plan (measured on task 1 at 5 ms: 3 fallbacks and
+    /// the unbudgeted closed loop, against 25–61 fallbacks and, in 6 of 15 runs, +7 % motor
+    /// energy without it). The deadline is `start + budget − reserve`, the reserve being the time the
     /// previous step spent after its last solve (evaluating and adopting the plan); an iteration
     /// is predicted to last as long as the longest of this step so far, of the previous step, or
     /// half the previous step's prediction (a decay, so that one pre-empted iteration does not
@@ -408,6 +412,8 @@ struct Memory {
     preparation_budget: BudgetEstimate,
     /// The barrier parameter at the end of the last solve (the real-time iteration's `μ`).
     barrier: f64,
+    /// The step whose warm solve the budget cut, its iterate kept in `Controller::resume`.
+    resume: Option<usize>,
 }
 
 /// The step budget's predictions, carried from one budgeted step to the next (see
@@ -448,6 +454,7 @@ impl Memory {
             budget: BudgetEstimate::default(),
             preparation_budget: BudgetEstimate::default(),
             barrier: f64::NAN,
+            resume: None,
         }
     }
 }
@@ -462,6 +469,9 @@ pub struct Controller {
     settings: ControllerSettings,
     /// The restart candidate's planner settings.
     restart: Option<PlannerSettings>,
+    /// The iterate of the last step's warm solve when the step budget cut it (see
+    /// [`ControllerSettings::step_budget`]); `memory.resume` says for which step.
+    resume: Plan,
     /// The real-time iteration's preparation settings (the warm solve capped at
     /// [`ControllerSettings::rti_iterations`]).
     rti_planner: PlannerSettings,
@@ -565,6 +575,7 @@ impl Controller {
                 duals: None,
             },
             candidate: Plan::empty(),
+            resume: Plan::empty(),
             command: Command::new(Some(ocp.intervals)),
             reference_nodes: Vec::with_capacity(ocp.intervals + 1),
             prepared: None,
@@ -803,9 +814,20 @@ impl Controller {
         let mut chosen: Option<Plan> = None;
         let mut last_status = SolverStatus::NumericalFailure;
         if let (true, Some((pplan, pobj))) = (self.settings.warm_start, memory.prev.as_ref()) {
-            shift(horizon, pplan, remaining, &mut self.warm_start);
+            // The last step's warm solve, cut by the budget, resumes where it stopped.
+            let resumed = memory.resume.take() == Some(memory.k.wrapping_sub(1));
+            let base = if resumed { &self.resume } else { pplan };
+            shift(horizon, base, remaining, &mut self.warm_start);
             let plan = &mut self.candidate;
             planner.solve_warm_start_into(&self.warm_start, settings, &mut Silent, plan)?;
+            if plan.status() == SolverStatus::TimeLimit && plan.x.iter().all(|v| v.is_finite()) {
+                std::mem::swap(plan, &mut self.resume);
+                memory.resume = Some(memory.k);
+            }
+            let plan = match memory.resume == Some(memory.k) {
+                true => &mut self.resume,
+                false => &mut self.candidate,
+            };
             iterations += plan.result.iterations;
             last_status = plan.status();
             cmd.failed_solves.add(last_status);
@@ -1167,6 +1189,47 @@ mod tests {
         }
         assert_eq!(steps, 4, "40 ms → 20 → 10 → 5 → 2.5 ms");
         assert_eq!(estimate.iteration, outlier / 16);
+    }
+
+    /// A step whose warm solve the budget cut resumes that solve at the next step: the next warm
+    /// solve starts from the cut iterate (shifted), not from the plan in use. Three controllers
+    /// take step 0 of task 1; the first then keeps a distinct iterate as if step 0's warm solve had
+    /// been cut, the second has that iterate as its plan in use (cost unchanged, so the guard
+    /// compares alike), the third is left alone: step 1 of the first two is identical and differs
+    /// from the third's.
+    #[test]
+    fn a_cut_warm_solve_resumes_at_the_next_step() {
+        use super::*;
+        let cfg = OcpConfig::default();
+        let settings = ControllerSettings::default();
+        let mut resumed = Controller::new(&cfg, &settings).expect("controller");
+        let mut replaced = Controller::new(&cfg, &settings).expect("controller");
+        let mut plain = Controller::new(&cfg, &settings).expect("controller");
+        for c in [&mut resumed, &mut replaced, &mut plain] {
+            c.step(0.0, &cfg.initial_state).expect("step 0");
+        }
+        let z1 = resumed.last_command().plan_states()[1];
+        let (plan, cost) = resumed.memory.prev.clone().expect("plan");
+        let mut iterate = plan.clone();
+        // A distinct interior point: the controls moved inside their bounds.
+        let stride = iterate.x.len() / iterate.intervals;
+        for j in 0..iterate.intervals {
+            iterate.x[j * stride] *= 0.9;
+            iterate.x[j * stride + 1] *= 0.8;
+        }
+        resumed.resume = iterate.clone();
+        resumed.memory.resume = Some(0);
+        replaced.memory.prev = Some((iterate, cost));
+        let h = cfg.step();
+        let a = resumed.step(h, &z1).expect("step 1").clone();
+        let b = replaced.step(h, &z1).expect("step 1").clone();
+        let c = plain.step(h, &z1).expect("step 1").clone();
+        assert_eq!(resumed.memory.resume, None, "a resume is used once");
+        assert_eq!(
+            (a.iterations, a.alpha, a.torque, a.objective),
+            (b.iterations, b.alpha, b.torque, b.objective)
+        );
+        assert_ne!((a.iterations, a.torque), (c.iterations, c.torque));
     }
 
     /// Background candidates (module `background`) at step 1 of task 1, where the warm plan
