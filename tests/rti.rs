@@ -132,10 +132,10 @@ fn the_advanced_step_feedback_for_the_predicted_state_is_the_converged_step() {
 #[test]
 fn capped_preparations_keep_their_plans_through_the_50hz_braking_phase() {
     // The 50 Hz figure-eight (h = 0.02 s, N = 50) brakes partly (0 < α < 1) from t ≈ 4.5 s, where
-    // warm solves need many iterations. Its first 8 s with the real-time iteration of 5 capped
-    // preparation iterations: every step after step 0 is a feedback on a prepared plan (no cold
-    // re-solve, no fallback), the reference tracked as closely as by the converged scheme and with
-    // its motor energy within 5 %.
+    // warm solves need many iterations. Its first 8 s with the real-time iteration of 3 capped
+    // preparation iterations started at μ = 1e-3: every step after step 0 is a feedback on a
+    // prepared plan (no cold re-solve, no fallback), the reference tracked as closely as by the
+    // converged scheme and with its motor energy within 5 %.
     use slipmpc::jobs::run::{run_closed_loop, summarize};
     use slipmpc::scenario::Scenario;
     let path = concat!(
@@ -144,7 +144,10 @@ fn capped_preparations_keep_their_plans_through_the_50hz_braking_phase() {
     );
     let mut rti = Scenario::load(path).expect("scenario");
     rti.task.duration = Some(8.0);
-    assert_eq!((rti.mpc.scheme, rti.mpc.rti_iterations), (Scheme::Rti, 5));
+    assert_eq!(
+        (rti.mpc.scheme, rti.mpc.rti_iterations, rti.mpc.rti_barrier),
+        (Scheme::Rti, 3, Some(1e-3))
+    );
     let mut converged = rti.clone();
     converged.mpc.scheme = Scheme::Converged;
     let run = run_closed_loop(&rti, &mut Silent).expect("runs");

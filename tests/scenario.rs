@@ -163,6 +163,9 @@ fn out_of_range_values_are_rejected_with_the_key_named() {
             "cost.friction_smoothing",
             with("[cost]\nfriction_smoothing = 0.0"),
         ),
+        ("mpc.rti_barrier", with("[mpc]\nrti_barrier = 0.0")),
+        ("mpc.rti_barrier", with("[mpc]\nrti_barrier = nan")),
+        ("mpc.step_budget_ms", with("[mpc]\nstep_budget_ms = -1.0")),
         ("name", format!("name = \"../escape\"\n{TASK}")),
         ("name", format!("name = \"\"\n{TASK}")),
     ];

@@ -33,7 +33,7 @@
 //!   (`scenarios/track-figure8-dry-long.toml`, 60 s, 1200 steps), one run each, with converged
 //!   steps, with a 5 ms step budget, with the real-time iteration (3 and 0 preparation
 //!   iterations), and at 50 Hz (h = 0.02 s, N = 50, `track-figure8-dry-50hz.toml`) with the
-//!   real-time iteration (5 preparation iterations); a step's time is its `solve_ms` plus, for RTI, the preparation after it;
+//!   real-time iteration (3 preparation iterations from the scenario's `rti_barrier`); a step's time is its `solve_ms` plus, for RTI, the preparation after it;
 //!   step 0 (cold, from the zero guess) is reported separately; `feedback/tracking*` rows hold the
 //!   RTI feedback phases alone;
 //! * the N-scaling series: one KKT factorisation plus solve at N = 20, 40, 80, 160, 320, 640 with
@@ -663,18 +663,13 @@ pub const TRACKING_CASES: [(&str, &str, TrackingScheme); 5] = [
     (
         "step/tracking50_rti",
         "track-figure8-dry-50hz.toml",
-        TrackingScheme::Rti(RTI_TRACKING50_ITERATIONS),
+        TrackingScheme::Rti(RTI_TRACKING_ITERATIONS),
     ),
 ];
 
 /// Preparation iterations of the RTI tracking cases (measured on the 20 Hz figure-eight: 0 doubles
 /// the motor energy of the converged scheme's run, 3 is within 0.1 % of it).
 pub const RTI_TRACKING_ITERATIONS: usize = 3;
-
-/// Preparation iterations of the 50 Hz RTI tracking case (as its scenario file; measured with the
-/// tangential feedback: 3 and 4 still need cold steps in the braking phases, 5 none, with the
-/// converged scheme's motor energy).
-pub const RTI_TRACKING50_ITERATIONS: usize = 5;
 
 /// One receding-horizon tracking run (see the module documentation) of `scenarios/<file>` with
 /// the controller `scheme`.

@@ -117,6 +117,14 @@ pub struct ControllerSettings {
     /// linearisation, the feedback then being the tangential predictor; `None` that solve to
     /// convergence (Zavala and Biegler's advanced step).
     pub rti_iterations: Option<usize>,
+    /// The barrier parameter each real-time-iteration preparation's warm solve starts at
+    /// (`rti_iterations` `Some(k)` or `None`). Default `None`: the warm solves' `μ₀`
+    /// ([`PlannerSettings::warm`], 1e-4). Positive and finite. Measured with 3 capped iterations
+    /// (`slipmpc run` of `scenarios/track-figure8-dry-50hz.toml`): the dry 50 Hz figure-eight's
+    /// braking phases need 4 cold re-solves at 1e-4 and none at 1e-3 (motor energy within 0.3 % of
+    /// the converged scheme's); the ice figure-eight started beside the path
+    /// (`track-eight-ice-offset` with RTI) tracks to 0.12 m RMS at 1e-4 and loses the path at 1e-3.
+    pub rti_barrier: Option<f64>,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
     /// Warm-start each step from the shifted previous solution. Default true.
@@ -182,6 +190,7 @@ impl Default for ControllerSettings {
             horizon: Horizon::Shrinking,
             scheme: Scheme::Converged,
             rti_iterations: Some(0),
+            rti_barrier: None,
             realization: Realization::Pwm,
             warm_start: true,
             guard_ratio: 1.05,
@@ -506,6 +515,11 @@ impl Controller {
             let reason = "must be a finite number ≥ 1";
             return Err(bad("guard_ratio", settings.guard_ratio, reason));
         }
+        if let Some(mu) = settings.rti_barrier {
+            if !(mu.is_finite() && mu > 0.0) {
+                return Err(bad("rti_barrier", mu, "must be a positive finite number"));
+            }
+        }
         ocp.validate().map_err(PlanError::from)?;
         let margin = settings.friction_margin;
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
@@ -561,6 +575,7 @@ impl Controller {
                     max_iterations: settings
                         .rti_iterations
                         .unwrap_or(planner.warm.max_iterations),
+                    mu_init: settings.rti_barrier.unwrap_or(planner.warm.mu_init),
                     ..planner.warm.clone()
                 },
                 ..planner.clone()

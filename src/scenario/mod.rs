@@ -467,6 +467,9 @@ pub struct MpcTable {
     /// feedback's Newton step is the one iteration per sample); see
     /// [`crate::mpc::ControllerSettings::rti_iterations`].
     pub rti_iterations: usize,
+    /// The barrier parameter each RTI preparation's solve starts at (default: the warm solves'
+    /// `1e-4`); see [`crate::mpc::ControllerSettings::rti_barrier`]. Positive.
+    pub rti_barrier: Option<f64>,
 }
 
 /// `[mpc] predictor`.
@@ -494,6 +497,7 @@ impl Default for MpcTable {
             background_candidates: false,
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
+            rti_barrier: None,
         }
     }
 }
@@ -513,6 +517,12 @@ impl MpcTable {
             finite("mpc.step_budget_ms", b)?;
             if b <= 0.0 {
                 return Err(Invalid::new("mpc.step_budget_ms", b, "must be positive"));
+            }
+        }
+        if let Some(mu) = self.rti_barrier {
+            finite("mpc.rti_barrier", mu)?;
+            if mu <= 0.0 {
+                return Err(Invalid::new("mpc.rti_barrier", mu, "must be positive"));
             }
         }
         finite("mpc.friction_margin", self.friction_margin)?;

@@ -59,6 +59,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
         scheme: s.mpc.scheme,
         background_candidates: s.mpc.background_candidates,
         rti_iterations: Some(s.mpc.rti_iterations),
+        rti_barrier: s.mpc.rti_barrier,
         tracking: s
             .task
             .reference
