@@ -37,9 +37,12 @@
 //! (the feedback linearises the complementarity products `s_i z_i` about the prepared `μ`, so it
 //! steps towards that central path) and changes only through the preparations' solves: with
 //! `Some(0)` it stays at the value the last solve (step 0, or a converged step after a failed
-//! preparation) ended with; with `Some(k)` each preparation starts at the warm settings' `μ₀`
-//! (1e-4) and a few iterations rarely lower it, so the plans sit on the central path at about
-//! that `μ`; with `None` each ends at the converged solve's `μ`. Bounds are never violated: the
+//! preparation) ended with; with `Some(k)` each preparation starts at
+//! [`ControllerSettings::rti_barrier`](super::ControllerSettings::rti_barrier) (default the warm
+//! settings' `μ₀`, 1e-4) and a few iterations rarely lower it, so the plans sit on the central
+//! path at about that `μ` (a larger one keeps the capped iterates away from the bounds where the
+//! brake's bilinear term makes the Hessian indefinite: the 50 Hz figure-eight runs at 1e-3);
+//! with `None` each ends at the converged solve's `μ`. Bounds are never violated: the
 //! feedback keeps every bound slack and bound multiplier at least `1 − τ_min` of its prepared
 //! value per component (its fraction to the boundary), and a preparation's solve pushes its start
 //! inside by the warm bound push. An active bound stays active to first order, and a change of
@@ -66,8 +69,9 @@
 //! factorisation after the solve, learnt from the previous preparation), a solve that runs out is
 //! still prepared at its iterate (status `time_limit`, as `iteration_limit` for `Some(k)`), and the
 //! preparation after step 0 is not budgeted (step 0 is not). Measured on the 50 Hz figure-eight
-//! with a 2 ms budget: every step within 2.1–2.8 ms, but in the braking phases the iterations that
-//! fit (about five) do not keep the plans, and the run falls back step after step.
+//! with a 2 ms budget: from `rti_barrier = 1e-3` the iterations that fit keep the plans (no
+//! fallback); from 1e-4 they do not (about four fit, five are needed), and the run falls back
+//! step after step.
 //!
 //! The preparation assumes the next feedback comes at `t_k + h` (the tracking reference is set up
 //! for that time).
