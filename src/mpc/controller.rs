@@ -769,7 +769,8 @@ impl Controller {
         }
     }
 
-    /// Solves, chooses the plan (or falls back) and realises it into `cmd`.
+    /// Solves, chooses the plan (or falls back) and realises it into `cmd`: the warm candidate, the
+    /// worker's plan, the cold candidates (or their hand-over to the worker), then the finish.
     fn plan_step(
         &mut self,
         config: &OcpConfig,
@@ -777,28 +778,15 @@ impl Controller {
         cmd: &mut Command,
     ) -> Result<(), MpcError> {
         let t_solve = Instant::now();
-        let remaining = config.intervals;
-        let index = self.planners.len().min(remaining) - 1;
+        let index = self.planner_index(config.intervals);
         self.load_problem(index, config, cmd.t);
-        let planner = &mut self.planners[index];
-        let budgeted = self.settings.step_budget.is_some();
-        if let Some(budget) = self.settings.step_budget {
-            // Step 0 (no plan to fall back on) is not budgeted: its deadline is an hour away and
-            // only times its iterations for the first budgeted step.
-            let budget = match self.memory.prev {
-                Some(_) => budget.saturating_sub(self.memory.budget.reserve),
-                None => Duration::from_secs(3600),
-            };
-            let carried = self.memory.budget.iteration;
-            planner.set_deadline(Some(Deadline::new(t_solve + budget, carried)));
-        }
+        self.set_step_deadline(index, t_solve);
         let faulty = faults.any().then(|| self.limited_settings(faults));
         let (settings, restart) = match &faulty {
             Some((s, r)) => (s, r.as_ref()),
             None => (&self.settings.planner, self.restart.as_ref()),
         };
         let planner = &mut self.planners[index];
-        let horizon = self.settings.horizon;
         if faults.nan_model {
             // Fault injection: the predictor's model evaluates to NaN everywhere.
             let params = Params {
@@ -807,154 +795,70 @@ impl Controller {
             };
             planner.transcription_mut().set_params(params);
         }
-        let memory = &mut self.memory;
-        let guard = self.settings.guard_ratio;
-        let mut iterations = 0;
-        let mut cold;
-        let mut chosen: Option<Plan> = None;
-        let mut last_status = SolverStatus::NumericalFailure;
-        if let (true, Some((pplan, pobj))) = (self.settings.warm_start, memory.prev.as_ref()) {
-            // The last step's warm solve, cut by the budget, resumes where it stopped.
-            let resumed = memory.resume.take() == Some(memory.k.wrapping_sub(1));
-            let base = if resumed { &self.resume } else { pplan };
-            shift(horizon, base, remaining, &mut self.warm_start);
-            let plan = &mut self.candidate;
-            planner.solve_warm_start_into(&self.warm_start, settings, &mut Silent, plan)?;
-            if plan.status() == SolverStatus::TimeLimit && plan.x.iter().all(|v| v.is_finite()) {
-                std::mem::swap(plan, &mut self.resume);
-                memory.resume = Some(memory.k);
-            }
-            let plan = match memory.resume == Some(memory.k) {
-                true => &mut self.resume,
-                false => &mut self.candidate,
-            };
-            iterations += plan.result.iterations;
-            last_status = plan.status();
-            cmd.failed_solves.add(last_status);
-            if plan.status() == SolverStatus::Converged {
-                // The guard is a shrinking-horizon test (there the optimal cost-to-go does not
-                // grow); a receding window's cost moves with the reference and the new tail.
-                let within_guard = horizon == Horizon::Receding || plan.objective <= guard * pobj;
-                cold = !within_guard;
-                chosen = Some(std::mem::replace(plan, Plan::empty()));
-            } else {
-                cold = true;
-            }
-        } else {
-            cold = true;
-        }
-        let above_guard = |chosen: &Option<Plan>, prev: &Option<(Plan, f64)>| match (chosen, prev) {
-            (Some(c), Some((_, pobj))) => c.objective > guard * pobj,
-            (Some(_), None) => false,
-            (None, _) => true,
-        };
-        let finished = self.worker.as_mut().and_then(|w| w.take()).transpose()?;
-        let shrinking = horizon == Horizon::Shrinking;
-        if let Some(offered) = finished
-            .filter(|o| o.step == memory.k || (shrinking && o.step < memory.k))
-            .and_then(|o| o.plan)
-            .filter(|p| {
-                in_time(planner) && chosen.as_ref().is_none_or(|c| p.objective < c.objective)
-            })
-        {
-            // The worker's plan for the predicted state (shifted to this step when it came late),
-            // corrected for the measured one.
-            let mut start = WarmStart {
-                x: Vec::new(),
-                duals: None,
-            };
-            offered.shift_into(remaining, &mut start);
-            let mut plan = Plan::empty();
-            planner.solve_warm_start_into(&start, settings, &mut Silent, &mut plan)?;
-            iterations += plan.result.iterations;
-            last_status = plan.status();
-            cmd.failed_solves.add(last_status);
-            if last_status == SolverStatus::Converged
-                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
-            {
-                chosen = Some(plan);
-                cold = shrinking && above_guard(&chosen, &memory.prev);
-            }
-        }
-        // When the guard fires on a converged warm plan, its candidates go to the worker (if idle):
-        // the restart's guess (the plan in use shifted to the next step) and the guard's baseline.
-        let next_intervals = match horizon {
-            Horizon::Shrinking => remaining - 1,
-            Horizon::Receding => remaining,
-        };
-        let deferred = match (&self.worker, memory.prev.as_ref()) {
-            (Some(w), Some((pplan, pobj)))
-                if cold && chosen.is_some() && !w.busy() && next_intervals > 0 =>
-            {
-                let mut guess = WarmStart {
-                    x: Vec::new(),
-                    duals: None,
-                };
-                shift(horizon, pplan, next_intervals, &mut guess);
-                Some((guess.x, *pobj))
-            }
-            _ => None,
-        };
-        let mut run_schemes = cold && deferred.is_none();
-        if let (true, true, Some(restart), Some((pplan, _))) = (
-            run_schemes && in_time(planner),
-            self.settings.warm_start,
+        let mut solves = StepSolves {
+            planner,
+            settings,
             restart,
-            memory.prev.as_ref(),
-        ) {
-            // The cheapest candidate first: the shifted plan without its multipliers, re-centred.
-            shift(horizon, pplan, remaining, &mut self.warm_start);
-            let plan = planner.solve_warm(&self.warm_start.x, restart, &mut Silent)?;
-            iterations += plan.result.iterations;
-            last_status = plan.status();
-            cmd.failed_solves.add(last_status);
-            if plan.status() == SolverStatus::Converged
-                && chosen.as_ref().is_none_or(|c| plan.objective < c.objective)
-            {
-                chosen = Some(plan);
-            }
-            run_schemes = above_guard(&chosen, &memory.prev);
+            controller: &self.settings,
+            memory: &mut self.memory,
+            warm_start: &mut self.warm_start,
+            candidate: &mut self.candidate,
+            resume: &mut self.resume,
+            remaining: config.intervals,
+            failed: &mut cmd.failed_solves,
+            search: Search::new(),
+        };
+        solves.warm_candidate()?;
+        solves.take_offered(self.worker.as_mut())?;
+        let deferred = solves.deferral(self.worker.as_ref());
+        if solves.search.cold && deferred.is_none() {
+            solves.cold_candidates()?;
         }
-        if run_schemes && in_time(planner) {
-            // The paper's scheme; when its plan is still above the guard (a worse local optimum of
-            // the nonconvex OCP), the scheme with the other penalty form as a second candidate.
-            let alternative = background::alternative_scheme(&settings.scheme);
-            for (attempt, scheme) in [&settings.scheme, &alternative].into_iter().enumerate() {
-                let plan = planner.solve_scheme(scheme, &mut Silent)?;
-                iterations += plan.result.iterations;
-                last_status = plan.status();
-                cmd.failed_solves.add(last_status);
-                let converged = plan.status() == SolverStatus::Converged;
-                if converged && chosen.as_ref().is_none_or(|c| plan.objective < c.objective) {
-                    chosen = Some(plan);
-                } else if chosen.is_none()
-                    && memory.k == 0
-                    && memory.first_plan.is_none()
-                    && plan.x.iter().all(|v| v.is_finite())
-                {
-                    // Nothing to fall back on at the first step: keep the attempt.
-                    memory.first_plan = Some(plan);
-                }
-                if !above_guard(&chosen, &memory.prev) || attempt == 1 || !in_time(planner) {
-                    break;
-                }
-            }
-        }
-        if chosen.is_none() && run_schemes && in_time(planner) {
-            // Both cold candidates failed: the planner's rescue schemes before a fallback.
-            if let Some(plan) = planner.solve_rescue(settings, &mut Silent)? {
-                iterations += plan.result.iterations;
-                last_status = plan.status();
-                if plan.status() == SolverStatus::Converged {
-                    chosen = Some(plan);
-                } else {
-                    cmd.failed_solves.add(last_status);
-                }
-            }
-        }
+        let search = solves.search;
         cmd.solve_ms = t_solve.elapsed().as_secs_f64() * 1e3;
-        cmd.iterations = iterations;
-        cmd.cold = cold;
+        cmd.iterations = search.iterations;
+        cmd.cold = search.cold;
+        self.finish_step(search, deferred, config, cmd);
+        Ok(())
+    }
+
+    /// The index of the planner that solves on `intervals` intervals.
+    fn planner_index(&self, intervals: usize) -> usize {
+        self.planners.len().min(intervals) - 1
+    }
+
+    /// Sets the step's deadline (step budget only) on planner `index`, the step having started at
+    /// `start`: the budget less the reserve the last budgeted step measured, and its prediction of
+    /// an iteration's length.
+    fn set_step_deadline(&mut self, index: usize, start: Instant) {
+        let Some(budget) = self.settings.step_budget else {
+            return;
+        };
+        // Step 0 (no plan to fall back on) is not budgeted: its deadline is an hour away and
+        // only times its iterations for the first budgeted step.
+        let budget = match self.memory.prev {
+            Some(_) => budget.saturating_sub(self.memory.budget.reserve),
+            None => Duration::from_secs(3600),
+        };
+        let carried = self.memory.budget.iteration;
+        self.planners[index].set_deadline(Some(Deadline::new(start + budget, carried)));
+    }
+
+    /// The end of a step's search: drops a chosen plan whose first control is not finite, adopts
+    /// the plan (or falls back), hands the `deferred` candidates (the restart's guess and the
+    /// guard's baseline) to the worker, and learns the step budget's predictions from the step.
+    fn finish_step(
+        &mut self,
+        search: Search,
+        deferred: Option<(Vec<f64>, f64)>,
+        config: &OcpConfig,
+        cmd: &mut Command,
+    ) {
+        let Search {
+            mut chosen,
+            mut last_status,
+            ..
+        } = search;
         if chosen
             .as_ref()
             .is_some_and(|p| !control_of(&self.units, &p.x).iter().all(|v| v.is_finite()))
@@ -968,14 +872,13 @@ impl Controller {
         if let Some((guess, baseline)) = deferred {
             self.launch(config, cmd.t, guess, baseline);
         }
-        if budgeted {
+        if self.settings.step_budget.is_some() {
+            let index = self.planner_index(config.intervals);
             let planner = &mut self.planners[index];
             self.memory.budget.learn(planner.deadline(), Instant::now());
             planner.set_deadline(None);
         }
-        Ok(())
     }
-
     /// Makes `chosen` the plan in use (or falls back on the shifted previous plan) and realises its
     /// first control into `cmd`.
     fn adopt(
@@ -1134,6 +1037,267 @@ impl Controller {
             ..p.clone()
         });
         (p, restart)
+    }
+}
+
+/// The state of one step's search for its plan.
+#[derive(Debug)]
+struct Search {
+    /// The best converged plan so far.
+    chosen: Option<Plan>,
+    /// Candidates beyond the warm solve are wanted (the command's `cold`).
+    cold: bool,
+    /// Solver iterations of the step so far.
+    iterations: usize,
+    /// Status of the step's last solve.
+    last_status: SolverStatus,
+}
+
+impl Search {
+    /// Nothing chosen, and cold until a warm plan within the guard says otherwise.
+    fn new() -> Self {
+        Self {
+            chosen: None,
+            cold: true,
+            iterations: 0,
+            last_status: SolverStatus::NumericalFailure,
+        }
+    }
+
+    /// Records the solve that ended with `plan`: its iterations, its status as the step's last,
+    /// and that status in `failed` (which counts only the solves that did not converge).
+    fn record(&mut self, plan: &Plan, failed: &mut StatusCounts) {
+        self.iterations += plan.result.iterations;
+        self.last_status = plan.status();
+        failed.add(self.last_status);
+    }
+
+    /// Whether `plan` converged below the chosen plan's cost (or nothing is chosen yet).
+    fn improves(&self, plan: &Plan) -> bool {
+        plan.status() == SolverStatus::Converged
+            && self
+                .chosen
+                .as_ref()
+                .is_none_or(|c| plan.objective < c.objective)
+    }
+
+    /// Records the solve that ended with `plan` and chooses the plan when it improves on the
+    /// chosen one; otherwise hands it back.
+    fn offer(&mut self, plan: Plan, failed: &mut StatusCounts) -> Option<Plan> {
+        self.record(&plan, failed);
+        if self.improves(&plan) {
+            self.chosen = Some(plan);
+            None
+        } else {
+            Some(plan)
+        }
+    }
+
+    /// Whether the chosen plan is above the guard: nothing chosen, or its cost more than `guard`
+    /// times the predicted cost of the plan in use (`prev`).
+    fn above_guard(&self, guard: f64, prev: Option<&(Plan, f64)>) -> bool {
+        match (&self.chosen, prev) {
+            (Some(c), Some((_, pobj))) => c.objective > guard * pobj,
+            (Some(_), None) => false,
+            (None, _) => true,
+        }
+    }
+}
+
+/// One step's solves: its [`Search`] and disjoint borrows of the controller's fields (the step's
+/// planner, the planner settings, limited when faults are injected, the loop memory and the warm
+/// path's buffers), so that the candidates run without a copy of the settings.
+struct StepSolves<'a> {
+    planner: &'a mut Planner,
+    /// The planner settings of the step (warm solve, cold schemes, rescue).
+    settings: &'a PlannerSettings,
+    /// The restart candidate's planner settings.
+    restart: Option<&'a PlannerSettings>,
+    controller: &'a ControllerSettings,
+    memory: &'a mut Memory,
+    warm_start: &'a mut WarmStart,
+    candidate: &'a mut Plan,
+    /// See `Controller::resume`.
+    resume: &'a mut Plan,
+    /// The step's intervals.
+    remaining: usize,
+    /// The command's count of the solves that did not converge.
+    failed: &'a mut StatusCounts,
+    search: Search,
+}
+
+impl StepSolves<'_> {
+    /// The warm candidate (with a warm start and a plan in use): the hard stage from the shifted
+    /// plan in use or, when the budget cut the last step's warm solve, from that solve's iterate.
+    /// A converged plan is chosen, the step turning cold when it is above the guard (shrinking
+    /// horizon only); an iterate the budget cut is kept in `resume` for the next step.
+    fn warm_candidate(&mut self) -> Result<(), MpcError> {
+        let horizon = self.controller.horizon;
+        let memory = &mut *self.memory;
+        let (true, Some((pplan, pobj))) = (self.controller.warm_start, memory.prev.as_ref()) else {
+            return Ok(());
+        };
+        // The last step's warm solve, cut by the budget, resumes where it stopped.
+        let resumed = memory.resume.take() == Some(memory.k.wrapping_sub(1));
+        let base = if resumed { &*self.resume } else { pplan };
+        shift(horizon, base, self.remaining, self.warm_start);
+        let plan = &mut *self.candidate;
+        self.planner
+            .solve_warm_start_into(self.warm_start, self.settings, &mut Silent, plan)?;
+        if plan.status() == SolverStatus::TimeLimit && plan.x.iter().all(|v| v.is_finite()) {
+            std::mem::swap(plan, self.resume);
+            memory.resume = Some(memory.k);
+        }
+        let plan = match memory.resume == Some(memory.k) {
+            true => &mut *self.resume,
+            false => &mut *self.candidate,
+        };
+        self.search.record(plan, self.failed);
+        if plan.status() == SolverStatus::Converged {
+            // The guard is a shrinking-horizon test (there the optimal cost-to-go does not
+            // grow); a receding window's cost moves with the reference and the new tail.
+            let guard = self.controller.guard_ratio;
+            let within_guard = horizon == Horizon::Receding || plan.objective <= guard * pobj;
+            self.search.cold = !within_guard;
+            self.search.chosen = Some(std::mem::replace(plan, Plan::empty()));
+        }
+        Ok(())
+    }
+
+    /// Takes the plan the background worker finished, when it is for this step (or, shrinking, an
+    /// earlier one) and below the chosen plan's cost: the warm solve from it is chosen when it
+    /// converges below the chosen plan's cost, the step then cold when above the guard.
+    fn take_offered(&mut self, worker: Option<&mut background::Worker>) -> Result<(), MpcError> {
+        let finished = worker.and_then(|w| w.take()).transpose()?;
+        let shrinking = self.controller.horizon == Horizon::Shrinking;
+        let k = self.memory.k;
+        let Some(offered) = finished
+            .filter(|o| o.step == k || (shrinking && o.step < k))
+            .and_then(|o| o.plan)
+            .filter(|p| {
+                in_time(self.planner)
+                    && self
+                        .search
+                        .chosen
+                        .as_ref()
+                        .is_none_or(|c| p.objective < c.objective)
+            })
+        else {
+            return Ok(());
+        };
+        // The worker's plan for the predicted state (shifted to this step when it came late),
+        // corrected for the measured one.
+        let mut start = WarmStart {
+            x: Vec::new(),
+            duals: None,
+        };
+        offered.shift_into(self.remaining, &mut start);
+        let mut plan = Plan::empty();
+        self.planner
+            .solve_warm_start_into(&start, self.settings, &mut Silent, &mut plan)?;
+        self.search.record(&plan, self.failed);
+        if self.search.improves(&plan) {
+            self.search.chosen = Some(plan);
+            let guard = self.controller.guard_ratio;
+            self.search.cold =
+                shrinking && self.search.above_guard(guard, self.memory.prev.as_ref());
+        }
+        Ok(())
+    }
+
+    /// What the worker gets at the step's end (`Controller::launch`) instead of this step running
+    /// its cold candidates; `None` when the step runs them itself or needs none.
+    fn deferral(&self, worker: Option<&background::Worker>) -> Option<(Vec<f64>, f64)> {
+        // When the guard fires on a converged warm plan, its candidates go to the worker (if idle):
+        // the restart's guess (the plan in use shifted to the next step) and the guard's baseline.
+        let horizon = self.controller.horizon;
+        let next_intervals = match horizon {
+            Horizon::Shrinking => self.remaining - 1,
+            Horizon::Receding => self.remaining,
+        };
+        match (worker, self.memory.prev.as_ref()) {
+            (Some(w), Some((pplan, pobj)))
+                if self.search.cold
+                    && self.search.chosen.is_some()
+                    && !w.busy()
+                    && next_intervals > 0 =>
+            {
+                let mut guess = WarmStart {
+                    x: Vec::new(),
+                    duals: None,
+                };
+                shift(horizon, pplan, next_intervals, &mut guess);
+                Some((guess.x, *pobj))
+            }
+            _ => None,
+        }
+    }
+
+    /// The cold candidates, each only while the deadline allows a solve: the restart from the
+    /// shifted plan in use; while the chosen plan is above the guard, the cold schemes; when
+    /// nothing converged, the planner's rescue.
+    fn cold_candidates(&mut self) -> Result<(), MpcError> {
+        let guard = self.controller.guard_ratio;
+        let mut run_schemes = true;
+        if let (true, true, Some(restart), Some((pplan, _))) = (
+            in_time(self.planner),
+            self.controller.warm_start,
+            self.restart,
+            self.memory.prev.as_ref(),
+        ) {
+            // The cheapest candidate first: the shifted plan without its multipliers, re-centred.
+            shift(
+                self.controller.horizon,
+                pplan,
+                self.remaining,
+                self.warm_start,
+            );
+            let plan = self
+                .planner
+                .solve_warm(&self.warm_start.x, restart, &mut Silent)?;
+            self.search.offer(plan, self.failed);
+            run_schemes = self.search.above_guard(guard, self.memory.prev.as_ref());
+        }
+        if run_schemes && in_time(self.planner) {
+            self.cold_schemes()?;
+        }
+        if self.search.chosen.is_none() && run_schemes && in_time(self.planner) {
+            // Both cold candidates failed: the planner's rescue schemes before a fallback.
+            if let Some(plan) = self.planner.solve_rescue(self.settings, &mut Silent)? {
+                self.search.offer(plan, self.failed);
+            }
+        }
+        Ok(())
+    }
+
+    /// The cold schemes: the paper's; when its plan is still above the guard (a worse local
+    /// optimum of the nonconvex OCP), the scheme with the other penalty form as a second
+    /// candidate. At the first step, the first finite attempt is kept when nothing converges.
+    fn cold_schemes(&mut self) -> Result<(), MpcError> {
+        let guard = self.controller.guard_ratio;
+        let settings = self.settings;
+        let alternative = background::alternative_scheme(&settings.scheme);
+        for (attempt, scheme) in [&settings.scheme, &alternative].into_iter().enumerate() {
+            let plan = self.planner.solve_scheme(scheme, &mut Silent)?;
+            let memory = &mut *self.memory;
+            if let Some(plan) = self.search.offer(plan, self.failed) {
+                if self.search.chosen.is_none()
+                    && memory.k == 0
+                    && memory.first_plan.is_none()
+                    && plan.x.iter().all(|v| v.is_finite())
+                {
+                    // Nothing to fall back on at the first step: keep the attempt.
+                    memory.first_plan = Some(plan);
+                }
+            }
+            if !self.search.above_guard(guard, memory.prev.as_ref())
+                || attempt == 1
+                || !in_time(self.planner)
+            {
+                break;
+            }
+        }
+        Ok(())
     }
 }
 
