@@ -59,6 +59,7 @@
 
 mod background;
 pub mod rti;
+mod search;
 
 use super::closed_loop::{snap_alpha, FrictionRecord, MpcError, Realization, StatusCounts};
 use super::friction::{EstimatorSettings, FrictionEstimator, IntervalObservation};
@@ -67,7 +68,8 @@ use super::reference::Reference;
 use crate::model::{Params, Units, NU, NX};
 use crate::ocp::OcpConfig;
 use crate::sim::Phase;
-use crate::solver::{Deadline, Settings, Silent, SolverStatus};
+use crate::solver::{Deadline, Settings, SolverStatus};
+use search::{Search, StepSolves};
 use std::time::{Duration, Instant};
 
 /// How the prediction horizon moves from step to step.
@@ -1055,272 +1057,6 @@ impl Controller {
     }
 }
 
-/// The state of one step's search for its plan.
-#[derive(Debug)]
-struct Search {
-    /// The best converged plan so far.
-    chosen: Option<Plan>,
-    /// Candidates beyond the warm solve are wanted (the command's `cold`).
-    cold: bool,
-    /// Solver iterations of the step so far.
-    iterations: usize,
-    /// Status of the step's last solve.
-    last_status: SolverStatus,
-}
-
-impl Search {
-    /// Nothing chosen, and cold until a warm plan within the guard says otherwise.
-    fn new() -> Self {
-        Self {
-            chosen: None,
-            cold: true,
-            iterations: 0,
-            last_status: SolverStatus::NumericalFailure,
-        }
-    }
-
-    /// Records the solve that ended with `plan`: its iterations, its status as the step's last,
-    /// and that status in `failed` (which counts only the solves that did not converge).
-    fn record(&mut self, plan: &Plan, failed: &mut StatusCounts) {
-        self.iterations += plan.result.iterations;
-        self.last_status = plan.status();
-        failed.add(self.last_status);
-    }
-
-    /// Whether `plan` converged below the chosen plan's cost (or nothing is chosen yet).
-    fn improves(&self, plan: &Plan) -> bool {
-        plan.status() == SolverStatus::Converged
-            && self
-                .chosen
-                .as_ref()
-                .is_none_or(|c| plan.objective < c.objective)
-    }
-
-    /// Records the solve that ended with `plan` and chooses the plan when it improves on the
-    /// chosen one; otherwise hands it back.
-    fn offer(&mut self, plan: Plan, failed: &mut StatusCounts) -> Option<Plan> {
-        self.record(&plan, failed);
-        if self.improves(&plan) {
-            self.chosen = Some(plan);
-            None
-        } else {
-            Some(plan)
-        }
-    }
-
-    /// Whether the chosen plan is above the guard: nothing chosen, or its cost more than `guard`
-    /// times the predicted cost of the plan in use (`prev`).
-    fn above_guard(&self, guard: f64, prev: Option<&(Plan, f64)>) -> bool {
-        match (&self.chosen, prev) {
-            (Some(c), Some((_, pobj))) => c.objective > guard * pobj,
-            (Some(_), None) => false,
-            (None, _) => true,
-        }
-    }
-}
-
-/// One step's solves: its [`Search`] and disjoint borrows of the controller's fields (the step's
-/// planner, the planner settings, limited when faults are injected, the loop memory and the warm
-/// path's buffers), so that the candidates run without a copy of the settings.
-struct StepSolves<'a> {
-    planner: &'a mut Planner,
-    /// The planner settings of the step (warm solve, cold schemes, rescue).
-    settings: &'a PlannerSettings,
-    /// The restart candidate's planner settings.
-    restart: Option<&'a PlannerSettings>,
-    controller: &'a ControllerSettings,
-    memory: &'a mut Memory,
-    warm_start: &'a mut WarmStart,
-    candidate: &'a mut Plan,
-    /// See `Controller::resume`.
-    resume: &'a mut Plan,
-    /// The step's intervals.
-    remaining: usize,
-    /// The command's count of the solves that did not converge.
-    failed: &'a mut StatusCounts,
-    search: Search,
-}
-
-impl StepSolves<'_> {
-    /// The warm candidate (with a warm start and a plan in use): the hard stage from the shifted
-    /// plan in use or, when the budget cut the last step's warm solve, from that solve's iterate.
-    /// A converged plan is chosen, the step turning cold when it is above the guard (shrinking
-    /// horizon only); an iterate the budget cut is kept in `resume` for the next step.
-    fn warm_candidate(&mut self) -> Result<(), MpcError> {
-        let horizon = self.controller.horizon;
-        let memory = &mut *self.memory;
-        let (true, Some((pplan, pobj))) = (self.controller.warm_start, memory.prev.as_ref()) else {
-            return Ok(());
-        };
-        // The last step's warm solve, cut by the budget, resumes where it stopped.
-        let resumed = memory.resume.take() == Some(memory.k.wrapping_sub(1));
-        let base = if resumed { &*self.resume } else { pplan };
-        shift(horizon, base, self.remaining, self.warm_start);
-        let plan = &mut *self.candidate;
-        self.planner
-            .solve_warm_start_into(self.warm_start, self.settings, &mut Silent, plan)?;
-        if plan.status() == SolverStatus::TimeLimit && plan.x.iter().all(|v| v.is_finite()) {
-            std::mem::swap(plan, self.resume);
-            memory.resume = Some(memory.k);
-        }
-        let plan = match memory.resume == Some(memory.k) {
-            true => &mut *self.resume,
-            false => &mut *self.candidate,
-        };
-        self.search.record(plan, self.failed);
-        if plan.status() == SolverStatus::Converged {
-            // The guard is a shrinking-horizon test (there the optimal cost-to-go does not
-            // grow); a receding window's cost moves with the reference and the new tail.
-            let guard = self.controller.guard_ratio;
-            let within_guard = horizon == Horizon::Receding || plan.objective <= guard * pobj;
-            self.search.cold = !within_guard;
-            self.search.chosen = Some(std::mem::replace(plan, Plan::empty()));
-        }
-        Ok(())
-    }
-
-    /// Takes the plan the background worker finished, when it is for this step (or, shrinking, an
-    /// earlier one) and below the chosen plan's cost: the warm solve from it is chosen when it
-    /// converges below the chosen plan's cost, the step then cold when above the guard.
-    fn take_offered(&mut self, worker: Option<&mut background::Worker>) -> Result<(), MpcError> {
-        let finished = worker.and_then(|w| w.take()).transpose()?;
-        let shrinking = self.controller.horizon == Horizon::Shrinking;
-        let k = self.memory.k;
-        let Some(offered) = finished
-            .filter(|o| o.step == k || (shrinking && o.step < k))
-            .and_then(|o| o.plan)
-            .filter(|p| {
-                in_time(self.planner)
-                    && self
-                        .search
-                        .chosen
-                        .as_ref()
-                        .is_none_or(|c| p.objective < c.objective)
-            })
-        else {
-            return Ok(());
-        };
-        // The worker's plan for the predicted state (shifted to this step when it came late),
-        // corrected for the measured one.
-        let mut start = WarmStart {
-            x: Vec::new(),
-            duals: None,
-        };
-        offered.shift_into(self.remaining, &mut start);
-        let mut plan = Plan::empty();
-        self.planner
-            .solve_warm_start_into(&start, self.settings, &mut Silent, &mut plan)?;
-        self.search.record(&plan, self.failed);
-        if self.search.improves(&plan) {
-            self.search.chosen = Some(plan);
-            let guard = self.controller.guard_ratio;
-            self.search.cold =
-                shrinking && self.search.above_guard(guard, self.memory.prev.as_ref());
-        }
-        Ok(())
-    }
-
-    /// What the worker gets at the step's end (`Controller::launch`) instead of this step running
-    /// its cold candidates; `None` when the step runs them itself or needs none.
-    fn deferral(&self, worker: Option<&background::Worker>) -> Option<(Vec<f64>, f64)> {
-        // When the guard fires on a converged warm plan, its candidates go to the worker (if idle):
-        // the restart's guess (the plan in use shifted to the next step) and the guard's baseline.
-        let horizon = self.controller.horizon;
-        let next_intervals = match horizon {
-            Horizon::Shrinking => self.remaining - 1,
-            Horizon::Receding => self.remaining,
-        };
-        match (worker, self.memory.prev.as_ref()) {
-            (Some(w), Some((pplan, pobj)))
-                if self.search.cold
-                    && self.search.chosen.is_some()
-                    && !w.busy()
-                    && next_intervals > 0 =>
-            {
-                let mut guess = WarmStart {
-                    x: Vec::new(),
-                    duals: None,
-                };
-                shift(horizon, pplan, next_intervals, &mut guess);
-                Some((guess.x, *pobj))
-            }
-            _ => None,
-        }
-    }
-
-    /// The cold candidates, each only while the deadline allows a solve: the restart from the
-    /// shifted plan in use; while the chosen plan is above the guard, the cold schemes; when
-    /// nothing converged, the planner's rescue.
-    fn cold_candidates(&mut self) -> Result<(), MpcError> {
-        let guard = self.controller.guard_ratio;
-        let mut run_schemes = true;
-        if let (true, true, Some(restart), Some((pplan, _))) = (
-            in_time(self.planner),
-            self.controller.warm_start,
-            self.restart,
-            self.memory.prev.as_ref(),
-        ) {
-            // The cheapest candidate first: the shifted plan without its multipliers, re-centred.
-            shift(
-                self.controller.horizon,
-                pplan,
-                self.remaining,
-                self.warm_start,
-            );
-            let plan = self
-                .planner
-                .solve_warm(&self.warm_start.x, restart, &mut Silent)?;
-            self.search.offer(plan, self.failed);
-            run_schemes = self.search.above_guard(guard, self.memory.prev.as_ref());
-        }
-        if run_schemes && in_time(self.planner) {
-            self.cold_schemes()?;
-        }
-        if self.search.chosen.is_none() && run_schemes && in_time(self.planner) {
-            // Both cold candidates failed: the planner's rescue schemes before a fallback.
-            if let Some(plan) = self.planner.solve_rescue(self.settings, &mut Silent)? {
-                self.search.offer(plan, self.failed);
-            }
-        }
-        Ok(())
-    }
-
-    /// The cold schemes: the paper's; when its plan is still above the guard (a worse local
-    /// optimum of the nonconvex OCP), the scheme with the other penalty form as a second
-    /// candidate. At the first step, the first finite attempt is kept when nothing converges.
-    fn cold_schemes(&mut self) -> Result<(), MpcError> {
-        let guard = self.controller.guard_ratio;
-        let settings = self.settings;
-        let alternative = background::alternative_scheme(&settings.scheme);
-        for (attempt, scheme) in [&settings.scheme, &alternative].into_iter().enumerate() {
-            let plan = self.planner.solve_scheme(scheme, &mut Silent)?;
-            let memory = &mut *self.memory;
-            if let Some(plan) = self.search.offer(plan, self.failed) {
-                if self.search.chosen.is_none()
-                    && memory.k == 0
-                    && memory.first_plan.is_none()
-                    && plan.x.iter().all(|v| v.is_finite())
-                {
-                    // Nothing to fall back on at the first step: keep the attempt.
-                    memory.first_plan = Some(plan);
-                }
-            }
-            if !self.search.above_guard(guard, memory.prev.as_ref())
-                || attempt == 1
-                || !in_time(self.planner)
-            {
-                break;
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Whether a solve can still start under the planner's deadline (always, without one).
-fn in_time(planner: &Planner) -> bool {
-    planner.deadline().is_none_or(|d| !d.passed(Instant::now()))
-}
-
 /// The warm start of the next step from the plan in use: its tail (shrinking) or the plan rolled
 /// one interval forward (receding).
 fn shift(horizon: Horizon, plan: &Plan, intervals: usize, out: &mut WarmStart) {
@@ -1339,6 +1075,7 @@ fn control_of(units: &Units, x: &[f64]) -> [f64; 3] {
 mod tests {
     use super::BudgetEstimate;
     use crate::solver::Deadline;
+    use crate::solver::Silent;
     use std::time::{Duration, Instant};
 
     /// An outlier prediction longer than the budget stops every later step before its first
