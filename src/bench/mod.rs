@@ -33,8 +33,8 @@
 //!   (`scenarios/track-figure8-dry-long.toml`, 60 s, 1200 steps), one run each, with converged
 //!   steps, with a 5 ms step budget, with the real-time iteration (3 and 0 preparation
 //!   iterations), and at 50 Hz (h = 0.02 s, N = 50, `track-figure8-dry-50hz.toml`) with the
-//!   real-time iteration (3 preparation iterations from the scenario's `rti_barrier`); a step's time is its `solve_ms` plus, for RTI, the preparation after it;
-//!   step 0 (cold, from the zero guess) is reported separately; `feedback/tracking*` rows hold the
+//!   real-time iteration (3 preparation iterations from the scenario's `rti_barrier`); a step's
+//!   time is its `solve_ms` plus, for RTI, the preparation after it; step 0 (cold, from the zero guess) is reported separately; `feedback/tracking*` rows hold the
 //!   RTI feedback phases alone;
 //! * the N-scaling series: one KKT factorisation plus solve at N = 20, 40, 80, 160, 320, 640 with
 //!   `h = 0.1` ([`KktFixture`]), and `t(640)/t(80)`.

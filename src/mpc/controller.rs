@@ -435,16 +435,15 @@ struct BudgetEstimate {
     /// previous prediction if that is longer.
     iteration: Duration,
     /// The time from the last solver return to the end of the last budgeted step (the plan's
-    /// evaluation and adoption, the command's realisation; a preparation's factorisation), or
-    /// half the previous reserve if that is longer.
+    /// evaluation and adoption, the command's realisation; a preparation's factorisation).
     reserve: Duration,
 }
 
 impl BudgetEstimate {
     /// Learns from the deadline of a step that ended at `end`: the longer of its longest iteration
     /// and half the previous prediction (so that a long outlier, which may stop every later step
-    /// before its first iteration, is forgotten within a few steps), and likewise the longer of the
-    /// time from its last solver return to `end` and half the previous reserve.
+    /// before its first iteration, is forgotten within a few steps), and the time from its last
+    /// solver return to `end`.
     fn learn(&mut self, deadline: Option<Deadline>, end: Instant) {
         let Some(d) = deadline else { return };
         self.iteration = d.longest_observed().max(self.iteration / 2);

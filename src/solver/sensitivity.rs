@@ -197,7 +197,9 @@ impl Ipm {
         if !ws.derivatives_finite() || !finite(&ws.hess) || !finite(&ws.sigma) || !finite(&ws.c) {
             return Ok(Preparation::Failed);
         }
-        residual(ws, mu);
+        if form == Form::Newton {
+            residual(ws, mu);
+        }
         let Ok(reg) = InertiaCorrection::default().factorize(ws, mu, settings) else {
             return Ok(Preparation::Failed);
         };
@@ -236,16 +238,16 @@ impl Ipm {
                 what: "sensitivity right-hand side",
             });
         }
-        // The Newton form adds the prepared point's own residual (module docs).
-        let own = match prepared.form {
-            Form::Tangent => 0.0,
-            Form::Newton => 1.0,
-        };
-        for i in 0..ws.n {
-            ws.dx[i] = own * ws.rx[i] + rhs.primal[i];
-        }
-        for i in 0..ws.m {
-            ws.dl[i] = own * ws.ry[i] + rhs.constraints[i];
+        ws.dx.copy_from_slice(rhs.primal);
+        ws.dl.copy_from_slice(rhs.constraints);
+        if prepared.form == Form::Newton {
+            // The prepared point's own residual (module docs).
+            for (d, r) in ws.dx.iter_mut().zip(&ws.rx) {
+                *d += r;
+            }
+            for (d, r) in ws.dl.iter_mut().zip(&ws.ry) {
+                *d += r;
+            }
         }
         ws.kkt.solve(&mut ws.dx, &mut ws.dl);
         let step_norm = ws.dx.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -277,9 +279,9 @@ fn strictly_interior(ws: &Workspace) -> bool {
     })
 }
 
-/// The Newton right-hand side of the barrier problem at `mu` at the point in `ws`, kept in
-/// `ws.rx`, `ws.ry` for the feedbacks (no solve overwrites them while the preparation lasts):
-/// `r_x = −(∇φ_μ + Jᵀλ)`, `r_c = −c`.
+/// The Newton right-hand side of the barrier problem at `mu` at the point in `ws` (Newton form
+/// only), kept in `ws.rx`, `ws.ry` for the feedbacks (no solve overwrites them while the
+/// preparation lasts): `r_x = −(∇φ_μ + Jᵀλ)`, `r_c = −c`.
 fn residual(ws: &mut Workspace, mu: f64) {
     ws.jtl.fill(0.0);
     for (&(r, c), &a) in ws.jac_pattern.iter().zip(&ws.jac) {

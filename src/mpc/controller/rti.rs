@@ -29,7 +29,8 @@
 //!   next preparation, whose line search globalises its steps. (Adding it, i.e. an unglobalised
 //!   Newton step after the capped ones, was measured to drift: on the 50 Hz figure-eight the plans'
 //!   cost grew a thousandfold within 0.2 s of a braking phase and the preparations stalled, 25
-//!   cold re-solves in 60 s with 3 iterations; with the tangent step none with 5.) Its first
+//!   cold re-solves in 60 s with 3 iterations from μ = 1e-4; with the tangent step none with 5.)
+//!   Its first
 //!   control is realised and returned; its primal-dual point becomes the plan in use, from which
 //!   the next preparation starts. No solve, no factorisation, no allocation.
 //!
@@ -54,7 +55,7 @@
 //! preparation of ~0.2 ms at N = 80; on the receding-horizon figure-eight it doubles the motor
 //! energy (a clipped Newton step per sample does not follow the moving active set), where
 //! `Some(3)` is within 0.1 % of the converged scheme's energy and lateral error (20 Hz); at 50 Hz
-//! `Some(5)` matches the converged scheme's motor energy (386.9) with no cold step after step 0.
+//! `Some(3)` from `rti_barrier = 1e-3` is within 0.3 % of it with no cold step after step 0.
 //!
 //! **When there is nothing prepared** the feedback is the converged scheme's step (warm start,
 //! guard, candidates, fallback): at step 0 (no plan to shift yet; a deployment computes it before

@@ -115,16 +115,11 @@ impl StepSolves<'_> {
         let plan = &mut *self.candidate;
         self.planner
             .solve_warm_start_into(self.warm_start, self.settings, &mut Silent, plan)?;
+        self.search.record(plan, self.failed);
         if plan.status() == SolverStatus::TimeLimit && plan.x.iter().all(|v| v.is_finite()) {
             std::mem::swap(plan, self.resume);
             memory.resume = Some(memory.k);
-        }
-        let plan = match memory.resume == Some(memory.k) {
-            true => &mut *self.resume,
-            false => &mut *self.candidate,
-        };
-        self.search.record(plan, self.failed);
-        if plan.status() == SolverStatus::Converged {
+        } else if plan.status() == SolverStatus::Converged {
             // The guard is a shrinking-horizon test (there the optimal cost-to-go does not
             // grow); a receding window's cost moves with the reference and the new tail.
             let guard = self.controller.guard_ratio;
