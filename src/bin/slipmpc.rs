@@ -304,6 +304,12 @@ struct SimulateArgs {
     /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).
     #[arg(long)]
     brake: bool,
+    /// With `--torque`: fast PWM of the torques and the brake with this duty D in [0, 1] (the
+    /// drive on for the share D of every period) at the scenario's `[mpc] pwm_hz`, integrated as
+    /// `[plant] fast_pwm` says (averaged: the mean torque D u + (1 − D) u_brake(w); pulsed: every
+    /// pulse).
+    #[arg(long, value_name = "D", requires = "torque", value_parser = parse_duty)]
+    duty: Option<f64>,
     /// Simulated time (s), positive.
     #[arg(long, value_name = "T", value_parser = parse_duration)]
     duration: f64,
@@ -333,6 +339,17 @@ fn parse_torque(s: &str) -> Result<[f64; 2], String> {
     Ok(out)
 }
 
+fn parse_duty(s: &str) -> Result<f64, String> {
+    let d: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{s}` is not a number: {e}"))?;
+    if !(0.0..=1.0).contains(&d) {
+        return Err(format!("a duty must lie in [0, 1], got `{s}`"));
+    }
+    Ok(d)
+}
+
 fn parse_duration(s: &str) -> Result<f64, String> {
     let t: f64 = s
         .trim()
@@ -358,7 +375,11 @@ fn out_dir(given: &Option<PathBuf>, command: &str, name: &str) -> PathBuf {
 
 fn simulate(args: &SimulateArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let input = args.torque.map_or(Input::Brake, Input::Torque);
+    let input = match (args.torque, args.duty) {
+        (Some(torque), Some(duty)) => Input::FastPwm { torque, duty },
+        (Some(u), None) => Input::Torque(u),
+        (None, _) => Input::Brake,
+    };
     let dir = out_dir(&args.out, "simulate", &scenario.name);
     let s = slipmpc::jobs::simulate::simulate(&scenario, input, args.duration, &dir)?;
     args.output.print(&s, || simulate_text(&s, args, &dir))

@@ -18,6 +18,14 @@ pub enum Input {
     Torque([f64; 2]),
     /// The regenerative brake (`u_i = −K_b clip(w_i, ±u_max/K_b)`).
     Brake,
+    /// Fast PWM of the torques and the brake with `duty` at the scenario's `[mpc] pwm_hz`
+    /// ([`Phase::fast_pwm`]), integrated as `[plant] fast_pwm` says.
+    FastPwm {
+        /// Motor torques while driving (N m).
+        torque: [f64; 2],
+        /// Share of each period driving, in `[0, 1]`.
+        duty: f64,
+    },
 }
 
 impl Input {
@@ -26,6 +34,9 @@ impl Input {
         match self {
             Self::Torque(u) => format!("torque {},{}", u[0], u[1]),
             Self::Brake => "brake".to_owned(),
+            Self::FastPwm { torque: u, duty } => {
+                format!("fast_pwm torque {},{} duty {duty}", u[0], u[1])
+            }
         }
     }
 }
@@ -108,21 +119,38 @@ pub fn simulate(
     out: &Path,
 ) -> Result<SimulationSummary, JobError> {
     let params = scenario.plant;
+    let check = |u: [f64; 2]| match u.iter().find(|x| x.abs() > params.torque_limit) {
+        Some(x) => Err(JobError::Invalid {
+            field: "torque",
+            value: x.to_string(),
+            reason: format!("exceeds the plant's torque_limit {}", params.torque_limit),
+        }),
+        None => Ok(()),
+    };
     let phase = match input {
         Input::Torque(u) => {
-            if let Some(x) = u.iter().find(|x| x.abs() > params.torque_limit) {
-                return Err(JobError::Invalid {
-                    field: "torque",
-                    value: x.to_string(),
-                    reason: format!("exceeds the plant's torque_limit {}", params.torque_limit),
-                });
-            }
+            check(u)?;
             Phase::motor(duration, u)
         }
         Input::Brake => Phase::brake(duration),
+        Input::FastPwm { torque, duty } => {
+            check(torque)?;
+            if !(0.0..=1.0).contains(&duty) {
+                return Err(JobError::Invalid {
+                    field: "duty",
+                    value: duty.to_string(),
+                    reason: "must lie in [0, 1]".into(),
+                });
+            }
+            Phase::fast_pwm(duration, torque, duty, scenario.mpc.pwm_hz)
+        }
     };
     create_output_dir(out)?;
-    let mut plant = Plant::new(params, scenario.task.initial_state, Settings::default())?;
+    let settings = Settings {
+        fast_pwm: scenario.plant_pwm,
+        ..Settings::default()
+    };
+    let mut plant = Plant::new(params, scenario.task.initial_state, settings)?;
     plant.advance(&phase)?;
     let summary = SimulationSummary::of(&plant, &scenario.name, &input.describe());
     write_trajectory(&out.join("simulation.csv"), plant.samples())?;

@@ -3,6 +3,7 @@
 //! * [`params`]: physical parameters, their defaults (MODEL.md §1) and validation.
 //! * [`dynamics`]: Eq. 1 in matrix form, slip velocities, the brake law (Eq. 8), the embedded torque
 //!   (Eq. 20) and the smooth-friction vector field used inside the optimiser.
+//! * [`motor`]: a drive motor's datasheet figures and the brake gain of its shorted winding.
 //! * [`contact`]: the four contact modes (RR, RS, SR, SS), their constraint forces and the memoryless
 //!   mode map η(z, u).
 //!
@@ -11,11 +12,13 @@
 
 pub mod contact;
 pub mod dynamics;
+pub mod motor;
 pub mod params;
 pub mod units;
 
 pub use contact::{select_modes, ContactForces, Mode, Modes};
 pub use dynamics::*;
+pub use motor::Motor;
 pub use params::{ParamError, Params};
 pub use units::Units;
 

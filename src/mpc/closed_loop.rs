@@ -30,9 +30,13 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Realization {
-    /// Motor for `α h`, then brake for `(1 − α) h`.
+    /// Motor for `α h`, then brake for `(1 − α) h`: one pulse per interval (the paper's).
     #[default]
     Pwm,
+    /// Drive and brake alternating inside the interval at `pwm_hz` with duty α, as an H-bridge
+    /// in slow decay does ([`crate::sim::Phase::fast_pwm`]): the mean torque is the embedding's
+    /// `α u + (1 − α) u_brake(w)` (Eq. 20), exact for the mean current (MODEL.md §7).
+    FastPwm,
     /// Motor for the whole interval if `α ≥ 0.5`, else brake.
     Round,
     /// Sum-up rounding over the realised sequence (Sager): motor for the whole interval iff the

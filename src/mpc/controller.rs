@@ -24,8 +24,8 @@
 //!   step's by more than the guard ratio, a re-centred restart from the shifted plan and then the
 //!   cold schemes (both penalty forms) run, and the best converged plan is used. A step whose plan
 //!   does not converge applies the shifted previous plan (a fallback) and never stops the loop.
-//! * **Realisation** ([`Realization`]): PWM (motor for `α h`, then brake), rounding, or sum-up
-//!   rounding, whose carried deviation `∫ (α − β) dt` is controller state.
+//! * **Realisation** ([`Realization`]): PWM (motor for `α h`, then brake), fast PWM (drive and brake
+//!   alternating at `pwm_hz` with duty α), rounding, or sum-up rounding, whose carried deviation `∫ (α − β) dt` is controller state.
 //! * **Friction estimate** (`adapt_friction`): before planning, the estimator learns from the
 //!   previous interval as a robot sees it: the state measured at the previous step, the phases the
 //!   controller returned then (assumed applied) and the state measured now. Never the plant's
@@ -129,6 +129,9 @@ pub struct ControllerSettings {
     pub rti_barrier: Option<f64>,
     /// Brake realisation. Default PWM.
     pub realization: Realization,
+    /// Switching frequency of [`Realization::FastPwm`] (Hz). Default [`DEFAULT_PWM_HZ`]
+    /// (20 kHz, a typical motor driver's). Positive and finite.
+    pub pwm_hz: f64,
     /// Warm-start each step from the shifted previous solution. Default true.
     pub warm_start: bool,
     /// Re-run the cold scheme when a warm plan's cost exceeds the previous one's by this factor.
@@ -194,6 +197,7 @@ impl Default for ControllerSettings {
             rti_iterations: Some(0),
             rti_barrier: None,
             realization: Realization::Pwm,
+            pwm_hz: DEFAULT_PWM_HZ,
             warm_start: true,
             guard_ratio: 1.05,
             restart: Some(Settings {
@@ -211,6 +215,10 @@ impl Default for ControllerSettings {
         }
     }
 }
+
+/// Default switching frequency of fast PWM (Hz): a typical H-bridge motor driver's (10–30 kHz,
+/// above hearing).
+pub const DEFAULT_PWM_HZ: f64 = 20_000.0;
 
 /// Faults to inject into the next step's solves (tests of the fallback path).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -243,6 +251,7 @@ impl Phases {
                 duration: 0.0,
                 brake_on: false,
                 torque: [0.0; 2],
+                pwm: None,
             }; 2],
             len: 0,
         }
@@ -259,36 +268,34 @@ impl Phases {
     }
 }
 
-/// Input phases that realise `(α, u1, u2)` on the plant for one interval of length `h` (PWM or
-/// rounding; sum-up rounding needs the controller's carried deviation).
-pub fn realize(control: [f64; 3], h: f64, realization: Realization) -> Phases {
+/// Input phases that realise `(α, u1, u2)` on the plant for one interval of length `h` (PWM, fast
+/// PWM at `pwm_hz`, or rounding; sum-up rounding needs the controller's carried deviation).
+/// Fast PWM is one phase (a motor phase at α = 1, a brake phase at α = 0).
+pub fn realize(control: [f64; 3], h: f64, realization: Realization, pwm_hz: f64) -> Phases {
     let alpha = snap_alpha(control[0]);
     let torque = [control[1], control[2]];
     let mut out = Phases::none();
     match realization {
+        Realization::FastPwm => out.push(match alpha {
+            a if a >= 1.0 => Phase::motor(h, torque),
+            a if a <= 0.0 => Phase::brake(h),
+            a => Phase::fast_pwm(h, torque, a, pwm_hz),
+        }),
         Realization::Pwm => {
             let on = alpha * h;
             if on > 0.0 {
-                out.push(Phase {
-                    duration: on,
-                    brake_on: false,
-                    torque,
-                });
+                out.push(Phase::motor(on, torque));
             }
             if h - on > 0.0 {
-                out.push(Phase {
-                    duration: h - on,
-                    brake_on: true,
-                    torque: [0.0; 2],
-                });
+                out.push(Phase::brake(h - on));
             }
         }
         Realization::Round | Realization::Sur => {
             // Sum-up rounding arrives here with α already binary.
-            out.push(Phase {
-                duration: h,
-                brake_on: alpha < 0.5,
-                torque: if alpha < 0.5 { [0.0; 2] } else { torque },
+            out.push(if alpha < 0.5 {
+                Phase::brake(h)
+            } else {
+                Phase::motor(h, torque)
             });
         }
     }
@@ -967,9 +974,9 @@ impl Controller {
                 let motor = memory.sur_deviation + alpha * h >= 0.5 * h;
                 let beta = if motor { 1.0 } else { 0.0 };
                 memory.sur_deviation += (alpha - beta) * h;
-                realize([beta, control[1], control[2]], h, Realization::Sur)
+                realize([beta, control[1], control[2]], h, Realization::Sur, 0.0)
             }
-            other => realize(control, h, other),
+            other => realize(control, h, other, self.settings.pwm_hz),
         };
         cmd.set_plan(
             &self.units,

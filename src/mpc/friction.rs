@@ -711,16 +711,15 @@ impl FrictionEstimator {
         self.samples += 1;
     }
 
-    /// Wheel torques of `phase` at state `z`.
+    /// Wheel torques of `phase` at state `z` (a fast PWM's: the mean of drive and brake).
     fn torques(&self, phase: &Phase, z: &[f64; NX]) -> [f64; 2] {
         let p = &self.params;
-        if phase.brake_on {
-            [brake_torque(p, z[idx::W1]), brake_torque(p, z[idx::W2])]
-        } else {
-            phase
-                .torque
-                .map(|u| u.clamp(-p.torque_limit, p.torque_limit))
-        }
+        let d = phase.duty();
+        let brake = [brake_torque(p, z[idx::W1]), brake_torque(p, z[idx::W2])];
+        let drive = phase
+            .torque
+            .map(|u| u.clamp(-p.torque_limit, p.torque_limit));
+        [0, 1].map(|i| d * drive[i] + (1.0 - d) * brake[i])
     }
 
     /// Smallest static limit `μ_s N` that lets the wheels in `modes` roll at `z` with `torque`, and its
@@ -995,8 +994,10 @@ fn simulate_wheel(
             continue;
         }
         let d = b - a;
-        if ph.brake_on {
-            let rate = |w: f64| (brake_torque(p, w) + f) / iw;
+        let duty = ph.duty();
+        if duty < 1.0 {
+            let drive = ph.torque[i].clamp(-p.torque_limit, p.torque_limit);
+            let rate = |w: f64| (duty * drive + (1.0 - duty) * brake_torque(p, w) + f) / iw;
             let dt = d / SUBSTEPS as f64;
             for _ in 0..SUBSTEPS {
                 let k1 = rate(w);
@@ -1036,17 +1037,16 @@ fn wheel_impulse(
             let (a, b) = (t.max(ta), (t + ph.duration).min(tb));
             t += ph.duration;
             if b > a {
-                let u = if ph.brake_on {
-                    0.5 * (brake_torque(p, w[0]) + brake_torque(p, w[1]))
-                } else {
-                    ph.torque[i].clamp(-p.torque_limit, p.torque_limit)
-                };
+                let duty = ph.duty();
+                let brake = 0.5 * (brake_torque(p, w[0]) + brake_torque(p, w[1]));
+                let drive = ph.torque[i].clamp(-p.torque_limit, p.torque_limit);
+                let u = duty * drive + (1.0 - duty) * brake;
                 ut += u * (b - a);
             }
         }
         (iw * (w[1] - w[0]) - ut) / tau
     };
-    let any_brake = phases.iter().any(|ph| ph.brake_on && ph.duration > 0.0);
+    let any_brake = phases.iter().any(|ph| ph.duty() < 1.0 && ph.duration > 0.0);
     if any_brake {
         // Newton on the monotone, piecewise-smooth map f ↦ w(tb; f) (exact in one step on affine pieces).
         let scale = 1.0 + w[0].abs().max(w[1].abs());

@@ -6,6 +6,9 @@
 //! wheel_radius = 4.0
 //! gear_ratio = 1.0                # G; the wheel's spin inertia is wheel_inertia + G² rotor_inertia
 //! rotor_inertia = 0.0             # kg m²
+//! # stall_torque = 1.4            # the drive motor at the wheel (N m, rad/s): brake_gain defaults to
+//! # no_load_speed = 5.969         # the shorted winding's stall/no_load, torque_limit to the stall
+//! #                               # torque (`robot`: motor keys at the motor shaft, precedence)
 //! [task]
 //! initial_state = [0.0, 4.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0]   # x y theta vx vy omega w1 w2
 //! target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -33,6 +36,7 @@
 //! tracking_velocity = 1.0
 //! [plant]                         # optional: any [robot] key; the real robot differs from the model
 //! mu_static = 0.5
+//! fast_pwm = "averaged"           # or "pulsed": how the plant integrates fast PWM (see `robot`)
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
 //! ```
@@ -46,6 +50,7 @@
 
 pub mod disturbance;
 pub mod input;
+pub mod robot;
 pub mod settings;
 
 pub use input::{InputError, Invalid};
@@ -431,9 +436,13 @@ impl Cost {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MpcTable {
-    /// How α becomes an on/off brake on the plant: `"pwm"` (default: motor for α h, then brake),
-    /// `"round"` (motor if α ≥ 0.5, else brake) or `"sur"` (sum-up rounding over the run).
+    /// How α becomes an on/off brake on the plant: `"pwm"` (default, the paper's: motor for α h,
+    /// then brake), `"fast_pwm"` (drive and brake alternating at `pwm_hz` with duty α, as motor
+    /// drivers do), `"round"` (motor if α ≥ 0.5, else brake) or `"sur"` (sum-up rounding over the
+    /// run).
     pub realization: crate::mpc::Realization,
+    /// Switching frequency of `"fast_pwm"` (Hz; default 20 000). Positive, at most 1 MHz.
+    pub pwm_hz: f64,
     /// Warm-start each step from the shifted previous solution (default `true`); `false` runs the
     /// paper's cold scheme at every step.
     pub warm_start: bool,
@@ -472,6 +481,10 @@ pub struct MpcTable {
     pub rti_barrier: Option<f64>,
 }
 
+/// Largest accepted `mpc.pwm_hz` (Hz): motor drivers switch at 1–100 kHz; a pulsed plant
+/// integrates every period.
+pub const MAX_PWM_HZ: f64 = 1e6;
+
 /// `[mpc] predictor`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -487,6 +500,7 @@ impl Default for MpcTable {
     fn default() -> Self {
         Self {
             realization: crate::mpc::Realization::Pwm,
+            pwm_hz: crate::mpc::DEFAULT_PWM_HZ,
             warm_start: true,
             guard_ratio: 1.05,
             adapt_friction: false,
@@ -505,6 +519,14 @@ impl Default for MpcTable {
 impl MpcTable {
     /// Checks every value.
     pub fn validate(&self) -> Result<(), Invalid> {
+        positive("mpc.pwm_hz", self.pwm_hz)?;
+        if self.pwm_hz > MAX_PWM_HZ {
+            return Err(Invalid::new(
+                "mpc.pwm_hz",
+                self.pwm_hz,
+                format!("must be at most {MAX_PWM_HZ} Hz"),
+            ));
+        }
         finite("mpc.guard_ratio", self.guard_ratio)?;
         if self.guard_ratio < 1.0 {
             return Err(Invalid::new(
@@ -542,8 +564,9 @@ impl MpcTable {
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
     name: Option<String>,
+    /// `[robot]` as written: [`Params`]' keys and the motor's (see [`robot`]).
     #[serde(default)]
-    robot: Params,
+    robot: toml::Table,
     task: RawTask,
     #[serde(default)]
     cost: RawCost,
@@ -571,14 +594,12 @@ pub struct Scenario {
     pub cost: Cost,
     /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
     pub plant: Params,
+    /// How the plant integrates a fast-PWM phase (`[plant] fast_pwm`; default averaged).
+    pub plant_pwm: crate::sim::PwmIntegration,
     /// The closed loop's settings.
     pub mpc: MpcTable,
     /// Disturbances of the plant (`[disturbance]`; default none).
     pub disturbance: Disturbance,
-}
-
-fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
-    Invalid::new(format!("{table}.{}", e.field), e.value, e.reason)
 }
 
 impl Scenario {
@@ -598,13 +619,20 @@ impl Scenario {
         let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
         ok(input::check_name(&name))?;
-        ok(raw.robot.validate().map_err(|e| param_error("robot", e)))?;
+        let robot_params = robot::resolve(&raw.robot, "robot", path)?;
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
-        let cost = raw.cost.resolve(&raw.robot);
+        let cost = raw.cost.resolve(&robot_params);
         ok(cost.validate())?;
-        let plant =
-            plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
-        ok(plant.validate().map_err(|e| param_error("plant", e)))?;
+        let mut plant_table = raw.plant;
+        let plant_pwm = match plant_table.remove("fast_pwm") {
+            None => crate::sim::PwmIntegration::default(),
+            Some(v) => v
+                .try_into()
+                .map_err(|e: toml::de::Error| parse(format!("[plant] fast_pwm: {e}")))?,
+        };
+        let merged = robot::merge_plant(&raw.robot, &plant_table)
+            .map_err(|m| parse(format!("[plant]: {m}")))?;
+        let plant = robot::resolve(&merged, "plant", path)?;
         ok(raw.mpc.validate())?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
         let disturbance = raw
@@ -614,10 +642,11 @@ impl Scenario {
         Ok(Self {
             name,
             source: path.to_owned(),
-            robot: raw.robot,
+            robot: robot_params,
             task,
             cost,
             plant,
+            plant_pwm,
             mpc: raw.mpc,
             disturbance,
         })
@@ -661,24 +690,6 @@ impl MpcTable {
             crate::mpc::Horizon::Shrinking
         })
     }
-}
-
-/// `robot` with the keys of `overrides` replaced.
-fn plant_params(robot: &Params, overrides: toml::Table) -> Result<Params, String> {
-    let mut table = toml::Table::try_from(robot).map_err(|e| e.to_string())?;
-    for (k, v) in overrides {
-        if !table.contains_key(&k) {
-            let known: Vec<&str> = table.keys().map(String::as_str).collect();
-            return Err(format!(
-                "unknown field `{k}`, expected one of {}",
-                known.join(", ")
-            ));
-        }
-        table.insert(k, v);
-    }
-    toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| e.to_string())
 }
 
 #[cfg(test)]

@@ -40,6 +40,7 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
 pub fn controller_settings(s: &Scenario) -> ControllerSettings {
     ControllerSettings {
         realization: s.mpc.realization,
+        pwm_hz: s.mpc.pwm_hz,
         warm_start: s.mpc.warm_start,
         guard_ratio: s.mpc.guard_ratio,
         step_budget: s
@@ -76,6 +77,10 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
 pub fn mpc_settings(s: &Scenario) -> MpcSettings {
     MpcSettings {
         controller: controller_settings(s),
+        plant: crate::sim::Settings {
+            fast_pwm: s.plant_pwm,
+            ..crate::sim::Settings::default()
+        },
         disturbance: s.disturbance.clone(),
         duration: s.task.duration,
         ..MpcSettings::default()

@@ -252,7 +252,7 @@ impl WitnessSet {
                 Mode::Rolling => Some(Witness::Cone(i)),
                 Mode::Sliding => Some(Witness::Stick(i)),
             };
-            if brake_kinks && field.brake_on {
+            if brake_kinks && field.braking() {
                 list[2 + i] = Some(Witness::BrakeKink(i));
             }
         }

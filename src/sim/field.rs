@@ -51,6 +51,9 @@ pub struct Field<'a> {
     pub hints: [Vec2<f64>; 2],
     /// Brake on (torques from the brake law) or motor torques.
     pub brake_on: bool,
+    /// With the brake off: the share of the time the motor drives (1: a motor phase; below 1, an
+    /// averaged fast PWM whose torque is `duty u + (1 − duty) u_brake(w)`).
+    pub duty: f64,
     /// Motor torques (already saturated) while the brake is off.
     pub torque: [f64; 2],
     /// Unit slip directions at the start of the current step (zero vector: no slip there).
@@ -67,14 +70,29 @@ pub fn robot_state(y: &[f64; NA]) -> [f64; NX] {
 impl Field<'_> {
     /// Wheel torques applied at state `z`.
     pub fn torques(&self, z: &[f64; NX]) -> [f64; 2] {
-        if self.brake_on {
+        let brake = || {
             [
                 brake_torque(self.params, z[6]),
                 brake_torque(self.params, z[7]),
             ]
+        };
+        if self.brake_on {
+            brake()
+        } else if self.duty < 1.0 {
+            let (d, b) = (self.duty, brake());
+            [
+                d * self.torque[0] + (1.0 - d) * b[0],
+                d * self.torque[1] + (1.0 - d) * b[1],
+            ]
         } else {
             self.torque
         }
+    }
+
+    /// The brake law acts (a brake phase or an averaged fast PWM): its saturation kinks are
+    /// breakpoints.
+    pub fn braking(&self) -> bool {
+        self.brake_on || self.duty < 1.0
     }
 
     /// Contact forces at state `z` with wheel torques `u`.
@@ -138,10 +156,18 @@ impl Field<'_> {
         dy[q::WORK_TORQUE] = pu;
         dy[q::WORK_FRICTION] =
             f[0][0] * v[0][0] + f[0][1] * v[0][1] + f[1][0] * v[1][0] + f[1][1] * v[1][1];
-        let motor = if self.brake_on { 0.0 } else { 1.0 };
-        dy[q::EFFORT1] = motor * u[0] * u[0];
-        dy[q::EFFORT2] = motor * u[1] * u[1];
+        // The motor's share: its effort and work are those of the drive torque while it drives
+        // (an averaged fast PWM: duty × the drive's, the brake's share being the rest of `u`).
+        let d = if self.brake_on { 0.0 } else { self.duty };
+        let um = self.torque;
+        let (e1, e2, pm) = if d < 1.0 {
+            (um[0] * um[0], um[1] * um[1], um[0] * z[6] + um[1] * z[7])
+        } else {
+            (u[0] * u[0], u[1] * u[1], pu)
+        };
+        dy[q::EFFORT1] = d * e1;
+        dy[q::EFFORT2] = d * e2;
         dy[q::SLIP] = v[0][0] * v[0][0] + v[0][1] * v[0][1] + v[1][0] * v[1][0] + v[1][1] * v[1][1];
-        dy[q::MOTOR_WORK] = motor * pu;
+        dy[q::MOTOR_WORK] = d * pm;
     }
 }

@@ -77,6 +77,39 @@ pub struct Settings {
     pub zeno_max_events: usize,
     /// Largest number of accepted plus rejected steps in one [`Plant::advance`]. Default `1_000_000`.
     pub max_steps: u64,
+    /// How a fast-PWM phase ([`Phase::fast_pwm`]) is integrated. Default
+    /// [`PwmIntegration::Averaged`].
+    pub fast_pwm: PwmIntegration,
+}
+
+/// How the plant integrates a fast-PWM phase (drive and brake alternating at `frequency` with duty
+/// `D`; `[plant] fast_pwm` in a scenario).
+///
+/// * **Averaged** (default): the mean torque of a period, `D sat(u) + (1 − D) u_brake(w)`, with the
+///   brake law of the current wheel rate `w` (its saturation kink a breakpoint, as in a brake
+///   phase). For an H-bridge in slow decay whose current is continuous this is exact for the mean
+///   current (MODEL.md §7: the mean current is `(D V − k_e G w)/R`); the switching only adds a
+///   ripple. One phase, one integration: as cheap as a motor phase.
+/// * **Pulsed**: every period integrated as its sub-phases, centre-aligned (brake for
+///   `(1 − D)/(2f)`, drive for `D/f`, brake for `(1 − D)/(2f)`), events included, the period
+///   shortened so that the phase holds a whole number of them (`round(duration f)`, at least
+///   one). The winding's torque switches instantly here (no inductance), so this is the ripple's
+///   worst case. For validation: 4000 sub-phases per 0.1 s at 20 kHz. Brake on/off of the pulses
+///   is not a mode change: `events()` holds contact-mode changes only, and the samples stay on
+///   their grid (plus one row at each phase boundary of the caller's phases, not of the pulses).
+///
+/// Why centre-aligned: the wheel rate's ripple is a triangle wave of height
+/// `Δw ≈ (u_drive − u_brake) D (1 − D) / (f I_s)` whose value at the middle of the brake
+/// sub-phase is its period mean, so at every period boundary the pulsed state equals the
+/// averaged one up to second-order terms (`Δw / (f τ_b)`, `τ_b = I_s/K_b`), not up to `Δw/2`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PwmIntegration {
+    /// The period's mean torque (default).
+    #[default]
+    Averaged,
+    /// Every pulse integrated.
+    Pulsed,
 }
 
 impl Default for Settings {
@@ -95,6 +128,7 @@ impl Default for Settings {
             zeno_window: 1e-6,
             zeno_max_events: 100,
             max_steps: 1_000_000,
+            fast_pwm: PwmIntegration::Averaged,
         }
     }
 }
@@ -225,15 +259,29 @@ impl FrictionPatch {
 }
 
 /// A piecewise-constant input: motor torques, or the brake on (then the torques are the brake law of
-/// the current wheel speeds and `torque` is ignored). PWM of the brake is a sequence of phases.
+/// the current wheel speeds and `torque` is ignored), or fast PWM of the two (`pwm`). PWM of the
+/// brake once per interval (the `pwm` realisation) is a sequence of a motor and a brake phase.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Phase {
     /// Length of the phase (s), `≥ 0`.
     pub duration: f64,
-    /// Regenerative brake on (α = 0) instead of the motors (α = 1).
+    /// Regenerative brake on (α = 0) instead of the motors (α = 1). With `pwm`, `false`.
     pub brake_on: bool,
     /// Motor torques `[u1, u2]` [N m] while the brake is off; saturated at `±u_max` like the real motors.
     pub torque: [f64; 2],
+    /// Fast PWM inside the phase: the drive applies `torque` for the share `duty` of every period
+    /// `1/frequency` and brakes for the rest (`None`: a plain motor or brake phase). How the plant
+    /// integrates it: [`PwmIntegration`].
+    pub pwm: Option<FastPwm>,
+}
+
+/// Drive and brake alternating at `frequency` inside a phase, the drive on for the share `duty`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FastPwm {
+    /// Share of each period with the motor driving, in `[0, 1]` (the embedding's α).
+    pub duty: f64,
+    /// Switching frequency (Hz), positive.
+    pub frequency: f64,
 }
 
 impl Phase {
@@ -243,6 +291,7 @@ impl Phase {
             duration,
             brake_on: false,
             torque,
+            pwm: None,
         }
     }
 
@@ -252,6 +301,28 @@ impl Phase {
             duration,
             brake_on: true,
             torque: [0.0; 2],
+            pwm: None,
+        }
+    }
+
+    /// Fast PWM for `duration` seconds: `torque` for the share `duty` of each period of
+    /// `1/frequency`, the brake for the rest.
+    pub fn fast_pwm(duration: f64, torque: [f64; 2], duty: f64, frequency: f64) -> Self {
+        Self {
+            duration,
+            brake_on: false,
+            torque,
+            pwm: Some(FastPwm { duty, frequency }),
+        }
+    }
+
+    /// The share of the phase the motor drives: 1 for a motor phase, 0 for a brake phase, the
+    /// duty of a fast-PWM phase.
+    pub fn duty(&self) -> f64 {
+        match (self.brake_on, self.pwm) {
+            (true, _) => 0.0,
+            (false, Some(p)) => p.duty,
+            (false, None) => 1.0,
         }
     }
 }

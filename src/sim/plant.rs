@@ -4,7 +4,7 @@ use super::events::{illinois, slip_directions, Crossing, Deltas, StepFrame, Witn
 use super::field::{q, robot_state, Field, NA};
 use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
 use super::modes::{candidates, select, Selection};
-use super::{Event, FrictionPatch, Phase, Sample, Settings, SimError};
+use super::{Event, FrictionPatch, Phase, PwmIntegration, Sample, Settings, SimError};
 use crate::model::contact::{cone_margin, project_onto_rolling};
 use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
 
@@ -78,6 +78,11 @@ pub struct Plant {
     recent: Vec<f64>,
     recent_pos: usize,
     restarts: u64,
+    /// Inside a pulsed fast-PWM phase: mode changes are counted, not logged (see
+    /// [`Plant::pulse_mode_changes`]), and events write no rows.
+    pulsing: bool,
+    /// Mode changes inside the pulses of pulsed fast-PWM phases so far.
+    pulse_mode_changes: u64,
 }
 
 impl Plant {
@@ -129,6 +134,8 @@ impl Plant {
             recent: vec![f64::NEG_INFINITY; zeno_len],
             recent_pos: 0,
             restarts: 0,
+            pulsing: false,
+            pulse_mode_changes: 0,
         };
         let sel = plant.select_memoryless();
         plant.modes = sel.0;
@@ -240,6 +247,15 @@ impl Plant {
         self.input
     }
 
+    /// Contact-mode changes inside the pulses of pulsed fast-PWM phases
+    /// ([`PwmIntegration::Pulsed`]): a stiff brake can make a wheel slip in every brake pulse and
+    /// stick again in the drive pulse. They are counted here; [`Plant::events`] logs a pulsed
+    /// phase's modes at its period boundaries only (a change from one boundary to the next, at
+    /// the boundary), so the event log stays one of mode changes at the resolution of the period.
+    pub fn pulse_mode_changes(&self) -> u64 {
+        self.pulse_mode_changes
+    }
+
     /// The mode changes so far, in time order.
     pub fn events(&self) -> &[Event] {
         &self.events
@@ -346,6 +362,7 @@ impl Plant {
             modes: self.modes,
             hints: self.hints,
             brake_on: self.input.brake_on,
+            duty: self.input.duty(),
             torque: self.input.torque,
             dirs: slip_directions(&self.params, &self.state()),
         }
@@ -394,7 +411,9 @@ impl Plant {
 
     fn set_modes(&mut self, modes: Modes, hints: [Vec2<f64>; 2]) {
         for i in 0..2 {
-            if modes[i] != self.modes[i] {
+            if modes[i] != self.modes[i] && self.pulsing {
+                self.pulse_mode_changes += 1;
+            } else if modes[i] != self.modes[i] {
                 self.events.push(Event {
                     t: self.t,
                     wheel: i + 1,
@@ -422,7 +441,7 @@ impl Plant {
 
     /// Records a row at the current time unless the last row already shows this time, modes and input.
     fn push_sample_now(&mut self) {
-        if self.settings.record_samples {
+        if self.settings.record_samples && !self.pulsing {
             let s = self.sample_row(self.t, &self.y);
             if let Some(last) = self.samples.last() {
                 let same_input =
@@ -481,28 +500,88 @@ impl Plant {
     }
 
     /// Applies `phase` for `phase.duration` seconds: reselects the modes for the new input, then
-    /// integrates event by event to the end of the phase.
+    /// integrates event by event to the end of the phase. A fast-PWM phase is integrated as
+    /// [`Settings::fast_pwm`] says ([`PwmIntegration`]).
     pub fn advance(&mut self, phase: &Phase) -> Result<(), SimError> {
-        if !(phase.duration.is_finite() && phase.duration >= 0.0) {
-            return Err(SimError::InvalidInput(format!(
-                "phase duration {} must be finite and ≥ 0",
-                phase.duration
-            )));
-        }
-        if !phase.torque.iter().all(|u| u.is_finite()) {
-            return Err(SimError::InvalidInput(format!(
-                "torque {:?} is not finite",
-                phase.torque
-            )));
-        }
+        check_phase(phase)?;
         let umax = self.params.torque_limit;
-        self.input = Phase {
-            duration: phase.duration,
-            brake_on: phase.brake_on,
-            torque: phase.torque.map(|u| u.clamp(-umax, umax)),
-        };
-        self.reselect_memoryless();
+        let torque = phase.torque.map(|u| u.clamp(-umax, umax));
+        let pulsed = self.settings.fast_pwm == PwmIntegration::Pulsed;
+        match phase.pwm {
+            Some(pwm) if pulsed && pwm.duty > 0.0 && pwm.duty < 1.0 => {
+                self.push_phase_start(phase, torque);
+                let periods = (phase.duration * pwm.frequency).round().max(1.0);
+                let period = phase.duration / periods;
+                let brake = Phase::brake(0.5 * (1.0 - pwm.duty) * period);
+                let drive = Phase::motor(pwm.duty * period, torque);
+                let t_end = self.t + phase.duration;
+                let mut boundary = self.modes;
+                for k in 0..periods as u64 {
+                    self.pulsing = true;
+                    let r = self.pulse_period(&brake, &drive, (k + 1 == periods as u64).then_some(t_end));
+                    self.pulsing = false;
+                    r?;
+                    self.log_period_modes(&mut boundary);
+                }
+                self.t = t_end;
+                self.input = Phase { torque, ..*phase };
+                self.push_sample_now();
+                Ok(())
+            }
+            _ => {
+                self.input = Phase { torque, ..*phase };
+                self.reselect_memoryless();
+                self.push_sample_now();
+                let input = self.input;
+                self.integrate(&input)?;
+                self.push_sample_now();
+                Ok(())
+            }
+        }
+    }
+
+    /// One period of a pulsed fast PWM: brake, drive, brake; the last period ends at `end`.
+    fn pulse_period(&mut self, brake: &Phase, drive: &Phase, end: Option<f64>) -> Result<(), SimError> {
+        self.integrate(brake)?;
+        self.integrate(drive)?;
+        let tail = end.map_or(brake.duration, |t| (t - self.t).max(0.0));
+        self.integrate(&Phase::brake(tail))
+    }
+
+    /// Logs the change of each wheel's mode since the previous period boundary (`boundary`, then
+    /// updated) as an event at the current time, with its row.
+    fn log_period_modes(&mut self, boundary: &mut Modes) {
+        if *boundary == self.modes {
+            return;
+        }
+        for i in 0..2 {
+            if boundary[i] != self.modes[i] {
+                self.events.push(Event {
+                    t: self.t,
+                    wheel: i + 1,
+                    from: boundary[i],
+                    to: self.modes[i],
+                });
+            }
+        }
+        *boundary = self.modes;
         self.push_sample_now();
+    }
+
+    /// The row at the start of a pulsed fast-PWM phase: the phase's input recorded as a whole
+    /// (its mean torque), before the pulses take over.
+    fn push_phase_start(&mut self, phase: &Phase, torque: [f64; 2]) {
+        self.input = Phase { torque, ..*phase };
+        self.push_sample_now();
+    }
+
+    /// Integrates `phase` (already checked and saturated) from the current state, event by event:
+    /// no rows at its start and end (the caller's), grid rows and event rows inside.
+    fn integrate(&mut self, phase: &Phase) -> Result<(), SimError> {
+        if self.input != *phase {
+            self.input = *phase;
+            self.reselect_memoryless();
+        }
         let t_end = self.t + phase.duration;
         let delta = self.deltas();
         let kinks = self.settings.brake_breakpoints;
@@ -625,7 +704,6 @@ impl Plant {
             }
         }
         self.t = t_end;
-        self.push_sample_now();
         Ok(())
     }
 
@@ -711,6 +789,43 @@ impl Plant {
         self.push_sample_now();
         Ok(disarm)
     }
+}
+
+/// Checks a phase: a finite duration ≥ 0, finite torques, a fast PWM's duty in `[0, 1]` and a
+/// positive finite frequency.
+fn check_phase(phase: &Phase) -> Result<(), SimError> {
+    if !(phase.duration.is_finite() && phase.duration >= 0.0) {
+        return Err(SimError::InvalidInput(format!(
+            "phase duration {} must be finite and ≥ 0",
+            phase.duration
+        )));
+    }
+    if !phase.torque.iter().all(|u| u.is_finite()) {
+        return Err(SimError::InvalidInput(format!(
+            "torque {:?} is not finite",
+            phase.torque
+        )));
+    }
+    if let Some(p) = phase.pwm {
+        if !(p.duty.is_finite() && (0.0..=1.0).contains(&p.duty)) {
+            return Err(SimError::InvalidInput(format!(
+                "fast PWM duty {} must lie in [0, 1]",
+                p.duty
+            )));
+        }
+        if !(p.frequency.is_finite() && p.frequency > 0.0) {
+            return Err(SimError::InvalidInput(format!(
+                "fast PWM frequency {} Hz must be positive and finite",
+                p.frequency
+            )));
+        }
+        if phase.brake_on {
+            return Err(SimError::InvalidInput(
+                "a fast PWM phase has brake_on = false (the duty says how long it brakes)".into(),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn step_error(t: f64, e: StepFailure) -> SimError {
