@@ -164,6 +164,30 @@ fn out_of_range_values_are_rejected_with_the_key_named() {
             with("[cost]\nfriction_smoothing = 0.0"),
         ),
         ("mpc.rti_barrier", with("[mpc]\nrti_barrier = 0.0")),
+        ("mpc.pwm_hz", with("[mpc]\npwm_hz = 0.0")),
+        ("mpc.pwm_hz", with("[mpc]\npwm_hz = 1e9")),
+        ("robot.stall_torque", with("[robot]\nstall_torque = 1.4")),
+        ("robot.no_load_speed", with("[robot]\nno_load_speed = 5.0")),
+        (
+            "robot.no_load_speed",
+            with("[robot]\nstall_torque = 1.4\nno_load_speed = -5.0"),
+        ),
+        (
+            "robot.motor_stall_torque",
+            with("[robot]\nstall_torque = 1.4\nmotor_stall_torque = 0.01\nno_load_speed = 5.0"),
+        ),
+        (
+            "robot.brake_gain",
+            with("[robot]\nstall_torque = 1.4\nno_load_speed = 5.0\nbrake_gain = 0.3"),
+        ),
+        (
+            "robot.torque_limit",
+            with("[robot]\nstall_torque = 1.4\nno_load_speed = 5.0\ntorque_limit = 2.0"),
+        ),
+        (
+            "plant.brake_gain",
+            with("[robot]\nstall_torque = 1.4\nno_load_speed = 5.0\n[plant]\nbrake_gain = 0.3"),
+        ),
         ("mpc.rti_barrier", with("[mpc]\nrti_barrier = nan")),
         ("mpc.step_budget_ms", with("[mpc]\nstep_budget_ms = -1.0")),
         ("name", format!("name = \"../escape\"\n{TASK}")),
@@ -213,4 +237,52 @@ fn a_missing_file_names_the_path() {
     let e = Scenario::load("no/such/scenario.toml").unwrap_err();
     assert!(matches!(e, InputError::Io { .. }));
     assert!(e.to_string().contains("no/such/scenario.toml"));
+}
+
+/// MODEL.md §7: a motor's shorted winding brakes with K_b = stall torque / no-load speed at the
+/// wheel (the XL430-W250: 1.4 N m, 57 rpm → 0.2345 N m s), G² τ/ω from the motor shaft's figures;
+/// the stall torque is the default torque limit; a written brake gain below the short's is a
+/// current-controlled drive's; `[plant]` derives its own from the merged keys.
+#[test]
+fn motor_figures_give_the_shorted_winding_brake() {
+    let rpm57 = 57.0 * std::f64::consts::PI / 30.0;
+    let s = parse(&with(&format!(
+        "[robot]\nstall_torque = 1.4\nno_load_speed = {rpm57}"
+    )))
+    .unwrap();
+    assert!((s.robot.brake_gain - 0.2345).abs() < 5e-5, "{}", s.robot.brake_gain);
+    assert_eq!(s.robot.brake_gain, 1.4 / rpm57);
+    assert_eq!(s.robot.torque_limit, 1.4);
+    assert_eq!(s.plant.brake_gain, s.robot.brake_gain);
+    // The same motor before its 258.5:1 gear.
+    let g = 258.5;
+    let s2 = parse(&with(&format!(
+        "[robot]\ngear_ratio = {g}\nmotor_stall_torque = {}\nmotor_no_load_speed = {}",
+        1.4 / g,
+        rpm57 * g
+    )))
+    .unwrap();
+    assert!((s2.robot.brake_gain / s.robot.brake_gain - 1.0).abs() < 1e-12);
+    assert!((s2.robot.torque_limit - 1.4).abs() < 1e-12);
+    // A soft (current-controlled) brake and a current limit below the motor's.
+    let soft = parse(&with(&format!(
+        "[robot]\nstall_torque = 1.4\nno_load_speed = {rpm57}\nbrake_gain = 0.003\n\
+         torque_limit = 1.0\n[plant]\nstall_torque = 1.2"
+    )))
+    .unwrap();
+    assert_eq!(soft.robot.brake_gain, 0.003);
+    assert_eq!(soft.robot.torque_limit, 1.0);
+    assert_eq!(soft.plant.brake_gain, 0.003);
+    // The plant's own motor: a [plant] stall torque moves its short (no brake_gain written).
+    let p = parse(&with(&format!(
+        "[robot]\nstall_torque = 1.4\nno_load_speed = {rpm57}\n[plant]\nstall_torque = 1.2"
+    )))
+    .unwrap();
+    assert_eq!(p.plant.brake_gain, 1.2 / rpm57);
+    assert_eq!(p.plant.torque_limit, 1.2);
+    assert_eq!(p.robot.brake_gain, 1.4 / rpm57);
+    // The plant's fast-PWM integration.
+    let q = parse(&with("[plant]\nfast_pwm = \"pulsed\"")).unwrap();
+    assert_eq!(q.plant_pwm, slipmpc::sim::PwmIntegration::Pulsed);
+    assert!(parse(&with("[plant]\nfast_pwm = \"sometimes\"")).is_err());
 }
