@@ -158,7 +158,7 @@ fn a_ci_sized_zoo_subset_solves_and_succeeds() {
     ];
     for name in pick {
         let case = all.iter().find(|c| c.name() == name).expect(name);
-        let row = run_case(case, &out, false).unwrap();
+        let row = run_case(case, &out, false, "as written").unwrap();
         assert!(row.converged, "{name}: open loop did not converge");
         assert!(
             row.open_max_defect <= 1e-8,

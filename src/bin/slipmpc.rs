@@ -111,7 +111,8 @@ enum Command {
     ///
     /// Writes `zoo.csv` and `zoo.json` (one row per case: open-loop status, iterations, cold-scheme
     /// ms and largest SI defect; closed-loop success — the final error in the robot's units at most
-    /// 0.05 —, final error, first roll, fallbacks, solve ms median / warm median / max), `zoo.png`
+    /// 0.05, as summary.json's —, final error, first roll, fallbacks, solve ms median / warm median
+    /// / max / max after step 0, one-step prediction error), `zoo.png`
     /// (solve times per robot) and each case's run outputs under `<out>/<case>/`. Prints the table.
     /// Cases run one at a time by default so that their timings compare.
     Zoo(ZooArgs),
@@ -169,6 +170,12 @@ struct ZooArgs {
     /// Also write each case's closed-loop figure.
     #[arg(long)]
     plots: bool,
+    /// Override a key of every robot's `[mpc]` table, as a scenario file would write it
+    /// (repeatable, applied in order; validated like the file's key, unknown keys rejected):
+    /// e.g. `--set mpc.realization=fast_pwm --set mpc.pwm_hz=20000`. The variant is named in
+    /// every row and in zoo.json.
+    #[arg(long, value_name = "mpc.KEY=VALUE")]
+    set: Vec<slipmpc::jobs::zoo::MpcOverride>,
     #[command(flatten)]
     output: Output,
 }
@@ -815,12 +822,14 @@ fn zoo(args: &ZooArgs) -> CliResult {
         only: args.only.clone(),
         jobs: args.jobs,
         plots: args.plots,
+        set: args.set.clone(),
     };
     let progress = ZooProgress {
         output: args.output,
     };
     let rows = zoo::zoo(&options, &args.out, &progress)?;
-    args.output.print(&serde_json::json!({ "rows": rows }), || {
+    let doc = serde_json::json!({ "variant": options.variant(), "rows": rows });
+    args.output.print(&doc, || {
         format!(
             "{}wrote {}/{{zoo.csv, zoo.json, zoo.png}} and one folder per case\n",
             zoo::format_table(&rows),

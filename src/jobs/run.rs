@@ -56,6 +56,9 @@ pub struct StepSummary {
     pub feedback: bool,
     /// The RTI preparation after the step (ms; `null` without one).
     pub prepare_ms: Option<f64>,
+    /// One-step prediction error in robot units (the plan's node 1 against the plant after the
+    /// interval, before noise; [`crate::mpc::StepRecord::prediction_error`]).
+    pub prediction_error: Option<f64>,
 }
 
 impl From<&StepRecord> for StepSummary {
@@ -73,6 +76,7 @@ impl From<&StepRecord> for StepSummary {
             objective: r.objective,
             feedback: r.feedback,
             prepare_ms: r.prepare_ms,
+            prediction_error: r.prediction_error,
         }
     }
 }
@@ -87,24 +91,32 @@ pub struct RunSummary {
     pub plant: crate::model::Params,
     /// The plant's state at the end of the run.
     pub final_state: [f64; 8],
-    /// 2-norm of `z(T) − z_f` over the non-free components; in a tracking run the final position
-    /// error `|p(T) − p_r(T)|` against the reference (m).
+    /// 2-norm of `z(T) − z_f` over the non-free components (SI); in a tracking run the final
+    /// position error `|p(T) − p_r(T)|` against the reference (m).
     pub final_error: f64,
+    /// The same in the robot's own units: each component divided by its unit (ℓ, 1, ℓ/τ, 1/τ;
+    /// [`crate::model::distance_in_units`]), the quantity `success` compares with `tolerance`;
+    /// in a tracking run the final position error over ℓ. For the paper's robot, `final_error`.
+    pub final_error_units: f64,
     /// First time each wheel rolls (s) (`null` for a wheel that never rolls).
     pub first_rolling_time: [Option<f64>; 2],
     /// `∫ u1² + u2² dt` over the motor phases on the plant.
     pub motor_energy: f64,
     /// Eq. 25 on the plant trajectory, integrals in continuous time.
     pub closed_loop_cost: f64,
-    /// `final_error ≤ tolerance`; in a tracking run the tracking criterion
+    /// `final_error_units ≤ tolerance`; in a tracking run the tracking criterion
     /// ([`crate::mpc::tracking`]: in band long enough, no fallback).
     pub success: bool,
-    /// `[task] tolerance`; in a tracking run the band (m).
+    /// `[task] tolerance` (robot units); in a tracking run the band (m).
     pub tolerance: f64,
     /// One record per step.
     pub steps: Vec<StepSummary>,
     /// Per-step solve times.
     pub solve_ms: SolveTimes,
+    /// One-step prediction error in robot units over the steps (median, max; the steps'
+    /// `prediction_error`): how well the predictor foresees the realised interval (the brakes
+    /// issue's target: ≤ 1e-3 median with the predictor matching the realisation).
+    pub prediction_error: SolveTimes,
     /// Wall time of the whole loop (ms).
     pub wall_ms: f64,
     /// Steps that applied the shifted previous plan.
@@ -213,10 +225,17 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         .reference
         .as_ref()
         .map(|r| tracking_summary(scenario, run, r));
-    let (final_error, success, tolerance) = match &tracking {
-        Some(t) => (t.final_position_error, t.success, t.band),
+    let length = crate::model::Units::of(&scenario.robot).length;
+    let (final_error, final_error_units, success, tolerance) = match &tracking {
+        Some(t) => (
+            t.final_position_error,
+            t.final_position_error / length,
+            t.success,
+            t.band,
+        ),
         None => (
             m.final_error,
+            m.final_error_units,
             m.success(scenario.task.tolerance),
             scenario.task.tolerance,
         ),
@@ -226,6 +245,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         plant: scenario.plant,
         final_state: plant.state(),
         final_error,
+        final_error_units,
         first_rolling_time: m.first_rolling_time,
         motor_energy: m.motor_energy,
         closed_loop_cost: m.closed_loop_cost,
@@ -233,6 +253,12 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         tolerance,
         steps: run.steps.iter().map(StepSummary::from).collect(),
         solve_ms: m.solve_ms,
+        prediction_error: SolveTimes::of(
+            &run.steps
+                .iter()
+                .filter_map(|s| s.prediction_error)
+                .collect::<Vec<f64>>(),
+        ),
         wall_ms: run.wall.as_secs_f64() * 1e3,
         fallbacks: m.fallbacks,
         cold_steps: m.cold_steps,

@@ -20,11 +20,21 @@
 //! # What a row says
 //!
 //! The open-loop solve from the task's start (status, iterations, wall time of the cold scheme,
-//! largest defect in SI rate units), and the closed loop: success (the final error **in the
-//! robot's units** at most 0.05, the paper's tolerance meaning the same on every robot), that error
-//! and its SI value, when both wheels first rolled, fallbacks, and the solve time per step (median
-//! over all steps, median over the warm steps, largest). Each case's run outputs are kept under
-//! `<out>/<case>/` (`out` in the row), so that reports can link them.
+//! largest defect in SI rate units), and the closed loop: success (`summary.json`'s: the final
+//! error **in the robot's units** at most the task's tolerance 0.05, the paper's tolerance meaning
+//! the same on every robot), that error and its SI value, when both wheels first rolled,
+//! fallbacks, the solve time per step (median over all steps, median over the warm steps, largest,
+//! largest after step 0) and the one-step prediction error in robot units (median, largest). Each
+//! case's run outputs are kept under `<out>/<case>/` (`out` in the row), so that reports can link
+//! them.
+//!
+//! # Variants
+//!
+//! [`ZooOptions::set`] (`slipmpc zoo --set mpc.KEY=VALUE`, repeatable) overrides every robot's
+//! `[mpc]` keys before the cases are made, read and validated exactly as the key in a scenario
+//! file (an unknown key or a value out of range is an error naming it). The variant's name (the
+//! overrides, or `as written`) is in every row and in `zoo.json`: e.g.
+//! `--set mpc.realization=fast_pwm` runs every robot with drivers' fast PWM.
 
 use super::run::{run_closed_loop, summarize, write_run, RunOptions};
 use super::{ocp_config, planner_settings, JobError};
@@ -187,6 +197,15 @@ pub struct ZooRow {
     pub warm_ms_median: f64,
     /// Closed loop: largest solve time of a step (ms).
     pub solve_ms_max: f64,
+    /// Closed loop: largest solve time of a step after step 0 (ms; step 0 is the cold scheme).
+    pub solve_ms_max_after_first: f64,
+    /// Closed loop: median one-step prediction error in robot units (the plan's node 1 against
+    /// the plant after the realised interval; `summary.json`'s `prediction_error`).
+    pub prediction_error_median: f64,
+    /// Closed loop: the largest one-step prediction error in robot units.
+    pub prediction_error_max: f64,
+    /// The run's `[mpc]` variant: the `--set` overrides (`"as written"` without any).
+    pub variant: String,
     /// The case's run outputs, relative to `zoo.json`'s folder.
     pub out: String,
 }
@@ -202,6 +221,98 @@ pub struct ZooOptions {
     pub jobs: std::num::NonZeroUsize,
     /// Figures of each case's closed loop. Default false.
     pub plots: bool,
+    /// Overrides of every robot's `[mpc]` table (`--set mpc.KEY=VALUE`), in order. Default none.
+    pub set: Vec<MpcOverride>,
+}
+
+/// One `--set mpc.KEY=VALUE`: a key of `[mpc]` and its value, as a scenario file would write it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcOverride {
+    /// The key inside `[mpc]` (without `mpc.`).
+    pub key: String,
+    /// The value (a TOML value; a bare word is a string).
+    pub value: toml::Value,
+}
+
+impl std::fmt::Display for MpcOverride {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.value {
+            toml::Value::String(v) => write!(f, "mpc.{}={v}", self.key),
+            v => write!(f, "mpc.{}={v}", self.key),
+        }
+    }
+}
+
+impl std::str::FromStr for MpcOverride {
+    type Err = String;
+
+    /// `mpc.KEY=VALUE`: `VALUE` as in a scenario file (`20000`, `true`, `"pwm"`), a bare word taken
+    /// as a string (`fast_pwm`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (key, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("expected mpc.KEY=VALUE, got `{s}`"))?;
+        let key = key.trim();
+        let inner = key
+            .strip_prefix("mpc.")
+            .filter(|k| !k.is_empty() && !k.contains('.'))
+            .ok_or_else(|| format!("`{key}`: only keys of [mpc] can be set (mpc.KEY)"))?;
+        let text = value.trim();
+        let value = toml::from_str::<toml::Table>(&format!("v = {text}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(text.to_owned()));
+        Ok(Self {
+            key: inner.to_owned(),
+            value,
+        })
+    }
+}
+
+/// `mpc` with the overrides applied, read and validated as a scenario's `[mpc]` is (unknown keys
+/// and values out of range are errors naming the key and the value).
+pub fn apply_overrides(
+    mpc: &crate::scenario::MpcTable,
+    set: &[MpcOverride],
+) -> Result<crate::scenario::MpcTable, JobError> {
+    let invalid = |o: &MpcOverride, reason: String| JobError::Invalid {
+        field: "--set",
+        value: o.to_string(),
+        reason,
+    };
+    let mut table = toml::Table::try_from(mpc).map_err(|e| JobError::Invalid {
+        field: "--set",
+        value: String::new(),
+        reason: e.to_string(),
+    })?;
+    for o in set {
+        table.insert(o.key.clone(), o.value.clone());
+        let check: crate::scenario::MpcTable = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| invalid(o, e.message().to_owned()))?;
+        check
+            .validate()
+            .map_err(|e| invalid(o, format!("`{}` = {}: {}", e.key, e.value, e.reason)))?;
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| JobError::Invalid {
+            field: "--set",
+            value: String::new(),
+            reason: e.message().to_owned(),
+        })
+}
+
+impl ZooOptions {
+    /// The name of the run's variant: its overrides, comma-separated (`"as written"` without any).
+    pub fn variant(&self) -> String {
+        if self.set.is_empty() {
+            "as written".to_owned()
+        } else {
+            let v: Vec<String> = self.set.iter().map(ToString::to_string).collect();
+            v.join(", ")
+        }
+    }
 }
 
 impl Default for ZooOptions {
@@ -211,6 +322,7 @@ impl Default for ZooOptions {
             only: Vec::new(),
             jobs: std::num::NonZeroUsize::MIN,
             plots: false,
+            set: Vec::new(),
         }
     }
 }
@@ -272,7 +384,7 @@ pub fn cases(robots: &[(String, Scenario)]) -> Vec<ZooCase> {
 }
 
 /// Runs one case: the open-loop solve, the closed loop, its outputs under `out/<case>/`.
-pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobError> {
+pub fn run_case(case: &ZooCase, out: &Path, plots: bool, variant: &str) -> Result<ZooRow, JobError> {
     let s = &case.scenario;
     let settings = planner_settings(s);
     let mut planner = Planner::new(ocp_config(s), &settings)?;
@@ -283,14 +395,7 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
     let summary = summarize(s, &closed);
     let dir = out.join(case.name());
     write_run(s, &closed, &summary, &dir, RunOptions { plots })?;
-    let units = Units::of(&s.robot);
-    let z = units.state_to_unit(&summary.final_state);
-    let zf = units.state_to_unit(&s.task.target);
-    let final_error = (0..NX)
-        .filter(|&i| !s.task.free[i])
-        .map(|i| (z[i] - zf[i]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let final_error = summary.final_error_units;
     let all: Vec<f64> = closed.steps.iter().map(|r| r.solve_ms).collect();
     let warm: Vec<f64> = closed
         .steps
@@ -309,7 +414,7 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
         open_iterations: plan.result.iterations,
         cold_ms,
         open_max_defect: plan.max_defect,
-        success: final_error <= 0.05,
+        success: summary.success,
         final_error,
         final_error_si: summary.final_error,
         first_roll: a.zip(b).map(|(a, b)| a.max(b)),
@@ -318,6 +423,10 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
         solve_ms_median: median(&all),
         warm_ms_median: median(&warm),
         solve_ms_max: all.iter().copied().fold(0.0, f64::max),
+        solve_ms_max_after_first: all.iter().skip(1).copied().fold(0.0, f64::max),
+        prediction_error_median: summary.prediction_error.median,
+        prediction_error_max: summary.prediction_error.max,
+        variant: variant.to_owned(),
         out: case.name(),
     })
 }
@@ -341,6 +450,10 @@ pub fn zoo(
     if !options.only.is_empty() {
         robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
     }
+    for (_, s) in &mut robots {
+        s.mpc = apply_overrides(&s.mpc, &options.set)?;
+    }
+    let variant = options.variant();
     let cases = cases(&robots);
     create_output_dir(out)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -356,7 +469,7 @@ pub fn zoo(
         cases
             .par_iter()
             .map(|c| {
-                let row = run_case(c, out, options.plots)?;
+                let row = run_case(c, out, options.plots, &variant)?;
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 observer.case_done(&row, n, cases.len());
                 Ok(row)
@@ -366,7 +479,13 @@ pub fn zoo(
     let rows = rows?;
     write_csv_records(&out.join("zoo.csv"), &rows)?;
     write_zoo_plot(&out.join("zoo.png"), &plot_data(&rows))?;
-    write_json(&out.join("zoo.json"), &ZooJson { rows: &rows })?;
+    write_json(
+        &out.join("zoo.json"),
+        &ZooJson {
+            variant: &variant,
+            rows: &rows,
+        },
+    )?;
     Ok(rows)
 }
 
@@ -390,6 +509,8 @@ fn plot_data(rows: &[ZooRow]) -> ZooPlotData {
 /// The document `zoo.json`.
 #[derive(Serialize)]
 struct ZooJson<'a> {
+    /// The `[mpc]` variant of the run (`--set`).
+    variant: &'a str,
     rows: &'a [ZooRow],
 }
 
@@ -399,7 +520,7 @@ pub fn format_table(rows: &[ZooRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<20} {:<4} {:<5} {:>4} {:>5} {:>8} {:>9} {:>4} {:>9} {:>6} {:>4} {:>8} {:>8} {:>8}",
+        "{:<20} {:<4} {:<5} {:>4} {:>5} {:>8} {:>9} {:>4} {:>9} {:>6} {:>4} {:>8} {:>8} {:>8} {:>8} {:>9}",
         "robot",
         "floor",
         "task",
@@ -413,12 +534,14 @@ pub fn format_table(rows: &[ZooRow]) -> String {
         "fall",
         "step med",
         "warm med",
-        "step max"
+        "step max",
+        "max >0",
+        "pred med"
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{:<20} {:<5} {:<5} {:>4} {:>5} {:>8.1} {:>9.1e} {:>4} {:>9.2e} {:>6} {:>4} {:>8.2} {:>8.2} {:>8.1}",
+            "{:<20} {:<5} {:<5} {:>4} {:>5} {:>8.1} {:>9.1e} {:>4} {:>9.2e} {:>6} {:>4} {:>8.2} {:>8.2} {:>8.1} {:>8.1} {:>9.1e}",
             r.robot,
             r.floor,
             r.task,
@@ -432,7 +555,9 @@ pub fn format_table(rows: &[ZooRow]) -> String {
             r.fallbacks,
             r.solve_ms_median,
             r.warm_ms_median,
-            r.solve_ms_max
+            r.solve_ms_max,
+            r.solve_ms_max_after_first,
+            r.prediction_error_median
         );
     }
     let good = rows.iter().filter(|r| r.converged).count();
@@ -445,5 +570,8 @@ pub fn format_table(rows: &[ZooRow]) -> String {
         "open loop converged: {good}/{n}; closed loop succeeded without fallback: {ok}/{n}",
         n = rows.len()
     );
+    if let Some(r) = rows.first() {
+        let _ = writeln!(s, "variant: {}", r.variant);
+    }
     s
 }

@@ -51,6 +51,25 @@ pub mod idx {
     pub const W2: usize = 7;
 }
 
+/// `|(z − z_f)/s|`: the Euclidean distance from `z` to `target` over the components not marked
+/// `free`, each component measured in its unit `s_i` of the robot's own units
+/// ([`Units::state`]: ℓ for the position, 1 for the heading, ℓ/τ for the velocities, 1/τ for the
+/// wheel rates). The success criterion of every run: `[task] tolerance` bounds this. For the
+/// paper's robot every unit is 1 and it is [`distance_to_target`].
+pub fn distance_in_units(
+    z: &[f64; NX],
+    target: &[f64; NX],
+    free: &[bool; NX],
+    units: &Units,
+) -> f64 {
+    let s = units.state();
+    (0..NX)
+        .filter(|&i| !free[i])
+        .map(|i| ((z[i] - target[i]) / s[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// `|z − z_f|`: the Euclidean distance from `z` to `target` over the components not marked `free`
 /// (a task's final error).
 pub fn distance_to_target(z: &[f64; NX], target: &[f64; NX], free: &[bool; NX]) -> f64 {

@@ -183,6 +183,12 @@ pub struct StepRecord {
     pub feedback: bool,
     /// The real-time iteration's preparation after the step (ms; `None` without one).
     pub prepare_ms: Option<f64>,
+    /// One-step prediction error: the plan's state after interval 0 (node 1) against the plant's
+    /// state after the realised interval, `|(ẑ_1 − z(t + h))/s|` over all eight components in the
+    /// robot's units ([`crate::model::distance_in_units`], units of the predictor's robot). The
+    /// plant's state is taken before measurement noise is added (a push inside the interval is
+    /// part of it). `None` until the interval has run, or for a plan without node 1.
+    pub prediction_error: Option<f64>,
 }
 
 /// Receives each step as it completes (progress reporting); the loop itself never prints.
@@ -315,6 +321,7 @@ pub fn run(
         })
         .map_err(|e| MpcError::Disturbance(e.to_string()))?;
     let mut disturber = Disturber::new(&settings.disturbance, &mut plant)?;
+    let units = crate::model::Units::of(&problem.ocp.params);
     let mut faults = FaultCounts::default();
     let mut steps = Vec::with_capacity(n);
     let mut plans = Vec::with_capacity(n);
@@ -342,11 +349,15 @@ pub fn run(
                 .map(|z| [z[0], z[1], z[2]])
                 .collect(),
         });
-        let record = StepRecord::from(cmd);
+        let mut record = StepRecord::from(cmd);
         for phase in cmd.phases() {
             // Disturbance hook: the push is applied inside the phase that contains its time.
             disturber.advance(&mut plant, phase)?;
         }
+        record.prediction_error = cmd
+            .plan_states()
+            .get(1)
+            .map(|z1| crate::model::distance_in_units(z1, &plant.state(), &[false; NX], &units));
         observer.step(&record, n);
         steps.push(record);
     }
@@ -376,6 +387,7 @@ impl From<&super::controller::Command> for StepRecord {
             alpha: c.alpha,
             torque: c.torque,
             feedback: c.feedback,
+            prediction_error: None,
             prepare_ms: c.prepare_ms,
         }
     }

@@ -9,7 +9,8 @@
 //!   `c0 |z(T) − z_f|² + c1 ∫u1² + c2 ∫u2² + c3 ∫ slip`;
 //! * the per-step solve times (median, maximum), fallbacks and cold steps.
 //!
-//! A run succeeds when its final error is within the task's tolerance ([`LoopMetrics::success`]).
+//! A run succeeds when its final error in the robot's own units is within the task's tolerance
+//! ([`LoopMetrics::success`]; for the paper's robot, whose units are 1, the SI error).
 
 use super::ClosedLoop;
 use crate::model::Mode;
@@ -19,9 +20,9 @@ use serde::Serialize;
 /// Median and maximum of the per-step solve times (ms).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct SolveTimes {
-    /// Median (ms) (NaN for no steps).
+    /// Median (ms, or the quantity's unit) (NaN for no steps).
     pub median: f64,
-    /// Maximum (ms) (NaN for no steps).
+    /// Maximum (NaN for no steps).
     pub max: f64,
 }
 
@@ -53,8 +54,11 @@ pub fn median(values: &[f64]) -> f64 {
 /// The measures of the [module docs](self) for one closed loop.
 #[derive(Debug, Clone, Copy)]
 pub struct LoopMetrics {
-    /// `|z(T) − z_f|` over the non-free components.
+    /// `|z(T) − z_f|` over the non-free components (SI).
     pub final_error: f64,
+    /// The same in the robot's own units (`|(z(T) − z_f)/s|`, [`crate::model::distance_in_units`]):
+    /// what [`LoopMetrics::success`] judges.
+    pub final_error_units: f64,
     /// First time each wheel rolls (s) (`None` for a wheel that never rolls).
     pub first_rolling_time: [Option<f64>; 2],
     /// `∫ u1² + u2² dt` over the motor phases on the plant.
@@ -74,6 +78,7 @@ impl LoopMetrics {
     pub fn of(run: &ClosedLoop, ocp: &OcpConfig) -> Self {
         let plant = &run.plant;
         let final_error = ocp.terminal_error(&plant.state());
+        let final_error_units = ocp.terminal_error_units(&plant.state());
         let initial_modes = plant
             .samples()
             .first()
@@ -97,6 +102,7 @@ impl LoopMetrics {
         let times: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
         Self {
             final_error,
+            final_error_units,
             first_rolling_time,
             motor_energy: q.motor_effort[0] + q.motor_effort[1],
             closed_loop_cost,
@@ -106,8 +112,9 @@ impl LoopMetrics {
         }
     }
 
-    /// The final error is within `tolerance`.
+    /// The final error **in the robot's units** is within `tolerance` (`[task] tolerance`, in
+    /// robot units; for the paper's robot the SI error, every unit being 1).
     pub fn success(&self, tolerance: f64) -> bool {
-        self.final_error <= tolerance
+        self.final_error_units <= tolerance
     }
 }

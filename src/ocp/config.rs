@@ -115,6 +115,13 @@ impl OcpConfig {
         crate::model::distance_to_target(z, &self.target, &self.free)
     }
 
+    /// The same distance in the robot's own units (of `params`): the success criterion
+    /// ([`crate::model::distance_in_units`]).
+    pub fn terminal_error_units(&self, z: &[f64; NX]) -> f64 {
+        let units = crate::model::Units::of(&self.params);
+        crate::model::distance_in_units(z, &self.target, &self.free, &units)
+    }
+
     /// Step length `h = T / N`.
     pub fn step(&self) -> f64 {
         self.horizon / self.intervals as f64

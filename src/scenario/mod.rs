@@ -15,7 +15,8 @@
 //! free = []                       # names among x y theta vx vy omega w1 w2; default []
 //! horizon = 8.0                   # T (s)
 //! intervals = 80                  # N
-//! tolerance = 0.05                # success: |z(T) − z_f| over non-free components; default 0.05
+//! tolerance = 0.05                # success: |(z(T) − z_f)/s| over non-free components, each in its
+//!                                 # robot unit s (ℓ, 1, ℓ/τ, 1/τ; `model::distance_in_units`); 0.05
 //! # Tracking (optional): a reference instead of the target (which may then be left out)
 //! # reference = "path.csv"        # relative to this file: t,x,y,theta[,vx,omega]
 //! # reference = { shape = "circle", radius = 2.0, speed = 1.0 }   # or figure8, curvature_eight, lane_change
@@ -174,7 +175,10 @@ pub struct Task {
     pub horizon: f64,
     /// Number of intervals `N`.
     pub intervals: usize,
-    /// Success threshold on `|z(T) − z_f|` over the non-free components.
+    /// Success threshold on the final error **in the robot's units**, `|(z(T) − z_f)/s|` over the
+    /// non-free components (`s` the unit of each component, [`crate::model::Units::state`]). For
+    /// the paper's robot every unit is 1, so this is the SI error the paper's tasks used; on
+    /// another robot a position-only SI tolerance `d` (m) is `d / ℓ` here.
     pub tolerance: f64,
     /// The reference to track (`[task] reference`), as written.
     pub reference_source: Option<RawReference>,
@@ -204,9 +208,16 @@ impl Task {
             .collect()
     }
 
-    /// Euclidean distance `|z − z_f|` over the non-free components.
+    /// Euclidean distance `|z − z_f|` over the non-free components (SI).
     pub fn terminal_error(&self, z: &[f64; NX]) -> f64 {
         crate::model::distance_to_target(z, &self.target, &self.free)
+    }
+
+    /// The same distance in the units of `robot` ([`crate::model::distance_in_units`]): what
+    /// `tolerance` bounds.
+    pub fn terminal_error_units(&self, z: &[f64; NX], robot: &Params) -> f64 {
+        let units = crate::model::Units::of(robot);
+        crate::model::distance_in_units(z, &self.target, &self.free, &units)
     }
 }
 
