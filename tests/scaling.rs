@@ -232,3 +232,43 @@ fn reflected_rotor_inertia_adds_to_the_spin_and_is_validated() {
         assert_eq!(e.key(), Some(format!("robot.{key}").as_str()), "{e}");
     }
 }
+
+/// Success is judged in the robot's units (`LoopMetrics::success`, `summary.json`'s
+/// `final_error_units`): the closed loop of task 1 and its geometrically similar copies (factors
+/// 2^k, so every conversion is exact) end in the same nondimensional state, so their errors in
+/// robot units and their successes agree, while the SI error (metres, radians and rad/s mixed)
+/// grows with the length scale and would fail the 64× copy under the old SI criterion.
+#[test]
+fn success_in_robot_units_is_invariant_under_scaling() {
+    use slipmpc::jobs::{closed_loop_problem, mpc_settings};
+    use slipmpc::mpc::{self, LoopMetrics};
+    let run = |case: &Case| {
+        let s = case.scenario();
+        let mut settings = mpc_settings(&s);
+        // As in `solve`: the SI defect tolerance is the one setting that is not scale-free.
+        settings.controller.planner.defect_tol = 1e3;
+        let problem = closed_loop_problem(&s);
+        let r = mpc::run(&problem, &settings, &mut Silent).unwrap();
+        let m = LoopMetrics::of(&r, &problem.ocp);
+        (m, m.success(s.task.tolerance), s.task.tolerance)
+    };
+    let base = paper();
+    let (m0, ok0, tol) = run(&base);
+    assert!(ok0, "task 1 fails: {}", m0.final_error_units);
+    // The paper's robot: robot units are SI.
+    assert_eq!(m0.final_error_units, m0.final_error);
+    let mut si_would_fail = false;
+    for (kl, km) in [(64.0, 1.0), (1.0 / 16.0, 128.0)] {
+        let (m, ok, _) = run(&base.similar(kl, km));
+        let gap = (m.final_error_units - m0.final_error_units).abs();
+        assert!(
+            gap <= 1e-6 * m0.final_error_units,
+            "× ({kl}, {km}): {} against {} in robot units",
+            m.final_error_units,
+            m0.final_error_units
+        );
+        assert_eq!(ok, ok0, "× ({kl}, {km}): success differs");
+        si_would_fail |= m.final_error > tol;
+    }
+    assert!(si_would_fail, "the SI error should depend on the scale");
+}
