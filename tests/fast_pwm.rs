@@ -80,7 +80,8 @@ fn compare(c: &Case, f: f64) -> ([f64; NX], f64, Plant, Plant) {
         for z in [a.state(), b.state()] {
             for i in 0..2 {
                 let ub = slipmpc::model::brake_torque(&p, z[6 + i]);
-                let dw = (c.torque[i] - ub).abs() * c.duty * (1.0 - c.duty) / (f * p.spin_inertia());
+                let dw =
+                    (c.torque[i] - ub).abs() * c.duty * (1.0 - c.duty) / (f * p.spin_inertia());
                 ripple = ripple.max(dw / unit[6]);
             }
         }
@@ -167,10 +168,7 @@ fn fast_pwm_at_the_duty_bounds_is_the_motor_or_the_brake() {
     let p = burger(0.6);
     let z0 = [0.0, 0.0, 0.0, 0.05, 0.0, 0.0, 0.05 / -0.033, 0.05 / -0.033];
     for how in [PwmIntegration::Averaged, PwmIntegration::Pulsed] {
-        for (duty, plain) in [
-            (1.0, Phase::motor(H, [0.01, 0.02])),
-            (0.0, Phase::brake(H)),
-        ] {
+        for (duty, plain) in [(1.0, Phase::motor(H, [0.01, 0.02])), (0.0, Phase::brake(H))] {
             let mut a = plant(p, z0, how);
             let mut b = plant(p, z0, how);
             a.advance(&Phase::fast_pwm(H, [0.01, 0.02], duty, 20_000.0))

@@ -250,7 +250,11 @@ fn motor_figures_give_the_shorted_winding_brake() {
         "[robot]\nstall_torque = 1.4\nno_load_speed = {rpm57}"
     )))
     .unwrap();
-    assert!((s.robot.brake_gain - 0.2345).abs() < 5e-5, "{}", s.robot.brake_gain);
+    assert!(
+        (s.robot.brake_gain - 0.2345).abs() < 5e-5,
+        "{}",
+        s.robot.brake_gain
+    );
     assert_eq!(s.robot.brake_gain, 1.4 / rpm57);
     assert_eq!(s.robot.torque_limit, 1.4);
     assert_eq!(s.plant.brake_gain, s.robot.brake_gain);

@@ -23,9 +23,14 @@ The model
 * The brake: during a brake phase the actuator applies the brake law ``-K_b clip(w, ±u_max/K_b)``
   of the current spin rate, at every physics step.
 
-The input of one control interval is slipmpc's list of phases ``(duration, brake_on, (u1, u2))``.
+The input of one control interval is slipmpc's list of phases ``(duration, brake_on, (u1, u2))``,
+or ``(duration, False, (u1, u2), duty, frequency)`` for fast PWM (``realization = "fast_pwm"``).
 Phase boundaries need not fall on the physics grid: each physics step applies the time-weighted
 mean of the torques of the phases it overlaps, so a PWM duty cycle is realised exactly on average.
+A 1 kHz physics step cannot resolve a 20 kHz switching: a fast-PWM phase applies, at every physics
+step, its mean torque ``duty u + (1 - duty) u_brake(w)`` with the brake law of the current spin
+rate, which MODEL.md §7 shows is the mean current (and torque) of an H-bridge in slow decay; the
+switching only adds a ripple far above the physics rate.
 """
 
 from __future__ import annotations
@@ -219,7 +224,8 @@ class MujocoRobot:
         return -kb * min(max(w, -u_max / kb), u_max / kb)
 
     def apply(self, phases) -> None:
-        """Applies one interval's phases ``(duration, brake_on, (u1, u2))`` at the physics rate."""
+        """Applies one interval's phases at the physics rate: ``(duration, brake_on, (u1, u2))``, or
+        ``(duration, False, (u1, u2), duty, frequency)`` (fast PWM: its mean torque)."""
         total = sum(p[0] for p in phases)
         n = max(1, round(total / self.dt))
         bounds = np.cumsum([0.0] + [p[0] for p in phases])
@@ -229,16 +235,17 @@ class MujocoRobot:
             z = self.state()
             u = np.zeros(2)
             motor_sq = 0.0
-            for (dur, brake_on, torque), lo, hi in zip(phases, bounds[:-1], bounds[1:]):
+            for phase, lo, hi in zip(phases, bounds[:-1], bounds[1:]):
+                brake_on, torque = phase[1], phase[2]
+                # The share of the phase the motor drives: 1, 0 (brake) or a fast PWM's duty.
+                duty = 0.0 if brake_on else (float(phase[3]) if len(phase) == 5 else 1.0)
                 frac = max(0.0, min(b, hi) - max(a, lo)) / self.dt
                 if frac <= 0.0:
                     continue
-                if brake_on:
-                    u += frac * np.array([self.brake_torque(z[6]), self.brake_torque(z[7])])
-                else:
-                    tq = np.clip(np.asarray(torque, dtype=float), -u_max, u_max)
-                    u += frac * tq
-                    motor_sq += frac * float(tq @ tq)
+                brake = np.array([self.brake_torque(z[6]), self.brake_torque(z[7])])
+                tq = np.clip(np.asarray(torque, dtype=float), -u_max, u_max)
+                u += frac * (duty * tq + (1.0 - duty) * brake)
+                motor_sq += frac * duty * float(tq @ tq)
             self._set_friction(z)
             self.data.ctrl[:] = u
             mujoco.mj_step(self.model, self.data)

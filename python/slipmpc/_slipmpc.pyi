@@ -10,8 +10,16 @@ import numpy.typing as npt
 
 __version__: str
 
-#: ``(duration [s], brake_on, (u1, u2) [N m])``: one piecewise-constant input of the plant.
-Phase = Tuple[float, bool, Tuple[float, float]]
+#: ``(duration [s], brake_on, (u1, u2) [N m])``: one piecewise-constant input of the plant, or
+#: ``(duration [s], False, (u1, u2) [N m], duty, frequency [Hz])``: fast PWM (``[mpc] realization =
+#: "fast_pwm"``), the drive on for the share ``duty`` of every period ``1/frequency``, the brake for
+#: the rest; the plant integrates it as ``[plant] fast_pwm`` says (``"averaged"``: the mean torque
+#: ``duty u + (1 - duty) u_brake(w)``; ``"pulsed"``: every pulse). Code that unpacks three items
+#: keeps working for the other realisations.
+Phase = Union[
+    Tuple[float, bool, Tuple[float, float]],
+    Tuple[float, bool, Tuple[float, float], float, float],
+]
 #: A state ``[x, y, theta, vx, vy, omega, w1, w2]``: a float64 array or a sequence of 8 numbers.
 StateLike = Union[npt.NDArray[np.float64], Sequence[float]]
 PathLike = Union[str, os.PathLike[str]]

@@ -120,7 +120,9 @@ impl PyCommand {
     }
 
     /// The input to apply over the interval, in order: `(duration, brake_on, (u1, u2))`
-    /// (durations sum to the interval; PWM: motors for α h, then the brake).
+    /// (durations sum to the interval; PWM: motors for α h, then the brake), and for fast PWM
+    /// (`realization = "fast_pwm"`) one `(h, False, (u1, u2), α, pwm_hz)`: drive and brake
+    /// alternating at `pwm_hz` with duty α.
     #[getter]
     fn phases<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let items = self
@@ -128,7 +130,10 @@ impl PyCommand {
             .iter()
             .map(|p| {
                 let torque = PyTuple::new(py, p.torque)?;
-                (p.duration, p.brake_on, torque).into_pyobject(py)
+                match p.pwm {
+                    None => (p.duration, p.brake_on, torque).into_pyobject(py),
+                    Some(f) => (p.duration, p.brake_on, torque, f.duty, f.frequency).into_pyobject(py),
+                }
             })
             .collect::<PyResult<Vec<_>>>()?;
         PyList::new(py, items)

@@ -3,8 +3,10 @@
 //! The real robot of the scenario (`[robot]` overridden by `[plant]`) from the task's initial state,
 //! with the plant settings `slipmpc run` uses and the scenario's friction patch installed, so that
 //! a Python loop `Controller.step` → `Plant.apply` reproduces `slipmpc run`. Inputs are phases
-//! `(duration, brake_on, (u1, u2))`, exactly those `Command.phases` holds. The GIL is released
-//! while the plant integrates.
+//! `(duration, brake_on, (u1, u2))`, or `(duration, False, (u1, u2), duty, frequency)` for fast
+//! PWM (drive at `(u1, u2)` for the share `duty` of every period of `1/frequency` s, brake for the
+//! rest; integrated as the scenario's `[plant] fast_pwm` says), exactly those `Command.phases`
+//! holds. The GIL is released while the plant integrates.
 
 use crate::convert::{finite, sim_err, state_from, to_py};
 use crate::scenario::PyScenario;
@@ -25,7 +27,8 @@ pub struct PyPlant {
     inner: Plant,
 }
 
-/// One phase from a Python `(duration, brake_on, torque)` (or a `Phase`-like sequence of three).
+/// One phase from a Python `(duration, brake_on, torque)` or `(duration, brake_on, torque, duty,
+/// frequency)` (fast PWM), or a list of the same.
 fn phase_from(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<Phase> {
     let what = format!("phases[{i}]");
     let items: Vec<Bound<'_, PyAny>> = if let Ok(t) = obj.cast::<PyTuple>() {
@@ -37,9 +40,10 @@ fn phase_from(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<Phase> {
             "{what} must be a tuple (duration, brake_on, (u1, u2))"
         )));
     };
-    if items.len() != 3 {
+    if items.len() != 3 && items.len() != 5 {
         return Err(PyValueError::new_err(format!(
-            "{what} must have 3 items (duration, brake_on, (u1, u2)), got {}",
+            "{what} must have 3 items (duration, brake_on, (u1, u2)) or 5 (…, duty, frequency), \
+             got {}",
             items.len()
         )));
     }
@@ -65,10 +69,37 @@ fn phase_from(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<Phase> {
     }
     finite(torque[0], &format!("{what}: torque[0]"))?;
     finite(torque[1], &format!("{what}: torque[1]"))?;
+    let pwm = if items.len() == 5 {
+        let number = |k: usize, name: &str| -> PyResult<f64> {
+            items[k]
+                .extract()
+                .map_err(|_| PyTypeError::new_err(format!("{what}: {name} must be a number")))
+        };
+        let (duty, frequency) = (number(3, "duty")?, number(4, "frequency")?);
+        if !(0.0..=1.0).contains(&duty) {
+            return Err(PyValueError::new_err(format!(
+                "{what}: duty = {duty} must lie in [0, 1]"
+            )));
+        }
+        if !(frequency.is_finite() && frequency > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "{what}: frequency = {frequency} must be positive and finite (Hz)"
+            )));
+        }
+        if brake_on {
+            return Err(PyValueError::new_err(format!(
+                "{what}: a fast-PWM phase has brake_on = False (its duty says how long it brakes)"
+            )));
+        }
+        Some(slipmpc::sim::FastPwm { duty, frequency })
+    } else {
+        None
+    };
     Ok(Phase {
         duration,
         brake_on,
         torque: [torque[0], torque[1]],
+        pwm,
     })
 }
 
@@ -82,7 +113,11 @@ impl PyPlant {
             Some(z) => state_from(z, "state")?,
             None => s.task.initial_state,
         };
-        let mut inner = Plant::new(s.plant, z0, Settings::default()).map_err(sim_err)?;
+        let settings = Settings {
+            fast_pwm: s.plant_pwm,
+            ..Settings::default()
+        };
+        let mut inner = Plant::new(s.plant, z0, settings).map_err(sim_err)?;
         if s.disturbance.patch.is_some() {
             inner
                 .set_friction_patch(s.disturbance.patch)

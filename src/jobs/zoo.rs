@@ -384,7 +384,12 @@ pub fn cases(robots: &[(String, Scenario)]) -> Vec<ZooCase> {
 }
 
 /// Runs one case: the open-loop solve, the closed loop, its outputs under `out/<case>/`.
-pub fn run_case(case: &ZooCase, out: &Path, plots: bool, variant: &str) -> Result<ZooRow, JobError> {
+pub fn run_case(
+    case: &ZooCase,
+    out: &Path,
+    plots: bool,
+    variant: &str,
+) -> Result<ZooRow, JobError> {
     let s = &case.scenario;
     let settings = planner_settings(s);
     let mut planner = Planner::new(ocp_config(s), &settings)?;

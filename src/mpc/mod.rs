@@ -15,7 +15,8 @@ pub use closed_loop::{
     MpcSettings, PlannedPath, Realization, StatusCounts, StepObserver, StepRecord,
 };
 pub use controller::{
-    realize, Command, Controller, ControllerSettings, Horizon, DEFAULT_PWM_HZ, Phases, Scheme, StepFaults, Tracking,
+    realize, Command, Controller, ControllerSettings, Horizon, Phases, Scheme, StepFaults,
+    Tracking, DEFAULT_PWM_HZ,
 };
 pub use metrics::{LoopMetrics, SolveTimes};
 pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

@@ -58,9 +58,8 @@ pub fn resolve(table: &toml::Table, table_name: &str, path: &Path) -> Result<Par
     let mut figures = [None; 4];
     for (slot, key) in figures.iter_mut().zip(MOTOR_KEYS) {
         if let Some(v) = rest.remove(key) {
-            *slot = Some(number(&v).ok_or_else(|| {
-                parse(format!("`{key}` = {v} must be a number"))
-            })?);
+            *slot =
+                Some(number(&v).ok_or_else(|| parse(format!("`{key}` = {v} must be a number")))?);
         }
     }
     let mut params: Params = toml::Value::Table(rest)
@@ -69,8 +68,11 @@ pub fn resolve(table: &toml::Table, table_name: &str, path: &Path) -> Result<Par
     let invalid = |key: &str, value: f64, reason: String| {
         Invalid::new(format!("{table_name}.{key}"), value, reason).into_error(path)
     };
-    params.validate().map_err(|e| invalid(e.field, e.value, e.reason.into()))?;
-    let Some(motor) = motor(&figures, params.gear_ratio, table_name).map_err(|e| e.into_error(path))?
+    params
+        .validate()
+        .map_err(|e| invalid(e.field, e.value, e.reason.into()))?;
+    let Some(motor) =
+        motor(&figures, params.gear_ratio, table_name).map_err(|e| e.into_error(path))?
     else {
         return Ok(params);
     };
@@ -169,7 +171,11 @@ fn motor(
         (Some(s), Some(w)) => (s, w),
     };
     Motor::at_wheel(stall.0, speed.0).map(Some).map_err(|e| {
-        let k = if e.field == "stall_torque" { stall.1 } else { speed.1 };
+        let k = if e.field == "stall_torque" {
+            stall.1
+        } else {
+            speed.1
+        };
         Invalid::new(key(k), e.value, "must be a positive finite number")
     })
 }

@@ -518,7 +518,11 @@ impl Plant {
                 let mut boundary = self.modes;
                 for k in 0..periods as u64 {
                     self.pulsing = true;
-                    let r = self.pulse_period(&brake, &drive, (k + 1 == periods as u64).then_some(t_end));
+                    let r = self.pulse_period(
+                        &brake,
+                        &drive,
+                        (k + 1 == periods as u64).then_some(t_end),
+                    );
                     self.pulsing = false;
                     r?;
                     self.log_period_modes(&mut boundary);
@@ -541,7 +545,12 @@ impl Plant {
     }
 
     /// One period of a pulsed fast PWM: brake, drive, brake; the last period ends at `end`.
-    fn pulse_period(&mut self, brake: &Phase, drive: &Phase, end: Option<f64>) -> Result<(), SimError> {
+    fn pulse_period(
+        &mut self,
+        brake: &Phase,
+        drive: &Phase,
+        end: Option<f64>,
+    ) -> Result<(), SimError> {
         self.integrate(brake)?;
         self.integrate(drive)?;
         let tail = end.map_or(brake.duration, |t| (t - self.t).max(0.0));

@@ -51,7 +51,13 @@ const verdict = TK
     TK.in_band_fraction !== undefined ? `${fmt(100 * TK.in_band_fraction)} % in band` : "",
     TK.sliding_time !== undefined ? `sliding ${fmt(TK.sliding_time)} s` : ""]
   : [S.success === undefined ? "" : S.success ? "reached the target" : "did NOT reach the target",
-    S.final_error !== undefined ? `final error ${fmt(S.final_error)}` : ""];
+    // Success is judged in the robot's units (summary.json's final_error_units); SI beside it.
+    S.final_error_units !== undefined
+      ? `final error ${fmt(S.final_error_units)} in robot units (tolerance ${fmt(S.tolerance)}; SI ${fmt(S.final_error)})`
+      : S.final_error !== undefined ? `final error ${fmt(S.final_error)}` : "",
+    S.prediction_error && Number.isFinite(S.prediction_error.median)
+      ? `one-step prediction error ${fmt(S.prediction_error.median)} median, ${fmt(S.prediction_error.max)} max`
+      : ""];
 htmlEl("p", { class: "sub" }, head, verdict.concat([`${fmt(T1 - T0)} s, ${N} samples`]).filter((x) => x).join(" · "));
 const controls = htmlEl("div", { class: "controls" }, app);
 const playBtn = htmlEl("button", { id: "play", type: "button" }, controls, "▶ play");

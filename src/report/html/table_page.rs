@@ -216,6 +216,11 @@ pub fn read_table(dir: &Path, kind: TableKind) -> Result<TableInput, ReportError
             let (text, value) = read_json(&path)?;
             let rows = zoo_rows(&path, &text, &value)?;
             let title = value["name"].as_str().unwrap_or("robot zoo").to_owned();
+            // The `[mpc]` variant of the run (`zoo --set`), when the file names one.
+            let title = match value["variant"].as_str() {
+                Some(v) => format!("{title} ({v})"),
+                None => title,
+            };
             (rows, text, "null".to_owned(), title)
         }
         TableKind::Sweep => {
