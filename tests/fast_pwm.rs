@@ -132,12 +132,11 @@ fn averaged_plant_is_the_pulsed_one_within_the_ripple_at_20_khz() {
             a.events().len(),
             b.events().len()
         );
-        for i in 0..NX {
+        for (i, d) in d20.iter().enumerate() {
             assert!(
-                d20[i] <= ripple20,
-                "{}: component {i} differs by {:e} > ripple {ripple20:e}",
-                c.name,
-                d20[i]
+                *d <= ripple20,
+                "{}: component {i} differs by {d:e} > ripple {ripple20:e}",
+                c.name
             );
         }
         // First order in 1/f: doubling the frequency halves the difference (and the ripple).

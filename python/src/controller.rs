@@ -132,7 +132,9 @@ impl PyCommand {
                 let torque = PyTuple::new(py, p.torque)?;
                 match p.pwm {
                     None => (p.duration, p.brake_on, torque).into_pyobject(py),
-                    Some(f) => (p.duration, p.brake_on, torque, f.duty, f.frequency).into_pyobject(py),
+                    Some(f) => {
+                        (p.duration, p.brake_on, torque, f.duty, f.frequency).into_pyobject(py)
+                    }
                 }
             })
             .collect::<PyResult<Vec<_>>>()?;
