@@ -98,3 +98,32 @@ def test_states_of_other_dtypes_and_layouts_are_accepted():
     z = np.array([0.0, 4.0, 1.0, 0, 0, 0, 1.0, 1.0])
     for view in (z.astype(np.float32), z.tolist(), tuple(z), np.repeat(z, 2)[::2]):
         np.testing.assert_allclose(slipmpc.Plant(PAPER, state=view).state, z, rtol=1e-7)
+
+
+def test_fast_pwm_phase_is_the_mean_torque_and_the_controller_emits_it():
+    # A fast-PWM phase (duration, False, torque, duty, frequency) on the averaged plant: from a
+    # wheel spin with the brake unsaturated (|w| < u_max / K_b = 3) the mean torque is
+    # duty * u + (1 - duty) * (-K_b w); at duty 1 it is the motor phase, at duty 0 the brake phase.
+    z0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0]
+    for duty, plain in [(1.0, (0.2, False, (3.0, -2.0))), (0.0, (0.2, True, (0.0, 0.0)))]:
+        a, b = slipmpc.Plant(PAPER, z0), slipmpc.Plant(PAPER, z0)
+        a.apply([(0.2, False, (3.0, -2.0), duty, 20000.0)])
+        b.apply([plain])
+        assert np.array_equal(a.state, b.state)
+    half = slipmpc.Plant(PAPER, z0)
+    half.apply([(0.2, False, (3.0, -2.0), 0.5, 20000.0)])
+    assert abs(half.energy_residual) < 1e-9
+    # Bad duties and frequencies raise.
+    for bad in [(0.1, False, (0.0, 0.0), 1.5, 2e4), (0.1, False, (0.0, 0.0), 0.5, 0.0),
+                (0.1, True, (0.0, 0.0), 0.5, 2e4)]:
+        with pytest.raises(ValueError):
+            half.apply([bad])
+    # The controller's fast-PWM command is one such phase over the interval.
+    text = open(scenario_path("paper-point.toml")).read() + '\n[mpc]\nrealization = "fast_pwm"\n'
+    s = slipmpc.Scenario.from_toml(text, "fast.toml")
+    cmd = slipmpc.Controller(s).step(0.0, s.task["initial_state"])
+    ph = cmd.phases
+    assert sum(p[0] for p in ph) == pytest.approx(0.1)
+    if 0.0 < cmd.alpha < 1.0:
+        assert len(ph) == 1 and len(ph[0]) == 5
+        assert ph[0][3] == pytest.approx(cmd.alpha) and ph[0][4] == 20000.0
