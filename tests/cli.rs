@@ -200,6 +200,22 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     );
     assert_eq!(code(&["compare", &point, "--intervals", "4,0"]), Some(2));
     assert_eq!(code(&["zoo", "--jobs", "0", "--out", out]), Some(2));
+    // `zoo --set` takes keys of [mpc] only (usage error otherwise); an unknown key or a value out
+    // of range is an error naming it, before any case runs.
+    assert_eq!(
+        code(&["zoo", "--set", "task.horizon=1", "--out", out]),
+        Some(2)
+    );
+    let robots = src("scenarios/robots");
+    for (set, named) in [("mpc.bogus=1", "bogus"), ("mpc.pwm_hz=0", "pwm_hz")] {
+        let args = [
+            "zoo", "--robots", &robots, "--only", "paper", "--set", set, "--out", out,
+        ];
+        let o = slipmpc(&d, &args);
+        assert_eq!(o.status.code(), Some(1), "{set}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.starts_with("error: ") && err.contains(named), "{err}");
+    }
     let sweep = src("sweeps/ci.toml");
     assert_eq!(
         code(&["sweep", &sweep, "--jobs", "0", "--out", out]),

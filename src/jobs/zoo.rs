@@ -276,12 +276,12 @@ pub fn apply_overrides(
     set: &[MpcOverride],
 ) -> Result<crate::scenario::MpcTable, JobError> {
     let invalid = |o: &MpcOverride, reason: String| JobError::Invalid {
-        field: "--set",
+        field: "set",
         value: o.to_string(),
         reason,
     };
     let mut table = toml::Table::try_from(mpc).map_err(|e| JobError::Invalid {
-        field: "--set",
+        field: "set",
         value: String::new(),
         reason: e.to_string(),
     })?;
@@ -297,7 +297,7 @@ pub fn apply_overrides(
     toml::Value::Table(table)
         .try_into()
         .map_err(|e: toml::de::Error| JobError::Invalid {
-            field: "--set",
+            field: "set",
             value: String::new(),
             reason: e.message().to_owned(),
         })
