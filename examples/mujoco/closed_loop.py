@@ -73,6 +73,8 @@ def _summary(scenario, z, grip, motor_energy, solve_ms, wall, path, cmd) -> dict
         "planned_friction": None if cmd.friction is None else cmd.friction["planned"],
         "final_state": [float(v) for v in z],
         "final_error": scenario.terminal_error(z),
+        # The success measure: the same error in the robot's units (tolerance bounds it).
+        "final_error_units": scenario.terminal_error_units(z),
         "first_grip": grip,
         "both_grip": both,
         "motor_energy": motor_energy,
@@ -126,13 +128,14 @@ def table(name: str, mj: dict, ours: dict, tolerance: float) -> str:
     fmt = lambda v, f: "never" if v is None else format(v, f)
     rows = [
         ("final error", "final_error", ".5f"),
+        ("  in robot units", "final_error_units", ".5f"),
         ("both wheels grip (s)", "both_grip", ".3f"),
         ("motor energy", "motor_energy", ".4g"),
         ("solve ms median", "solve_ms_median", ".2f"),
         ("solve ms max", "solve_ms_max", ".1f"),
         ("wall (s)", "wall_s", ".2f"),
     ]
-    out = [f"{name} (tolerance {tolerance})", f"{'':24}{'MuJoCo':>12}{'slipmpc plant':>16}"]
+    out = [f"{name} (tolerance {tolerance} in robot units)", f"{'':24}{'MuJoCo':>12}{'slipmpc plant':>16}"]
     out += [f"{label:24}{fmt(mj[key], f):>12}{fmt(ours[key], f):>16}" for label, key, f in rows]
     mu = lambda run: "-" if run["planned_friction"] is None else format(run["planned_friction"][0], ".3f")
     out.append(f"{'planned mu_d (last)':24}{mu(mj):>12}{mu(ours):>16}")

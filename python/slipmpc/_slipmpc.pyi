@@ -61,7 +61,9 @@ class Scenario:
     def step(self) -> float:
         """The control interval ``h = T / N`` (s)."""
     def terminal_error(self, state: StateLike) -> float:
-        """``|z - z_f|`` over the task's non-free components."""
+        """``|z - z_f|`` over the task's non-free components (SI)."""
+    def terminal_error_units(self, state: StateLike) -> float:
+        """``|(z - z_f)/s|`` in the robot's units: what ``tolerance`` bounds (``success``)."""
     def to_dict(self) -> dict[str, Any]: ...
 
 class Plant:

@@ -112,10 +112,17 @@ impl PyScenario {
         self.inner.task.step()
     }
 
-    /// `|z − z_f|` over the task's non-free components (the success measure).
+    /// `|z − z_f|` over the task's non-free components (SI).
     fn terminal_error(&self, state: &Bound<'_, PyAny>) -> PyResult<f64> {
         let z = crate::convert::state_from(state, "state")?;
         Ok(self.inner.task.terminal_error(&z))
+    }
+
+    /// The same in the robot's own units, `|(z − z_f)/s|` (the success measure: `tolerance`
+    /// bounds it; equal to `terminal_error` for the paper's robot).
+    fn terminal_error_units(&self, state: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let z = crate::convert::state_from(state, "state")?;
+        Ok(self.inner.task.terminal_error_units(&z, &self.inner.robot))
     }
 
     /// The whole validated scenario as a dict.

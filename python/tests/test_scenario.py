@@ -100,3 +100,15 @@ def test_from_dict_rejects_nan_and_none():
     table["task"]["horizon"] = None
     with pytest.raises(ValueError, match="task.horizon"):
         slipmpc.Scenario.from_dict(table)
+
+
+def test_terminal_error_in_robot_units_is_the_success_measure():
+    # The paper's robot: every unit is 1, so both errors agree; a TurtleBot3 Burger: each
+    # component is divided by its unit (length L = 0.08 m for x, y; 1/tau for the wheel rates).
+    paper = slipmpc.Scenario.load(scenario_path("paper-point.toml"))
+    z = [0.01, -0.02, 0.03, 0.0, 0.0, 0.0, 0.1, -0.1]
+    assert paper.terminal_error_units(z) == pytest.approx(paper.terminal_error(z), abs=1e-15)
+    burger = slipmpc.Scenario.load(scenario_path("robots/turtlebot3-burger.toml"))
+    tau = (0.08 / 9.8) ** 0.5 / (1.0 / 9.8) ** 0.5
+    want = ((0.01 / 0.08) ** 2 + (0.02 / 0.08) ** 2 + 0.03 ** 2 + 2 * (0.1 * tau) ** 2) ** 0.5
+    assert burger.terminal_error_units(z) == pytest.approx(want, rel=1e-9)
