@@ -105,3 +105,23 @@ fn sum_up_rounding_realisation_keeps_the_brake_integral_within_half_a_step() {
         );
     }
 }
+
+/// The estimator under fast PWM: it reads a fast-PWM interval with its mean torque
+/// `α u + (1 − α) u_brake(w)` (what the averaged plant applies), so it learns the slippery floor's
+/// μ_d = 0.48 as under the one-pulse PWM, and the closed loop still reaches the target.
+#[test]
+fn adaptation_learns_the_floor_under_fast_pwm() {
+    let mut s = load("paper-point-slippery-adaptive");
+    s.mpc.realization = slipmpc::mpc::Realization::FastPwm;
+    let run = run_closed_loop(&s, &mut Silent).unwrap();
+    let sum = summarize(&s, &run);
+    // Some interval must actually mix drive and brake, or this tests nothing new.
+    assert!(run.steps.iter().any(|r| r.alpha > 0.0 && r.alpha < 1.0));
+    let last = run.friction.last().expect("estimates");
+    assert!(
+        (last.mu_dynamic - 0.48).abs() < 0.01,
+        "μ_d estimate {}",
+        last.mu_dynamic
+    );
+    assert!(sum.success, "final error {}", sum.final_error);
+}
