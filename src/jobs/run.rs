@@ -131,6 +131,9 @@ pub struct RunSummary {
     pub patch_crossings: Vec<PatchCrossing>,
     /// The plant's mode changes.
     pub events: Vec<EventRecord>,
+    /// Mode changes inside the pulses of a pulsed fast PWM (`[plant] fast_pwm = "pulsed"`),
+    /// counted apart from `events` ([`crate::sim::Plant::pulse_mode_changes`]).
+    pub pulse_mode_changes: u64,
     /// Kinetic-energy change minus the work of torques and friction on the plant.
     pub energy_residual: f64,
     /// The online friction estimate per step (`[mpc] adapt_friction = true` only).
@@ -266,6 +269,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         disturbance: run.disturbance.clone(),
         patch_crossings: plant.patch_crossings().to_vec(),
         events: plant.events().iter().map(EventRecord::from).collect(),
+        pulse_mode_changes: plant.pulse_mode_changes(),
         energy_residual: plant.energy_residual(),
         friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
         tracking,

@@ -73,6 +73,9 @@ pub struct SimulationSummary {
     pub final_modes: [&'static str; 2],
     /// Mode changes.
     pub events: Vec<EventRecord>,
+    /// Mode changes inside the pulses of a pulsed fast PWM (`[plant] fast_pwm = "pulsed"`), counted
+    /// apart from `events` ([`Plant::pulse_mode_changes`]).
+    pub pulse_mode_changes: u64,
     /// `ΔKE − (W_torque + W_friction)` (minus external jumps) (J).
     pub energy_residual: f64,
     /// Kinetic energy at the start and at the end (J).
@@ -97,6 +100,7 @@ impl SimulationSummary {
             initial_modes: initial.map(Mode::name),
             final_modes: plant.modes().map(Mode::name),
             events: plant.events().iter().map(EventRecord::from).collect(),
+            pulse_mode_changes: plant.pulse_mode_changes(),
             energy_residual: plant.energy_residual(),
             kinetic_energy: [plant.initial_kinetic_energy(), plant.kinetic_energy()],
             quadratures: plant.quadratures(),
