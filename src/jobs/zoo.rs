@@ -580,3 +580,48 @@ pub fn format_table(rows: &[ZooRow]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_are_read_like_the_scenario_key() {
+        let parse = |s: &str| s.parse::<MpcOverride>().unwrap();
+        let base = crate::scenario::MpcTable::default();
+        let set = [
+            parse("mpc.realization=fast_pwm"),
+            parse("mpc.pwm_hz = 10000"),
+            parse("mpc.warm_start=false"),
+        ];
+        let mpc = apply_overrides(&base, &set).unwrap();
+        assert_eq!(mpc.realization, crate::mpc::Realization::FastPwm);
+        assert_eq!(mpc.pwm_hz, 10_000.0);
+        assert!(!mpc.warm_start);
+        assert_eq!(mpc.guard_ratio, base.guard_ratio);
+        // Quoted strings as in a file; later overrides win.
+        let again = apply_overrides(&mpc, &[parse("mpc.realization=\"pwm\"")]).unwrap();
+        assert_eq!(again.realization, crate::mpc::Realization::Pwm);
+        // Unknown keys, wrong types, values out of range and keys outside [mpc] are errors.
+        for bad in [
+            "mpc.bogus=1",
+            "mpc.pwm_hz=fast",
+            "mpc.pwm_hz=-5",
+            "mpc.realization=slow",
+        ] {
+            assert!(apply_overrides(&base, &[parse(bad)]).is_err(), "{bad}");
+        }
+        for bad in ["task.horizon=1", "mpc.=1", "realization", "mpc.a.b=1"] {
+            assert!(bad.parse::<MpcOverride>().is_err(), "{bad}");
+        }
+        let o = ZooOptions {
+            set: set.to_vec(),
+            ..ZooOptions::default()
+        };
+        assert_eq!(
+            o.variant(),
+            "mpc.realization=fast_pwm, mpc.pwm_hz=10000, mpc.warm_start=false"
+        );
+        assert_eq!(ZooOptions::default().variant(), "as written");
+    }
+}
