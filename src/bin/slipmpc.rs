@@ -111,7 +111,8 @@ enum Command {
     ///
     /// Writes `zoo.csv` and `zoo.json` (one row per case: open-loop status, iterations, cold-scheme
     /// ms and largest SI defect; closed-loop success — the final error in the robot's units at most
-    /// 0.05 —, final error, first roll, fallbacks, solve ms median / warm median / max), `zoo.png`
+    /// 0.05, as summary.json's —, final error, first roll, fallbacks, solve ms median / warm median
+    /// / max / max after step 0, one-step prediction error), `zoo.png`
     /// (solve times per robot) and each case's run outputs under `<out>/<case>/`. Prints the table.
     /// Cases run one at a time by default so that their timings compare.
     Zoo(ZooArgs),
@@ -169,6 +170,12 @@ struct ZooArgs {
     /// Also write each case's closed-loop figure.
     #[arg(long)]
     plots: bool,
+    /// Override a key of every robot's `[mpc]` table, as a scenario file would write it
+    /// (repeatable, applied in order; validated like the file's key, unknown keys rejected):
+    /// e.g. `--set mpc.realization=fast_pwm --set mpc.pwm_hz=20000`. The variant is named in
+    /// every row and in zoo.json.
+    #[arg(long, value_name = "mpc.KEY=VALUE")]
+    set: Vec<slipmpc::jobs::zoo::MpcOverride>,
     #[command(flatten)]
     output: Output,
 }
@@ -304,6 +311,12 @@ struct SimulateArgs {
     /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).
     #[arg(long)]
     brake: bool,
+    /// With `--torque`: fast PWM of the torques and the brake with this duty D in [0, 1] (the
+    /// drive on for the share D of every period) at the scenario's `[mpc] pwm_hz`, integrated as
+    /// `[plant] fast_pwm` says (averaged: the mean torque D u + (1 − D) u_brake(w); pulsed: every
+    /// pulse).
+    #[arg(long, value_name = "D", requires = "torque", value_parser = parse_duty)]
+    duty: Option<f64>,
     /// Simulated time (s), positive.
     #[arg(long, value_name = "T", value_parser = parse_duration)]
     duration: f64,
@@ -333,6 +346,17 @@ fn parse_torque(s: &str) -> Result<[f64; 2], String> {
     Ok(out)
 }
 
+fn parse_duty(s: &str) -> Result<f64, String> {
+    let d: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{s}` is not a number: {e}"))?;
+    if !(0.0..=1.0).contains(&d) {
+        return Err(format!("a duty must lie in [0, 1], got `{s}`"));
+    }
+    Ok(d)
+}
+
 fn parse_duration(s: &str) -> Result<f64, String> {
     let t: f64 = s
         .trim()
@@ -358,7 +382,11 @@ fn out_dir(given: &Option<PathBuf>, command: &str, name: &str) -> PathBuf {
 
 fn simulate(args: &SimulateArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    let input = args.torque.map_or(Input::Brake, Input::Torque);
+    let input = match (args.torque, args.duty) {
+        (Some(torque), Some(duty)) => Input::FastPwm { torque, duty },
+        (Some(u), None) => Input::Torque(u),
+        (None, _) => Input::Brake,
+    };
     let dir = out_dir(&args.out, "simulate", &scenario.name);
     let s = slipmpc::jobs::simulate::simulate(&scenario, input, args.duration, &dir)?;
     args.output.print(&s, || simulate_text(&s, args, &dir))
@@ -794,12 +822,14 @@ fn zoo(args: &ZooArgs) -> CliResult {
         only: args.only.clone(),
         jobs: args.jobs,
         plots: args.plots,
+        set: args.set.clone(),
     };
     let progress = ZooProgress {
         output: args.output,
     };
     let rows = zoo::zoo(&options, &args.out, &progress)?;
-    args.output.print(&serde_json::json!({ "rows": rows }), || {
+    let doc = serde_json::json!({ "variant": options.variant(), "rows": rows });
+    args.output.print(&doc, || {
         format!(
             "{}wrote {}/{{zoo.csv, zoo.json, zoo.png}} and one folder per case\n",
             zoo::format_table(&rows),
