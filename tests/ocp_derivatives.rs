@@ -1,10 +1,10 @@
-//! Exact derivatives of both transcriptions against finite differences at random points, and the
+//! Exact derivatives of the transcriptions (smooth, complementarity, pulse) against finite differences at random points, and the
 //! sanity of their sparsity patterns.
 
 mod common;
 
 use proptest::prelude::*;
-use slipmpc::ocp::{ComplementarityTranscription, OcpConfig, SmoothTranscription};
+use slipmpc::ocp::{ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription};
 use slipmpc::solver::Nlp;
 use std::collections::HashSet;
 
@@ -233,6 +233,23 @@ proptest! {
             _ => rng.uniform(0.0, 1e-2),
         };
         let x = random_point(&mut rng, intervals, &alg, 10);
+        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let sigma = rng.uniform(0.1, 2.0);
+        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+    }
+
+    #[test]
+    fn pulse_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
+        // Soft to shorted-winding brakes (brake time constant I_s/K_b from 0.4 s to 8 ms), wheel
+        // speeds on both sides of the brake's saturation.
+        let mut rng = Rng::new(seed);
+        let mut cfg = random_config(&mut rng, intervals);
+        cfg.params.brake_gain = 10f64.powf(rng.uniform(1.0, 2.7));
+        cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
+        let mut nlp = PulseTranscription::new(cfg).unwrap();
+        // The switch node z_a of each interval.
+        let alg = |rng: &mut Rng, k: usize| if k >= 6 { rng.uniform(-4.5, 4.5) } else { rng.uniform(-2.0, 2.0) };
+        let x = random_point(&mut rng, intervals, &alg, 8);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
         check_derivatives(&mut nlp, &x, sigma, &lambda)?;

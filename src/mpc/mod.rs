@@ -18,4 +18,4 @@ pub use controller::{
     realize, Command, Controller, ControllerSettings, Horizon, Phases, Scheme, StepFaults, Tracking,
 };
 pub use metrics::{LoopMetrics, SolveTimes};
-pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};
+pub use planner::{BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

@@ -19,8 +19,8 @@
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
-    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, RollingTranscription,
-    SmoothTranscription, Transcription,
+    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
+    RollingTranscription, SmoothTranscription, Transcription,
 };
 use crate::solver::{
     Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,
@@ -36,6 +36,9 @@ pub enum PlanError {
     #[error(transparent)]
     /// The solver refused the problem or its settings.
     Solver(#[from] SolverError),
+    /// `brake_model = "pulse"` with a predictor other than the smooth hybrid one.
+    #[error("brake_model = \"pulse\" needs the smooth hybrid predictor ([cost] friction = \"smooth\", [mpc] predictor = \"hybrid\")")]
+    PulseNeedsSmooth,
 }
 
 /// The friction law inside the predictor (MODEL.md §3).
@@ -63,6 +66,19 @@ impl Predictor {
     }
 }
 
+/// How the predictor models the brake within an interval (`[mpc] brake_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BrakeModel {
+    /// The embedded torque of Eq. 20 over the whole interval, `α u + (1 − α) u_brake(w)`: what a
+    /// fast PWM driver applies on average (MODEL.md §7). The paper's (default).
+    #[default]
+    Blend,
+    /// A motor phase of `α h`, then a brake phase of `(1 − α) h` ([`PulseTranscription`]): what
+    /// the once-per-interval realisations (`pwm`, `round`, `sur`) apply. Smooth friction only.
+    Pulse,
+}
+
 /// Settings of the planner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerSettings {
@@ -80,6 +96,8 @@ pub struct PlannerSettings {
     pub rescue: Vec<ContinuationSettings>,
     /// Largest midpoint defect of a converged plan in SI rate units (m/s², rad/s²). Default 1e-8.
     pub defect_tol: f64,
+    /// The predictor's brake within an interval. Default [`BrakeModel::Blend`] (the paper's).
+    pub brake_model: BrakeModel,
 }
 
 impl Default for PlannerSettings {
@@ -95,6 +113,7 @@ impl Default for PlannerSettings {
             },
             rescue: default_rescue(),
             defect_tol: 1e-8,
+            brake_model: BrakeModel::Blend,
         }
     }
 }
@@ -239,10 +258,18 @@ impl Planner {
     /// Builds the transcription and allocates the solver for it.
     pub fn new(config: OcpConfig, settings: &PlannerSettings) -> Result<Self, PlanError> {
         let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) =
-            match &settings.predictor {
-                Predictor::Smooth => (Box::new(SmoothTranscription::new(config)?), Vec::new()),
-                Predictor::Rolling => (Box::new(RollingTranscription::new(config)?), Vec::new()),
-                Predictor::Complementarity { tau_schedule } => {
+            match (&settings.predictor, settings.brake_model) {
+                (Predictor::Smooth, BrakeModel::Pulse) => {
+                    (Box::new(PulseTranscription::new(config)?), Vec::new())
+                }
+                (_, BrakeModel::Pulse) => return Err(PlanError::PulseNeedsSmooth),
+                (Predictor::Smooth, _) => {
+                    (Box::new(SmoothTranscription::new(config)?), Vec::new())
+                }
+                (Predictor::Rolling, _) => {
+                    (Box::new(RollingTranscription::new(config)?), Vec::new())
+                }
+                (Predictor::Complementarity { tau_schedule }, _) => {
                     let bad = tau_schedule.iter().find(|t| !(t.is_finite() && **t > 0.0));
                     if tau_schedule.is_empty() || bad.is_some() {
                         return Err(PlanError::Solver(SolverError::Settings(

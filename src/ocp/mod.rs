@@ -42,6 +42,12 @@
 //!   (21), constraints per interval `[c_j (8), wheel 1 (4), wheel 2 (4)]` (16). `τ` is set by the
 //!   caller's schedule ([`ComplementarityTranscription::set_tau`]).
 //!
+//! * [`PulseTranscription`] (`[mpc] brake_model = "pulse"`): smooth friction, each interval split
+//!   into a motor phase of length `α_j h` (midpoint rule) and a brake phase of `(1 − α_j) h`
+//!   (implicit Euler), with the switch node `z_a,j` as the interval's algebraic block: what the
+//!   once-per-interval realisations (`pwm`, `round`, `sur`) apply (module [`pulse`]). Variables
+//!   per interval `[u_j, z_a,j, z_{j+1}]` (19), constraints 16.
+//!
 //! # Units
 //!
 //! Everything above is written in SI, and so are [`OcpConfig`] and every accessor that leaves a
@@ -64,6 +70,7 @@ pub mod config;
 mod curvature;
 mod dual;
 pub mod layout;
+pub mod pulse;
 pub mod rolling;
 pub mod scaling;
 pub mod sensitivity;
@@ -74,6 +81,7 @@ pub mod transcription;
 pub use complementarity::{ComplementarityTranscription, WheelContact};
 pub use config::{ConfigError, OcpConfig};
 pub use layout::Layout;
+pub use pulse::PulseTranscription;
 pub use rolling::RollingTranscription;
 pub use scaling::Scaling;
 pub use sensitivity::InitialStateStep;

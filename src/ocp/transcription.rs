@@ -3,7 +3,8 @@
 use super::sensitivity::{initial_state_step_by_evaluation, InitialStateStep};
 use super::smooth::AlphaBoundsError;
 use super::{
-    ComplementarityTranscription, CostTerms, Layout, OcpConfig, Scaling, SmoothTranscription,
+    ComplementarityTranscription, CostTerms, Layout, OcpConfig, PulseTranscription, Scaling,
+    SmoothTranscription,
 };
 use crate::model::{Params, NU, NX};
 use crate::solver::Nlp;
@@ -135,6 +136,20 @@ impl Transcription for SmoothTranscription {
     }
     fn max_defect(&self, x: &[f64]) -> f64 {
         SmoothTranscription::max_defect(self, x)
+    }
+}
+
+impl Transcription for PulseTranscription {
+    fn set_alpha_bounds(
+        &mut self,
+        j: usize,
+        lower: f64,
+        upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
+        PulseTranscription::set_alpha_bounds(self, j, lower, upper)
+    }
+    fn max_defect(&self, x: &[f64]) -> f64 {
+        PulseTranscription::max_defect(self, x)
     }
 }
 

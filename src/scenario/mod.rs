@@ -470,6 +470,12 @@ pub struct MpcTable {
     /// The barrier parameter each RTI preparation's solve starts at (default: the warm solves'
     /// `1e-4`); see [`crate::mpc::ControllerSettings::rti_barrier`]. Positive.
     pub rti_barrier: Option<f64>,
+    /// How the predictor models the brake within an interval: `"blend"` (default, the paper's: the
+    /// embedded torque of Eq. 20 over the whole interval, exact for a fast PWM driver) or `"pulse"`
+    /// (a motor phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs
+    /// it: needed when the brake is stiff, `I_s/K_b ≪ h`; smooth friction and the hybrid predictor
+    /// only). See [`crate::mpc::BrakeModel`].
+    pub brake_model: crate::mpc::BrakeModel,
 }
 
 /// `[mpc] predictor`.
@@ -498,6 +504,7 @@ impl Default for MpcTable {
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
+            brake_model: crate::mpc::BrakeModel::Blend,
         }
     }
 }
@@ -606,6 +613,7 @@ impl Scenario {
             plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
         ok(plant.validate().map_err(|e| param_error("plant", e)))?;
         ok(raw.mpc.validate())?;
+        ok(check_brake_model(&raw.mpc, &cost))?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
         let disturbance = raw
             .disturbance
@@ -622,6 +630,19 @@ impl Scenario {
             disturbance,
         })
     }
+}
+
+/// `[mpc] brake_model = "pulse"` needs the smooth hybrid predictor (`PulseTranscription`).
+fn check_brake_model(mpc: &MpcTable, cost: &Cost) -> Result<(), Invalid> {
+    let pulse = mpc.brake_model == crate::mpc::BrakeModel::Pulse;
+    if pulse && (mpc.predictor != PredictorKind::Hybrid || cost.friction != Friction::Smooth) {
+        return Err(Invalid::new(
+            "mpc.brake_model",
+            "pulse",
+            "needs [mpc] predictor = \"hybrid\" and [cost] friction = \"smooth\"",
+        ));
+    }
+    Ok(())
 }
 
 /// Loads `[task] reference` (a file relative to the scenario, or a shape sampled over the run and

@@ -33,6 +33,7 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
         (_, Friction::Smooth) => Predictor::Smooth,
         (_, Friction::Complementarity) => Predictor::complementarity(),
     };
+    p.brake_model = s.mpc.brake_model;
     p
 }
 

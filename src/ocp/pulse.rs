@@ -1,0 +1,456 @@
+//! The pulse transcription (`[mpc] brake_model = "pulse"`): each interval predicted as the plant runs
+//! the once-per-interval realisations, a motor phase of length `α h`, then a brake phase of length
+//! `(1 − α) h` (MODEL.md §7).
+//!
+//! # Why
+//!
+//! The blend of Eq. 20 (`τ = α u + (1 − α) u_brake(w)` over the whole interval) is what a fast PWM
+//! driver applies on average. The `pwm` realisation switches once per interval: motor for `α h`,
+//! then the brake for the rest. With a stiff brake (a shorted winding: `I_s/K_b` of milliseconds
+//! against `h` of tens) the brake phase stops the wheel within a few milliseconds, which the blend
+//! does not predict; the predictor and the plant then disagree by a large part of a wheel's rate
+//! every interval (`tests/pulse.rs` measures it).
+//!
+//! # The transcription (switching-time form)
+//!
+//! Per interval `j`, an intermediate node `z_a,j` (the state at the switch, `α_j h` into the
+//! interval) is a variable, and two defects of 8 rows each hold, in multiplied form (no division by
+//! `α`, so `α = 0` and `α = 1` are ordinary points):
+//!
+//! ```text
+//! motor:  (z_a − z_j)/h − α f((z_j + z_a)/2, (1, u1, u2)) = 0        implicit midpoint over α h
+//! brake:  (z_{j+1} − z_a)/h − (1 − α) f(z_{j+1}, (0, ·, ·)) = 0      implicit Euler over (1 − α) h
+//! ```
+//!
+//! `f` is [`model::smooth_dynamics`]: with `α = 1` the motor torques, with `α = 0` the brake torque
+//! `u_brake(w)` (the blend's two ends). Dividing the motor row by `α` gives the midpoint rule over a
+//! step `α h`, the brake row by `1 − α` implicit Euler over `(1 − α) h`; the phase lengths are
+//! smooth in `α`, and at `α = 0` (`α = 1`) the motor (brake) defect forces `z_a = z_j`
+//! (`z_{j+1} = z_a`). The sum of the two rows is `(z_{j+1} − z_j)/h = α f_motor + (1 − α) f_brake`,
+//! the blend's form with each phase's field evaluated where that phase runs.
+//!
+//! * **Why implicit Euler for the brake.** Its stability function `1/(1 + x)` tends to 0 as
+//!   `x = (1 − α) h K_b/I_s → ∞` (L-stable): a stiff brake's wheel rate decays within the phase as
+//!   the plant's does. The implicit midpoint rule's `(1 − x/2)/(1 + x/2)` tends to −1, so a stiff
+//!   wheel rate would ring (`w_{j+1} ≈ −w_a`) instead of stopping (MODEL.md §7). The motor phase
+//!   keeps the blend's midpoint rule (second order; the motor is not a stiff term).
+//! * **Accuracy.** Per interval, the motor phase's local error is `O((α h)³)` (midpoint), the brake
+//!   phase's `O(((1 − α) h)²)` on its smooth components (implicit Euler is first order) and, on a
+//!   stiff wheel rate `w' = −w/t_b + …`, at most `max_x |1/(1 + x) − e^{−x}| ≈ 0.16` of the rate's
+//!   distance to its quasi-steady value (the largest gap of the two decays, near `x ≈ 1.8`), which
+//!   vanishes both for `(1 − α) h ≪ t_b` and `≫ t_b`. `tests/pulse.rs` holds the predicted interval
+//!   to the plant's run of the same two phases within these bounds.
+//! * **Cost.** Eq. 25 unchanged: the motor term `h α u²` (the motor's energy over its phase), the
+//!   slip term on the nodes `z_j` only (trapezoid). `z_a` carries no slip cost: it is an internal
+//!   point of the interval, its slip bounded by the defects, and the objective stays comparable
+//!   with the blend's (same terms, same weights).
+//! * **Layout.** `z_a,j` is the interval's algebraic block ([`Layout`]): interval `j` owns
+//!   `[u_j, z_a,j, z_{j+1}]` (19 variables) and its 16 defect rows, so the problem stays
+//!   block-tridiagonal in the stages, a stage block of 35 rows of the KKT system.
+//! * **Binary α.** With `round` and `sur` the plant applies α ∈ {0, 1} for the whole interval; this
+//!   form then degenerates to the motor phase alone or to implicit Euler over the whole brake
+//!   interval, which is what such an interval is. The relaxed α the optimiser returns is rounded
+//!   by the realisation as with the blend.
+//!
+//! # Derivatives
+//!
+//! Exact, as the smooth transcription's: first derivatives of each phase's field with first-order
+//! `num-dual` numbers, the second derivatives of `λᵀ(α f_motor)` and `λᵀ((1 − α) f_brake)` from
+//! the analytic [`vector_field_hessian`] at `α = 1` and `α = 0` (at a fixed `α` the field's
+//! Hessian over `(z, u1, u2)` is the blend's there) plus the product rule's cross terms
+//! `∂/∂α ∇ = ±∇(λᵀ f)`. `tests/ocp_derivatives.rs` checks both against finite differences.
+
+use super::assembly::{LocalBlock, Scatter};
+use super::config::{ConfigError, OcpConfig};
+use super::curvature::{vector_field_hessian, Friction, INPUTS};
+use super::dual::{first_derivative, is_active, midpoint_inputs, seed_first, state_with_active, ACTIVE};
+use super::layout::Layout;
+use super::smooth::AlphaBoundsError;
+use super::stages::Stages;
+use super::transcription::staged_nlp_methods;
+use crate::model::{self, NU, NX};
+use crate::solver::Nlp;
+
+/// Defect rows per interval: the motor phase's 8, then the brake phase's 8.
+pub const ROWS: usize = 2 * NX;
+/// Local index of `α_j` in `[z_j, u_j, z_a, z_{j+1}]`.
+const ALPHA: usize = NX;
+/// Local index of the switch node `z_a`.
+const SWITCH: usize = NX + NU;
+/// Local index of `z_{j+1}`.
+const NEXT: usize = SWITCH + NX;
+/// Number of local variables of one interval.
+const LOCALS: usize = NEXT + NX;
+
+/// The embedded OCP with one motor pulse and one brake phase per interval, as an [`Nlp`] (see the
+/// [module docs](self)); smooth friction.
+///
+/// Built once per horizon length; the value routines do not allocate.
+#[derive(Debug, Clone)]
+pub struct PulseTranscription {
+    stages: Stages,
+    jacobian: Scatter,
+    hessian: Scatter,
+    jacobian_block: LocalBlock,
+    hessian_block: LocalBlock,
+    /// Per-interval bounds of `α_j` (default `[0, 1]`).
+    alpha_bounds: Vec<(f64, f64)>,
+}
+
+/// One interval's two phases: the states, the fields and their first derivatives.
+struct Phases {
+    /// `α_j`.
+    alpha: f64,
+    /// `f_motor` at the motor midpoint and `∂f_motor/∂(z_mid[ACTIVE], ·, u1, u2)` (index 6 unused).
+    motor: [f64; NX],
+    motor_d: [[f64; INPUTS]; NX],
+    /// `f_brake` at `z_{j+1}` and `∂f_brake/∂z_{j+1}[ACTIVE]`.
+    brake: [f64; NX],
+    brake_d: [[f64; 6]; NX],
+}
+
+impl PulseTranscription {
+    /// Builds the transcription and its sparsity patterns.
+    pub fn new(config: OcpConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let layout = Layout::new(config.intervals, NX);
+        Ok(Self {
+            stages: Stages::new(config, layout),
+            jacobian: Scatter::jacobian(&layout, ROWS, &jacobian_pairs()),
+            hessian: Scatter::hessian(&layout, &hessian_pairs()),
+            jacobian_block: LocalBlock::new(ROWS, LOCALS),
+            hessian_block: LocalBlock::new(LOCALS, LOCALS),
+            alpha_bounds: vec![(0.0, 1.0); config.intervals],
+        })
+    }
+
+    /// Overrides the bounds of `α_j` (as [`super::SmoothTranscription::set_alpha_bounds`]).
+    pub fn set_alpha_bounds(
+        &mut self,
+        j: usize,
+        lower: f64,
+        upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
+        let intervals = self.alpha_bounds.len();
+        let slot = self
+            .alpha_bounds
+            .get_mut(j)
+            .ok_or(AlphaBoundsError::NoSuchInterval {
+                interval: j,
+                intervals,
+            })?;
+        if !(0.0 <= lower && lower < upper && upper <= 1.0) {
+            return Err(AlphaBoundsError::Invalid { lower, upper });
+        }
+        *slot = (lower, upper);
+        Ok(())
+    }
+
+    /// The switch node `z_a,j` of a solution, in SI (the predicted state when the brake engages).
+    pub fn switch_node(&self, x: &[f64], j: usize) -> [f64; NX] {
+        self.stages
+            .scaling
+            .units
+            .state_to_si(&self.switch(x, j))
+    }
+
+    /// `‖c(x)‖_∞` over both phases' defects, in SI rate units.
+    pub fn max_defect(&self, x: &[f64]) -> f64 {
+        let scaling = &self.stages.scaling;
+        (0..self.layout().intervals())
+            .flat_map(|j| {
+                let c = self.defect(x, j);
+                (0..ROWS).map(move |r| scaling.defect_to_si(r % NX, c[r]))
+            })
+            .fold(0.0, |m: f64, c| m.max(c.abs()))
+    }
+
+    fn layout(&self) -> &Layout {
+        &self.stages.layout
+    }
+
+    /// `z_a,j` (robot units).
+    #[inline]
+    fn switch(&self, x: &[f64], j: usize) -> [f64; NX] {
+        let o = self.stages.layout.algebraic(j);
+        std::array::from_fn(|i| x[o + i])
+    }
+
+    /// The states of interval `j`: `z_j`, `z_a`, `z_{j+1}` and the controls.
+    #[inline]
+    fn states(&self, x: &[f64], j: usize) -> ([f64; NX], [f64; NX], [f64; NX], [f64; NU]) {
+        (
+            self.stages.node(x, j),
+            self.switch(x, j),
+            self.stages.node(x, j + 1),
+            self.stages.control(x, j),
+        )
+    }
+
+    /// Defects of interval `j` (nondimensional, velocity rows in momentum form): motor rows, then
+    /// brake rows.
+    #[inline]
+    fn defect(&self, x: &[f64], j: usize) -> [f64; ROWS] {
+        let cfg = &self.stages.scaled;
+        let (zj, za, zn, [a, u1, u2]) = self.states(x, j);
+        let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
+        let eps = cfg.friction_smoothing;
+        let fm = model::smooth_dynamics(&cfg.params, &zm, &[1.0, u1, u2], eps);
+        let fb = model::smooth_dynamics(&cfg.params, &zn, &[0.0; NU], eps);
+        let inv_h = 1.0 / cfg.step();
+        let rows = &self.stages.scaling.rows;
+        std::array::from_fn(|r| {
+            let i = r % NX;
+            let c = if r < NX {
+                (za[i] - zj[i]) * inv_h - a * fm[i]
+            } else {
+                (zn[i] - za[i]) * inv_h - (1.0 - a) * fb[i]
+            };
+            c * rows[i]
+        })
+    }
+
+    /// Both phases' fields and first derivatives at interval `j`.
+    fn phases(&self, x: &[f64], j: usize) -> Phases {
+        let cfg = &self.stages.scaled;
+        let (p, eps) = (cfg.params, cfg.friction_smoothing);
+        let (zj, za, zn, [a, u1, u2]) = self.states(x, j);
+        let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
+        let mut w = [0.0; INPUTS];
+        for (k, &i) in ACTIVE.iter().enumerate() {
+            w[k] = zm[i];
+        }
+        w[7] = u1;
+        w[8] = u2;
+        let d = seed_first(w);
+        let one = num_dual::DualSVec64::from_re(1.0);
+        let f = model::smooth_dynamics(&p, &state_with_active(&zm, &d[..6]), &[one, d[7], d[8]], eps);
+        let db = seed_first(ACTIVE.map(|i| zn[i]));
+        let zero = num_dual::DualSVec64::from_re(0.0);
+        let g = model::smooth_dynamics(&p, &state_with_active(&zn, &db), &[zero; NU], eps);
+        Phases {
+            alpha: a,
+            motor: f.map(|v| v.re),
+            motor_d: f.map(|v| std::array::from_fn(|k| first_derivative(&v, k))),
+            brake: g.map(|v| v.re),
+            brake_d: g.map(|v| std::array::from_fn(|k| first_derivative(&v, k))),
+        }
+    }
+
+    /// Interval `j`'s defect Jacobian over `[z_j, u_j, z_a, z_{j+1}]` into `block`: every structural
+    /// entry of `jacobian_pairs` is written (the fields' columns, then the difference quotients).
+    fn jacobian_block(&mut self, x: &[f64], j: usize) {
+        let ph = self.phases(x, j);
+        let rows = self.stages.scaling.rows;
+        let inv_h = 1.0 / self.stages.scaled.step();
+        let a = ph.alpha;
+        let block = &mut self.jacobian_block;
+        let map = midpoint_inputs(SWITCH);
+        for r in 0..NX {
+            let (row, dq) = (rows[r], inv_h * rows[r]);
+            // Motor: ∂(α f_m)/∂w = α ∂f_m/∂w, and f_m in the α column.
+            for &(l, k, da) in &map {
+                let g = if k == 6 {
+                    ph.motor[r]
+                } else {
+                    a * ph.motor_d[r][k]
+                };
+                block.set(r, l, -da * g * row);
+            }
+            let put = |block: &mut LocalBlock, r: usize, c: usize, v: f64, i: usize| {
+                if is_active(i) {
+                    block.add(r, c, v)
+                } else {
+                    block.set(r, c, v)
+                }
+            };
+            put(block, r, r, -dq, r);
+            put(block, r, SWITCH + r, dq, r);
+            // Brake: ∂((1 − α) f_b)/∂z_{j+1} and −f_b in the α column.
+            let br = NX + r;
+            block.set(br, ALPHA, ph.brake[r] * row);
+            for (k, &i) in ACTIVE.iter().enumerate() {
+                block.set(br, NEXT + i, -(1.0 - a) * ph.brake_d[r][k] * row);
+            }
+            block.set(br, SWITCH + r, -dq);
+            put(block, br, NEXT + r, dq, r);
+        }
+    }
+
+    /// Interval `j`'s Lagrangian Hessian block at `(x, σ, λ)` (lower triangle; cleared first).
+    fn hessian_block(&mut self, x: &[f64], j: usize, sigma: f64, lambda: &[f64]) {
+        let cfg = self.stages.scaled;
+        let friction = Friction::Smooth(cfg.friction_smoothing);
+        let rows = self.stages.scaling.rows;
+        let ph = self.phases(x, j);
+        let a = ph.alpha;
+        let (zj, za, zn, [_, u1, u2]) = self.states(x, j);
+        let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
+        let lm: [f64; NX] = std::array::from_fn(|r| lambda[ROWS * j + r] * rows[r]);
+        let lb: [f64; NX] = std::array::from_fn(|r| lambda[ROWS * j + NX + r] * rows[r]);
+        let block = &mut self.hessian_block;
+        block.clear();
+        // Motor: ∇²(λᵀ α f_m) over (z_mid[ACTIVE], α, u1, u2).
+        let hm = vector_field_hessian(&cfg.params, &zm, &[1.0, u1, u2], friction, &lm);
+        let gm: [f64; INPUTS] =
+            std::array::from_fn(|k| (0..NX).map(|r| lm[r] * ph.motor_d[r][k]).sum());
+        let motor = |k: usize, l: usize| match (k == 6, l == 6) {
+            (true, true) => 0.0,
+            (true, false) => gm[l],
+            (false, true) => gm[k],
+            (false, false) => a * hm[k][l],
+        };
+        let map = midpoint_inputs(SWITCH);
+        for (ia, &(la, ka, da)) in map.iter().enumerate() {
+            for &(lb_, kb, db) in &map[..=ia] {
+                block.add(la, lb_, -da * db * motor(ka, kb));
+            }
+        }
+        // Brake: ∇²(λᵀ (1 − α) f_b) over (z_{j+1}[ACTIVE], α).
+        let hb = vector_field_hessian(&cfg.params, &zn, &[0.0; NU], friction, &lb);
+        for (k, &i) in ACTIVE.iter().enumerate() {
+            let gb: f64 = (0..NX).map(|r| lb[r] * ph.brake_d[r][k]).sum();
+            block.add(NEXT + i, ALPHA, gb);
+            for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
+                block.add(NEXT + i, NEXT + c, -(1.0 - a) * hb[k][l]);
+            }
+        }
+        self.stages
+            .add_cost_hessian(x, j, sigma, NEXT, &mut self.hessian_block);
+    }
+}
+
+/// Structural entries `(row, local)` of one interval's defect Jacobian.
+fn jacobian_pairs() -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    let near = |r: usize, c: usize| c == r || is_active(c);
+    for r in 0..NX {
+        pairs.extend((0..NX).filter(|&c| near(r, c)).map(|c| (r, c)));
+        pairs.extend((NX..SWITCH).map(|c| (r, c)));
+        pairs.extend((0..NX).filter(|&c| near(r, c)).map(|c| (r, SWITCH + c)));
+    }
+    for r in 0..NX {
+        pairs.push((NX + r, ALPHA));
+        pairs.push((NX + r, SWITCH + r));
+        pairs.extend((0..NX).filter(|&c| near(r, c)).map(|c| (NX + r, NEXT + c)));
+    }
+    pairs
+}
+
+/// Whether local `a` of `[z_j, u_j, z_a, z_{j+1}]` enters a field or the cost nonlinearly.
+fn hessian_active(a: usize) -> bool {
+    match a {
+        a if a < NX => is_active(a),
+        a if a < SWITCH => true,
+        a => is_active((a - SWITCH) % NX),
+    }
+}
+
+/// Structural lower-triangular entries of one interval's Lagrangian Hessian: the pairs of
+/// [`hessian_active`] locals plus the whole diagonal.
+fn hessian_pairs() -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for a in 0..LOCALS {
+        for b in 0..=a {
+            if a == b || (hessian_active(a) && hessian_active(b)) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    pairs
+}
+
+impl super::transcription::sealed::Staged for PulseTranscription {
+    fn stages(&self) -> &Stages {
+        &self.stages
+    }
+    fn stages_mut(&mut self) -> &mut Stages {
+        &mut self.stages
+    }
+}
+
+impl Nlp for PulseTranscription {
+    staged_nlp_methods!(ROWS);
+
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.stages.bounds(lower, upper);
+        for (j, &(lo, hi)) in self.alpha_bounds.iter().enumerate() {
+            let o = self.stages.layout.control(j);
+            lower[o] = lo;
+            upper[o] = hi;
+        }
+    }
+
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        for j in 0..self.stages.layout.intervals() {
+            c[ROWS * j..ROWS * (j + 1)].copy_from_slice(&self.defect(x, j));
+        }
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        for j in 0..self.stages.layout.intervals() {
+            self.jacobian_block(x, j);
+            self.jacobian.assign(j, &self.jacobian_block, values);
+        }
+    }
+
+    fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
+        for j in 0..self.stages.layout.intervals() {
+            self.hessian_block(x, j, sigma, lambda);
+            self.hessian.assign(j, &self.hessian_block, values);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hessian_slots_are_those_of_the_search() {
+        for intervals in [1, 2, 7, 30] {
+            let t = PulseTranscription::new(OcpConfig {
+                intervals,
+                ..OcpConfig::default()
+            })
+            .unwrap();
+            assert_eq!(
+                t.hessian.spelled_out(),
+                crate::ocp::assembly::hessian_by_search(t.layout(), &hessian_pairs()),
+                "{intervals} intervals"
+            );
+        }
+    }
+
+    #[test]
+    fn a_brake_free_interval_is_the_blends_midpoint_defect() {
+        // α = 1 and z_a = z_{j+1}: the motor rows are the blend's midpoint defect, the brake rows 0.
+        let t = PulseTranscription::new(OcpConfig {
+            intervals: 1,
+            ..OcpConfig::default()
+        })
+        .unwrap();
+        let s = super::super::SmoothTranscription::new(OcpConfig {
+            intervals: 1,
+            ..OcpConfig::default()
+        })
+        .unwrap();
+        let z1 = [0.1, 3.9, 0.95, 0.2, -0.05, 0.3, 0.7, 1.2];
+        let u = [1.0, 4.0, -3.0];
+        let mut x = vec![0.0; 19];
+        x[..3].copy_from_slice(&u);
+        x[3..11].copy_from_slice(&z1);
+        x[11..].copy_from_slice(&z1);
+        let mut xs = vec![0.0; 11];
+        xs[..3].copy_from_slice(&u);
+        xs[3..].copy_from_slice(&z1);
+        let c = t.defect(&x, 0);
+        let mut cs = [0.0; NX];
+        let mut s = s;
+        s.constraints(&xs, &mut cs);
+        for i in 0..NX {
+            assert!((c[i] - cs[i]).abs() < 1e-12, "row {i}: {} vs {}", c[i], cs[i]);
+            assert_eq!(c[NX + i], 0.0);
+        }
+    }
+}
