@@ -18,39 +18,51 @@
 //! `α`, so `α = 0` and `α = 1` are ordinary points):
 //!
 //! ```text
-//! motor:  (z_a − z_j)/h − α f((z_j + z_a)/2, (1, u1, u2)) = 0        implicit midpoint over α h
-//! brake:  (z_{j+1} − z_a)/h − (1 − α) f(z_{j+1}, (0, ·, ·)) = 0      implicit Euler over (1 − α) h
+//! motor:  (z_a − z_j)/h − α f((z_j + z_a)/2, (1, u1, u2)) = 0          implicit midpoint over α h
+//! brake:  E_i (z_{j+1} − z_a)_i/h − B_i f_i(z_{j+1}, (0, ·, ·)) = 0    implicit Euler over (1 − α) h
 //! ```
 //!
 //! `f` is [`model::smooth_dynamics`]: with `α = 1` the motor torques, with `α = 0` the brake torque
-//! `u_brake(w)` (the blend's two ends). Dividing the motor row by `α` gives the midpoint rule over a
-//! step `α h`, the brake row by `1 − α` implicit Euler over `(1 − α) h`; the phase lengths are
-//! smooth in `α`, and at `α = 0` (`α = 1`) the motor (brake) defect forces `z_a = z_j`
-//! (`z_{j+1} = z_a`). The sum of the two rows is `(z_{j+1} − z_j)/h = α f_motor + (1 − α) f_brake`,
-//! the blend's form with each phase's field evaluated where that phase runs.
+//! `u_brake(w)` (the blend's two ends). On the rows of `x, y, θ, v_x, v_y, ω`, `E = 1` and
+//! `B = 1 − α`: dividing by `1 − α` gives implicit Euler over `(1 − α) h`. On the two wheel-rate
+//! rows, `E = e^{−x}`, `B = (1 − e^{−x}) t_b/h` with `x = (1 − α) h/t_b` and the brake's time
+//! constant `t_b = I_s/K_b`: the exponential form of implicit Euler, exact for the brake's linear
+//! decay `w' = −w/t_b + g` with `g` (the friction's share) taken at the phase's end. (It is
+//! implicit Euler with the step `t_b (e^x − 1)` in place of `t_b x`, multiplied through by `e^{−x}`
+//! so that every coefficient stays bounded: as `x → ∞` the row becomes `f_w(z_{j+1}) = 0`, the
+//! quasi-steady wheel rate; as `x → 0` it is implicit Euler.) The motor row is the midpoint rule
+//! over a step `α h` multiplied by `α`; no row divides by `α` or `1 − α`, so `α = 0` and `α = 1`
+//! are ordinary points: at `α = 0` (`α = 1`) the motor (brake) defect forces `z_a = z_j`
+//! (`z_{j+1} = z_a`).
 //!
-//! * **Why implicit Euler for the brake.** Its stability function `1/(1 + x)` tends to 0 as
-//!   `x = (1 − α) h K_b/I_s → ∞` (L-stable): a stiff brake's wheel rate decays within the phase as
-//!   the plant's does. The implicit midpoint rule's `(1 − x/2)/(1 + x/2)` tends to −1, so a stiff
-//!   wheel rate would ring (`w_{j+1} ≈ −w_a`) instead of stopping (MODEL.md §7). The motor phase
-//!   keeps the blend's midpoint rule (second order; the motor is not a stiff term).
-//! * **Accuracy.** Per interval, the motor phase's local error is `O((α h)³)` (midpoint), the brake
-//!   phase's `O(((1 − α) h)²)` on its smooth components (implicit Euler is first order) and, on a
-//!   stiff wheel rate `w' = −w/t_b + …`, at most `max_x |1/(1 + x) − e^{−x}| ≈ 0.16` of the rate's
-//!   distance to its quasi-steady value (the largest gap of the two decays, near `x ≈ 1.8`), which
-//!   vanishes both for `(1 − α) h ≪ t_b` and `≫ t_b`. `tests/pulse.rs` holds the predicted interval
-//!   to the plant's run of the same two phases within these bounds.
-//! * **Cost.** Eq. 25 unchanged: the motor term `h α u²` (the motor's energy over its phase), the
-//!   slip term on the nodes `z_j` only (trapezoid). `z_a` carries no slip cost: it is an internal
-//!   point of the interval, its slip bounded by the defects, and the objective stays comparable
-//!   with the blend's (same terms, same weights).
+//! * **Why an L-stable brake phase.** Implicit Euler's stability function `1/(1 + x)` and the
+//!   exponential form's `e^{−x}` tend to 0 as `x → ∞` (L-stable): a stiff brake's wheel rate
+//!   decays within the phase as the plant's does. The implicit midpoint rule's
+//!   `(1 − x/2)/(1 + x/2)` tends to −1, so a stiff wheel rate would ring (`w_{j+1} ≈ −w_a`) instead
+//!   of stopping (MODEL.md §7). Plain implicit Euler leaves `1/(1 + x)` of the decay (≈ 0.1 of the
+//!   rate at a shorted TurtleBot3's `x ≈ 9`): measured one-step errors 0.31 (plain) and 0.052
+//!   (exponential) in robot units from a skid (`tests/pulse.rs`). The saturated brake
+//!   (`|w| > u_max/K_b`, a constant torque) is not a linear decay; the form then still converges
+//!   to the quasi-steady rate, faster than the plant (a known approximation; the zoo's wheel rates
+//!   stay below saturation).
+//! * **Accuracy.** The motor phase's local error is `O((α h)³)` (midpoint), the brake phase's
+//!   `O(((1 − α) h)²)` (implicit Euler is first order; `½ h_b² |z''|` on the position). A contact
+//!   event inside a phase (a wheel that sticks) is not resolved by either step: errors of a few
+//!   hundredths in robot units from a skid. `tests/pulse.rs` checks the two phases integrated
+//!   finely against the plant (the model: within `2 ε`), and the one-step prediction against the
+//!   plant (second order without an event; ten times better than the blend under a stiff brake).
+//! * **Cost.** Eq. 25's terms: the motor term `h α u²` (the motor's energy over its phase) and
+//!   the slip term over every state of the interval, `c3 Σ_j h (S(z_j)/4 + S(z_a,j)/2 +
+//!   S(z_{j+1})/4)` (weights independent of `α`, so the cost keeps the blend's structure; without
+//!   `z_a` in it the motor phase's midpoint could hide a ringing slip at `z_a`, MODEL.md §3).
 //! * **Layout.** `z_a,j` is the interval's algebraic block ([`Layout`]): interval `j` owns
 //!   `[u_j, z_a,j, z_{j+1}]` (19 variables) and its 16 defect rows, so the problem stays
-//!   block-tridiagonal in the stages, a stage block of 35 rows of the KKT system.
+//!   block-tridiagonal in the stages, a stage block of 35 rows of the KKT system (the dense
+//!   kernel's generic path; the fixed-size path is the blend's 19).
 //! * **Binary α.** With `round` and `sur` the plant applies α ∈ {0, 1} for the whole interval; this
-//!   form then degenerates to the motor phase alone or to implicit Euler over the whole brake
-//!   interval, which is what such an interval is. The relaxed α the optimiser returns is rounded
-//!   by the realisation as with the blend.
+//!   form then degenerates to the motor phase alone or to the brake phase over the whole interval,
+//!   which is what such an interval is. The relaxed α the optimiser returns is rounded by the
+//!   realisation as with the blend.
 //!
 //! # Derivatives
 //!
@@ -58,7 +70,8 @@
 //! `num-dual` numbers, the second derivatives of `λᵀ(α f_motor)` and `λᵀ((1 − α) f_brake)` from
 //! the analytic [`vector_field_hessian`] at `α = 1` and `α = 0` (at a fixed `α` the field's
 //! Hessian over `(z, u1, u2)` is the blend's there) plus the product rule's cross terms
-//! `∂/∂α ∇ = ±∇(λᵀ f)`. `tests/ocp_derivatives.rs` checks both against finite differences.
+//! `∂/∂α ∇ = ±∇(λᵀ f)` and the α-derivatives of `E` and `B` (`B' = −E`). `tests/ocp_derivatives.rs`
+//! checks both against finite differences, for brake time constants from 0.4 s to 8 ms.
 
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
@@ -97,6 +110,23 @@ pub struct PulseTranscription {
     alpha_bounds: Vec<(f64, f64)>,
 }
 
+/// The brake phase's coefficients of row `i`, `c_i = [E (z_{j+1,i} − z_a,i)/h − B f_i(z_{j+1})]`,
+/// and their first and second derivatives in `α`: `(E, E', E'', B, B', B'')`.
+///
+/// Implicit Euler (`E = 1`, `B = 1 − α`) on every row but the wheel rates'; on those, the
+/// exponential form of implicit Euler for the brake's linear decay `w' = −w/t_b + g`:
+/// `E = e^{−x}`, `B = (1 − e^{−x}) t_b/h`, `x = (1 − α) h/t_b` (see the module docs). In both,
+/// `B' = −E`.
+#[inline]
+fn brake_coefficients(i: usize, alpha: f64, h_over_tb: f64) -> [f64; 6] {
+    if i < 6 || !(h_over_tb > 0.0) {
+        return [1.0, 0.0, 0.0, 1.0 - alpha, -1.0, 0.0];
+    }
+    let k = h_over_tb;
+    let e = (-(1.0 - alpha) * k).exp();
+    [e, k * e, k * k * e, (1.0 - e) / k, -e, -k * e]
+}
+
 /// One interval's two phases: the states, the fields and their first derivatives.
 struct Phases {
     /// `α_j`.
@@ -114,8 +144,10 @@ impl PulseTranscription {
     pub fn new(config: OcpConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         let layout = Layout::new(config.intervals, NX);
+        let mut stages = Stages::new(config, layout);
+        stages.switch_slip = true;
         Ok(Self {
-            stages: Stages::new(config, layout),
+            stages,
             jacobian: Scatter::jacobian(&layout, ROWS, &jacobian_pairs()),
             hessian: Scatter::hessian(&layout, &hessian_pairs()),
             jacobian_block: LocalBlock::new(ROWS, LOCALS),
@@ -198,16 +230,25 @@ impl PulseTranscription {
         let fm = model::smooth_dynamics(&cfg.params, &zm, &[1.0, u1, u2], eps);
         let fb = model::smooth_dynamics(&cfg.params, &zn, &[0.0; NU], eps);
         let inv_h = 1.0 / cfg.step();
+        let k = self.h_over_tb();
         let rows = &self.stages.scaling.rows;
         std::array::from_fn(|r| {
             let i = r % NX;
             let c = if r < NX {
                 (za[i] - zj[i]) * inv_h - a * fm[i]
             } else {
-                (zn[i] - za[i]) * inv_h - (1.0 - a) * fb[i]
+                let [e, _, _, b, _, _] = brake_coefficients(i, a, k);
+                e * (zn[i] - za[i]) * inv_h - b * fb[i]
             };
             c * rows[i]
         })
+    }
+
+    /// `h/t_b`, the interval over the brake's time constant `t_b = I_s/K_b` (0 without a brake).
+    #[inline]
+    fn h_over_tb(&self) -> f64 {
+        let p = &self.stages.scaled.params;
+        self.stages.scaled.step() * p.brake_gain / p.spin_inertia()
     }
 
     /// Both phases' fields and first derivatives at interval `j`.
@@ -244,6 +285,8 @@ impl PulseTranscription {
         let rows = self.stages.scaling.rows;
         let inv_h = 1.0 / self.stages.scaled.step();
         let a = ph.alpha;
+        let k_b = self.h_over_tb();
+        let (_, za, zn, _) = self.states(x, j);
         let block = &mut self.jacobian_block;
         let map = midpoint_inputs(SWITCH);
         for r in 0..NX {
@@ -266,14 +309,17 @@ impl PulseTranscription {
             };
             put(block, r, r, -dq, r);
             put(block, r, SWITCH + r, dq, r);
-            // Brake: ∂((1 − α) f_b)/∂z_{j+1} and −f_b in the α column.
+            // Brake: E Δz/h − B f_b: ∂/∂z_{j+1} = E/h − B ∂f_b, ∂/∂z_a = −E/h,
+            // ∂/∂α = E' Δz/h − B' f_b.
             let br = NX + r;
-            block.set(br, ALPHA, ph.brake[r] * row);
+            let [e, de, _, b, db, _] = brake_coefficients(r, a, k_b);
+            let dz = (zn[r] - za[r]) * inv_h;
+            block.set(br, ALPHA, (de * dz - db * ph.brake[r]) * row);
             for (k, &i) in ACTIVE.iter().enumerate() {
-                block.set(br, NEXT + i, -(1.0 - a) * ph.brake_d[r][k] * row);
+                block.set(br, NEXT + i, -b * ph.brake_d[r][k] * row);
             }
-            block.set(br, SWITCH + r, -dq);
-            put(block, br, NEXT + r, dq, r);
+            block.set(br, SWITCH + r, -e * dq);
+            put(block, br, NEXT + r, e * dq, r);
         }
     }
 
@@ -284,6 +330,7 @@ impl PulseTranscription {
         let rows = self.stages.scaling.rows;
         let ph = self.phases(x, j);
         let a = ph.alpha;
+        let k_b = self.h_over_tb();
         let (zj, za, zn, [_, u1, u2]) = self.states(x, j);
         let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
         let lm: [f64; NX] = std::array::from_fn(|r| lambda[ROWS * j + r] * rows[r]);
@@ -306,14 +353,32 @@ impl PulseTranscription {
                 block.add(la, lb_, -da * db * motor(ka, kb));
             }
         }
-        // Brake: ∇²(λᵀ (1 − α) f_b) over (z_{j+1}[ACTIVE], α).
-        let hb = vector_field_hessian(&cfg.params, &zn, &[0.0; NU], friction, &lb);
+        // Brake: ∇² of Σ_i λ_i [E_i Δz_i/h − B_i f_b,i] over (z_a, z_{j+1}[ACTIVE], α).
+        let kb = k_b;
+        let inv_h = 1.0 / cfg.step();
+        let coef: [[f64; 6]; NX] = std::array::from_fn(|i| brake_coefficients(i, a, kb));
+        let lbb: [f64; NX] = std::array::from_fn(|i| lb[i] * coef[i][3]);
+        let hb = vector_field_hessian(&cfg.params, &zn, &[0.0; NU], friction, &lbb);
         for (k, &i) in ACTIVE.iter().enumerate() {
-            let gb: f64 = (0..NX).map(|r| lb[r] * ph.brake_d[r][k]).sum();
+            // ∂²/∂α∂z_{j+1,i}: Σ_r λ_r (E'_r δ_ri/h − B'_r ∂f_r/∂z_i), B' = −E.
+            let gb: f64 = (0..NX)
+                .map(|r| lb[r] * coef[r][0] * ph.brake_d[r][k])
+                .sum::<f64>()
+                + lb[i] * coef[i][1] * inv_h;
             block.add(NEXT + i, ALPHA, gb);
             for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
-                block.add(NEXT + i, NEXT + c, -(1.0 - a) * hb[k][l]);
+                block.add(NEXT + i, NEXT + c, -hb[k][l]);
             }
+        }
+        for i in 0..NX {
+            let [_, de, dde, _, _, ddb] = coef[i];
+            // ∂²/∂α∂z_a,i = −λ E'/h, and the α-α entry E'' Δz/h − B'' f.
+            block.add(SWITCH + i, ALPHA, -lb[i] * de * inv_h);
+            block.add(
+                ALPHA,
+                ALPHA,
+                lb[i] * (dde * (zn[i] - za[i]) * inv_h - ddb * ph.brake[i]),
+            );
         }
         self.stages
             .add_cost_hessian(x, j, sigma, NEXT, &mut self.hessian_block);

@@ -51,6 +51,9 @@ pub struct Stages {
     slip_hessian: [[f64; ACTIVE.len()]; ACTIVE.len()],
     /// The tracking stage cost, when a reference is set.
     tracking: Option<Tracking>,
+    /// The slip term also weighs each interval's algebraic block as a state (the pulse
+    /// transcription's switch node `z_a,j`): `c3 Σ_j h (S(z_j)/4 + S(z_a,j)/2 + S(z_{j+1})/4)`.
+    pub(crate) switch_slip: bool,
 }
 
 /// A stage cost on each node's distance from a reference state (tracking MPC): weights `q` per
@@ -83,7 +86,23 @@ impl Stages {
             scaling,
             layout,
             tracking: None,
+            switch_slip: false,
         }
+    }
+
+    /// The slip weight of node `j` (the trapezoid's, halved when the switch nodes share it).
+    fn slip_weight(&self, j: usize) -> f64 {
+        if self.switch_slip {
+            0.5 * self.node_weight(j)
+        } else {
+            self.node_weight(j)
+        }
+    }
+
+    /// The switch node `z_a,j` (the algebraic block read as a state; `switch_slip` only).
+    fn switch_node(&self, x: &[f64], j: usize) -> [f64; NX] {
+        let o = self.layout.algebraic(j);
+        std::array::from_fn(|i| x[o + i])
     }
 
     /// Sets the tracking cost: weights `q` (SI) and the reference nodes `r_0 … r_N` (`N + 1` of them,
@@ -219,10 +238,16 @@ impl Stages {
                 h * a * (cfg.motor[0] * u1 * u1 + cfg.motor[1] * u2 * u2)
             })
             .sum();
-        let slip = cfg.slip
+        let mut slip = cfg.slip
             * (0..=n)
-                .map(|j| self.node_weight(j) * slip_cost(&cfg.params, &self.node(x, j)))
+                .map(|j| self.slip_weight(j) * slip_cost(&cfg.params, &self.node(x, j)))
                 .sum::<f64>();
+        if self.switch_slip {
+            slip += cfg.slip
+                * (0..n)
+                    .map(|j| 0.5 * h * slip_cost(&cfg.params, &self.switch_node(x, j)))
+                    .sum::<f64>();
+        }
         let tracking = self.tracking.as_ref().map_or(0.0, |t| {
             (0..=n)
                 .map(|j| {
@@ -256,11 +281,22 @@ impl Stages {
         for j in 1..=n {
             let o = self.layout.node(j).expect("nodes after z_0 are variables");
             let z = self.node(x, j);
-            let w = cfg.slip * self.node_weight(j);
+            let w = cfg.slip * self.slip_weight(j);
             let duals = seed_first(ACTIVE.map(|i| z[i]));
             let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
             for (k, &i) in ACTIVE.iter().enumerate() {
                 grad[o + i] += w * first_derivative(&s, k);
+            }
+        }
+        if self.switch_slip {
+            for j in 0..n {
+                let o = self.layout.algebraic(j);
+                let z = self.switch_node(x, j);
+                let duals = seed_first(ACTIVE.map(|i| z[i]));
+                let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
+                for (k, &i) in ACTIVE.iter().enumerate() {
+                    grad[o + i] += cfg.slip * 0.5 * h * first_derivative(&s, k);
+                }
             }
         }
         let o = self.layout.node(n).expect("z_N is a variable");
@@ -299,10 +335,19 @@ impl Stages {
         block.add(i2, ia, sigma * 2.0 * h * cfg.motor[1] * u2);
         block.add(i2, i2, sigma * 2.0 * h * cfg.motor[1] * a);
 
-        let w = sigma * cfg.slip * self.node_weight(j + 1);
+        let w = sigma * cfg.slip * self.slip_weight(j + 1);
         for (k, &r) in ACTIVE.iter().enumerate() {
             for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
                 block.add(next + r, next + c, w * self.slip_hessian[k][l]);
+            }
+        }
+        if self.switch_slip {
+            // The switch node z_a,j: the algebraic block, locals NX + NU ...
+            let (a0, w) = (NX + NU, sigma * cfg.slip * 0.5 * h);
+            for (k, &r) in ACTIVE.iter().enumerate() {
+                for (l, &c) in ACTIVE.iter().enumerate().take(k + 1) {
+                    block.add(a0 + r, a0 + c, w * self.slip_hessian[k][l]);
+                }
             }
         }
 
