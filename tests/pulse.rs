@@ -16,13 +16,14 @@
 //!   into 64 steps) must agree with the plant to that: this checks the *model* of the pulse form.
 //! * **One step.** The pulse form integrates the motor phase with one midpoint step (local error
 //!   `(α h)³/12 |z'''|`) and the brake phase with one implicit-Euler step (local error
-//!   `((1 − α) h)²/2 |z''|` on smooth components; on a stiff wheel rate with brake time constant
-//!   `t_b`, `|1/(1 + x) − e^{−x}| ≤ 0.16`, `x = (1 − α) h/t_b`, of the rate's distance to its
-//!   quasi-steady value, and `≤ 1/(1 + x)` of it for large `x`). The bound is evaluated from the
-//!   fine solution's own second and third differences (`z''`, `z'''` over each phase) and from the
-//!   distance of the wheel rates at the switch to their values at the end, with a factor 2 of
-//!   margin; the test asserts the one-step prediction within it and the blend's error under the
-//!   stiff brake above ten times the pulse's.
+//!   `h_b²/2 |z''|`, `h_b = (1 − α) h`, on smooth components; on a stiff wheel rate with brake time
+//!   constant `t_b`, `1/(1 + x)` of the decay is left, `x = h_b/t_b`). Without an event inside the
+//!   interval (the rolling start) the implicit-Euler term on the position dominates: the bound is
+//!   `1.5 · ½ h_b² |a|` with the plant's deceleration `a = Δv_x/h_b` over the brake phase, plus the
+//!   model's `2 ε`, and halving `h` must divide the integration error (pulse against the finely
+//!   integrated phases) by at least 3 (order 2 locally: 4). From a skid a wheel sticks inside a
+//!   phase, which no one-step rule resolves; there the test asserts the separation from the blend.
+//!
 
 use slipmpc::model::{Params, Units, NX};
 use slipmpc::ocp::{OcpConfig, PulseTranscription, SmoothTranscription, Transcription};
@@ -307,7 +308,10 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
                 assert!(pulse <= bound, "K_b {gain}: {pulse:e} > {bound:e}");
             }
             if gain == SHORTED {
-                assert!(blend > 10.0 * pulse, "{}: blend {blend:e}, pulse {pulse:e}", s.name);
+                // The blend predicts no stop within the interval: its error is of the order of the
+                // whole brake decay. The pulse form leaves 1/(1 + x) of it (x = (1 − α) h/t_b ≈ 9
+                // here) plus a stick's error inside a phase. A factor 4 separates them with room.
+                assert!(blend > 4.0 * pulse, "{}: blend {blend:e}, pulse {pulse:e}", s.name);
             }
         }
     }

@@ -214,3 +214,40 @@ fn a_missing_file_names_the_path() {
     assert!(matches!(e, InputError::Io { .. }));
     assert!(e.to_string().contains("no/such/scenario.toml"));
 }
+
+#[test]
+fn the_brake_model_key_is_parsed_validated_and_auto_follows_the_brakes_stiffness() {
+    use slipmpc::jobs::{ocp_config, planner_settings};
+    use slipmpc::mpc::BrakeModel;
+    let s = parse(&with("")).unwrap();
+    assert_eq!(s.mpc.brake_model, BrakeModel::Auto);
+    // The paper's brake: I_s/K_b = 4/10 = 0.4 s against h = 0.1 s: the blend.
+    assert!(!planner_settings(&s).pulse(&ocp_config(&s)));
+    // A brake 100 times as stiff: 4 ms against 0.1 s: the pulse form.
+    let stiff = parse(&with("[robot]\nbrake_gain = 1000.0\ntorque_limit = 30.0")).unwrap();
+    assert!(planner_settings(&stiff).pulse(&ocp_config(&stiff)));
+    // The boundary: I_s/K_b = h exactly (K_b = 40) is not stiff, just above it is.
+    let at = parse(&with("[robot]\nbrake_gain = 40.0")).unwrap();
+    assert!(!planner_settings(&at).pulse(&ocp_config(&at)));
+    let above = parse(&with("[robot]\nbrake_gain = 40.5")).unwrap();
+    assert!(planner_settings(&above).pulse(&ocp_config(&above)));
+    for (value, model) in [("blend", BrakeModel::Blend), ("pulse", BrakeModel::Pulse)] {
+        let s = parse(&with(&format!("[mpc]\nbrake_model = \"{value}\""))).unwrap();
+        assert_eq!(s.mpc.brake_model, model);
+        assert_eq!(planner_settings(&s).pulse(&ocp_config(&s)), model == BrakeModel::Pulse);
+    }
+    let msg = parse_message(&with("[mpc]\nbrake_model = \"pwm\""));
+    assert!(msg.contains("pwm") && msg.contains("brake_model"), "{msg}");
+    // Pulse needs the smooth hybrid predictor; auto then keeps the blend.
+    let key = invalid_key(&with(
+        "[cost]\nfriction = \"complementarity\"\n[mpc]\nbrake_model = \"pulse\"",
+    ));
+    assert_eq!(key, "mpc.brake_model");
+    let key = invalid_key(&with("[mpc]\npredictor = \"rolling\"\nbrake_model = \"pulse\""));
+    assert_eq!(key, "mpc.brake_model");
+    let rolling = parse(&with(
+        "[robot]\nbrake_gain = 1000.0\n[mpc]\npredictor = \"rolling\"",
+    ))
+    .unwrap();
+    assert!(!planner_settings(&rolling).pulse(&ocp_config(&rolling)));
+}

@@ -77,6 +77,37 @@ pub enum BrakeModel {
     /// A motor phase of `α h`, then a brake phase of `(1 − α) h` ([`PulseTranscription`]): what
     /// the once-per-interval realisations (`pwm`, `round`, `sur`) apply. Smooth friction only.
     Pulse,
+    /// [`BrakeModel::Pulse`] when the brake is stiff for the interval, its time constant
+    /// `I_s/K_b` shorter than `h` (the brake phase of a `pwm` interval then stops the wheel, which
+    /// the blend does not predict), else [`BrakeModel::Blend`] ([`BrakeModel::resolve`]). For
+    /// realisations that switch once per interval; a driver that switches within the interval
+    /// (fast PWM) makes the blend exact and wants `Blend`.
+    Auto,
+}
+
+impl BrakeModel {
+    /// The model used for `config`: `Auto` decided by the brake's stiffness (see
+    /// [`BrakeModel::Auto`]), the others as they are.
+    ///
+    /// Measured (`cargo run --release --example brake_models`, realisation `pwm`): with shorted
+    /// windings (brake time constants 1–2.4 ms against h = 28–77 ms) the blend fails the
+    /// TurtleBot3-Burger skid (final error 0.21 in robot units) and the Pioneer-sized ice case
+    /// (0.11), the pulse form succeeds on all three cases (0.005, 0.0003, 0.0005) at 5–30× the
+    /// warm step time; with the paper's brake (0.4 s against 0.1 s) both succeed and the blend is
+    /// 25× faster per step, so `Auto` keeps it there.
+    pub fn resolve(self, config: &OcpConfig) -> BrakeModel {
+        match self {
+            BrakeModel::Auto => {
+                let p = &config.params;
+                if p.spin_inertia() < p.brake_gain * config.step() {
+                    BrakeModel::Pulse
+                } else {
+                    BrakeModel::Blend
+                }
+            }
+            other => other,
+        }
+    }
 }
 
 /// Settings of the planner.
@@ -96,7 +127,9 @@ pub struct PlannerSettings {
     pub rescue: Vec<ContinuationSettings>,
     /// Largest midpoint defect of a converged plan in SI rate units (m/s², rad/s²). Default 1e-8.
     pub defect_tol: f64,
-    /// The predictor's brake within an interval. Default [`BrakeModel::Blend`] (the paper's).
+    /// The predictor's brake within an interval. Default [`BrakeModel::Blend`] (the paper's; a
+    /// scenario's default is `Auto`, see `[mpc] brake_model`). With `Auto`, a predictor other
+    /// than the smooth one keeps the blend.
     pub brake_model: BrakeModel,
 }
 
@@ -115,6 +148,15 @@ impl Default for PlannerSettings {
             defect_tol: 1e-8,
             brake_model: BrakeModel::Blend,
         }
+    }
+}
+
+impl PlannerSettings {
+    /// Whether the planner of `config` uses the pulse form: [`BrakeModel::resolve`], `Auto`
+    /// keeping the blend for a predictor other than the smooth one.
+    pub fn pulse(&self, config: &OcpConfig) -> bool {
+        let auto_ok = self.brake_model != BrakeModel::Auto || self.predictor == Predictor::Smooth;
+        auto_ok && self.brake_model.resolve(config) == BrakeModel::Pulse
     }
 }
 
@@ -258,12 +300,12 @@ impl Planner {
     /// Builds the transcription and allocates the solver for it.
     pub fn new(config: OcpConfig, settings: &PlannerSettings) -> Result<Self, PlanError> {
         let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) =
-            match (&settings.predictor, settings.brake_model) {
-                (Predictor::Smooth, BrakeModel::Pulse) => {
+            match (&settings.predictor, settings.pulse(&config)) {
+                (Predictor::Smooth, true) => {
                     (Box::new(PulseTranscription::new(config)?), Vec::new())
                 }
-                (_, BrakeModel::Pulse) => return Err(PlanError::PulseNeedsSmooth),
-                (Predictor::Smooth, _) => {
+                (_, true) => return Err(PlanError::PulseNeedsSmooth),
+                (Predictor::Smooth, false) => {
                     (Box::new(SmoothTranscription::new(config)?), Vec::new())
                 }
                 (Predictor::Rolling, _) => {

@@ -19,32 +19,27 @@
 //!
 //! ```text
 //! motor:  (z_a − z_j)/h − α f((z_j + z_a)/2, (1, u1, u2)) = 0          implicit midpoint over α h
-//! brake:  E_i (z_{j+1} − z_a)_i/h − B_i f_i(z_{j+1}, (0, ·, ·)) = 0    implicit Euler over (1 − α) h
+//! brake:  (z_{j+1} − z_a)/h − (1 − α) f(z_{j+1}, (0, ·, ·)) = 0        implicit Euler over (1 − α) h
 //! ```
 //!
 //! `f` is [`model::smooth_dynamics`]: with `α = 1` the motor torques, with `α = 0` the brake torque
-//! `u_brake(w)` (the blend's two ends). On the rows of `x, y, θ, v_x, v_y, ω`, `E = 1` and
-//! `B = 1 − α`: dividing by `1 − α` gives implicit Euler over `(1 − α) h`. On the two wheel-rate
-//! rows, `E = e^{−x}`, `B = (1 − e^{−x}) t_b/h` with `x = (1 − α) h/t_b` and the brake's time
-//! constant `t_b = I_s/K_b`: the exponential form of implicit Euler, exact for the brake's linear
-//! decay `w' = −w/t_b + g` with `g` (the friction's share) taken at the phase's end. (It is
-//! implicit Euler with the step `t_b (e^x − 1)` in place of `t_b x`, multiplied through by `e^{−x}`
-//! so that every coefficient stays bounded: as `x → ∞` the row becomes `f_w(z_{j+1}) = 0`, the
-//! quasi-steady wheel rate; as `x → 0` it is implicit Euler.) The motor row is the midpoint rule
-//! over a step `α h` multiplied by `α`; no row divides by `α` or `1 − α`, so `α = 0` and `α = 1`
-//! are ordinary points: at `α = 0` (`α = 1`) the motor (brake) defect forces `z_a = z_j`
-//! (`z_{j+1} = z_a`).
+//! `u_brake(w)` (the blend's two ends). Dividing the motor row by `α` gives the midpoint rule over
+//! a step `α h`, the brake row by `1 − α` implicit Euler over `(1 − α) h`; no row divides, so
+//! `α = 0` and `α = 1` are ordinary points: at `α = 0` (`α = 1`) the motor (brake) defect forces
+//! `z_a = z_j` (`z_{j+1} = z_a`). The sum of the two rows is `(z_{j+1} − z_j)/h = α f_motor +
+//! (1 − α) f_brake`, the blend's form with each phase's field evaluated where that phase runs.
 //!
-//! * **Why an L-stable brake phase.** Implicit Euler's stability function `1/(1 + x)` and the
-//!   exponential form's `e^{−x}` tend to 0 as `x → ∞` (L-stable): a stiff brake's wheel rate
-//!   decays within the phase as the plant's does. The implicit midpoint rule's
+//! * **Why implicit Euler for the brake.** Its stability function `1/(1 + x)`, `x = (1 − α) h/t_b`
+//!   with the brake time constant `t_b = I_s/K_b`, tends to 0 as `x → ∞` (L-stable): a stiff
+//!   brake's wheel rate decays within the phase as the plant's does. The implicit midpoint rule's
 //!   `(1 − x/2)/(1 + x/2)` tends to −1, so a stiff wheel rate would ring (`w_{j+1} ≈ −w_a`) instead
-//!   of stopping (MODEL.md §7). Plain implicit Euler leaves `1/(1 + x)` of the decay (≈ 0.1 of the
-//!   rate at a shorted TurtleBot3's `x ≈ 9`): measured one-step errors 0.31 (plain) and 0.052
-//!   (exponential) in robot units from a skid (`tests/pulse.rs`). The saturated brake
-//!   (`|w| > u_max/K_b`, a constant torque) is not a linear decay; the form then still converges
-//!   to the quasi-steady rate, faster than the plant (a known approximation; the zoo's wheel rates
-//!   stay below saturation).
+//!   of stopping (MODEL.md §7). Implicit Euler leaves `1/(1 + x)` of the decay (≈ 0.1 at a shorted
+//!   TurtleBot3's `x ≈ 9`). *Measured and not adopted:* the exponential form on the wheel rows
+//!   (`e^{−x} Δw/h − (1 − e^{−x}) t_b/h · f_w = 0`, exact for a linear decay) cut the one-step error
+//!   from a skid from 0.31 to 0.052 (robot units) and the Burger's final error from 0.034 to 0.010,
+//!   but its `α`-curvature grows as `(h/t_b)²` and it assumes an unsaturated brake: the
+//!   Kobuki-sized line case (wheels at 8× the brake's saturation speed) then failed with 49
+//!   fallbacks, where implicit Euler succeeds.
 //! * **Accuracy.** The motor phase's local error is `O((α h)³)` (midpoint), the brake phase's
 //!   `O(((1 − α) h)²)` (implicit Euler is first order; `½ h_b² |z''|` on the position). A contact
 //!   event inside a phase (a wheel that sticks) is not resolved by either step: errors of a few
@@ -70,7 +65,7 @@
 //! `num-dual` numbers, the second derivatives of `λᵀ(α f_motor)` and `λᵀ((1 − α) f_brake)` from
 //! the analytic [`vector_field_hessian`] at `α = 1` and `α = 0` (at a fixed `α` the field's
 //! Hessian over `(z, u1, u2)` is the blend's there) plus the product rule's cross terms
-//! `∂/∂α ∇ = ±∇(λᵀ f)` and the α-derivatives of `E` and `B` (`B' = −E`). `tests/ocp_derivatives.rs`
+//! `∂/∂α ∇ = ±∇(λᵀ f)`. `tests/ocp_derivatives.rs`
 //! checks both against finite differences, for brake time constants from 0.4 s to 8 ms.
 
 use super::assembly::{LocalBlock, Scatter};
@@ -111,20 +106,11 @@ pub struct PulseTranscription {
 }
 
 /// The brake phase's coefficients of row `i`, `c_i = [E (z_{j+1,i} − z_a,i)/h − B f_i(z_{j+1})]`,
-/// and their first and second derivatives in `α`: `(E, E', E'', B, B', B'')`.
-///
-/// Implicit Euler (`E = 1`, `B = 1 − α`) on every row but the wheel rates'; on those, the
-/// exponential form of implicit Euler for the brake's linear decay `w' = −w/t_b + g`:
-/// `E = e^{−x}`, `B = (1 − e^{−x}) t_b/h`, `x = (1 − α) h/t_b` (see the module docs). In both,
-/// `B' = −E`.
+/// and their first and second derivatives in `α`: `(E, E', E'', B, B', B'')`. Implicit Euler on
+/// every row: `E = 1`, `B = 1 − α` (the module docs say why not the exponential form).
 #[inline]
-fn brake_coefficients(i: usize, alpha: f64, h_over_tb: f64) -> [f64; 6] {
-    if i < 6 || !(h_over_tb > 0.0) {
-        return [1.0, 0.0, 0.0, 1.0 - alpha, -1.0, 0.0];
-    }
-    let k = h_over_tb;
-    let e = (-(1.0 - alpha) * k).exp();
-    [e, k * e, k * k * e, (1.0 - e) / k, -e, -k * e]
+fn brake_coefficients(_i: usize, alpha: f64, _h_over_tb: f64) -> [f64; 6] {
+    [1.0, 0.0, 0.0, 1.0 - alpha, -1.0, 0.0]
 }
 
 /// One interval's two phases: the states, the fields and their first derivatives.

@@ -470,11 +470,12 @@ pub struct MpcTable {
     /// The barrier parameter each RTI preparation's solve starts at (default: the warm solves'
     /// `1e-4`); see [`crate::mpc::ControllerSettings::rti_barrier`]. Positive.
     pub rti_barrier: Option<f64>,
-    /// How the predictor models the brake within an interval: `"blend"` (default, the paper's: the
-    /// embedded torque of Eq. 20 over the whole interval, exact for a fast PWM driver) or `"pulse"`
-    /// (a motor phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs
-    /// it: needed when the brake is stiff, `I_s/K_b ≪ h`; smooth friction and the hybrid predictor
-    /// only). See [`crate::mpc::BrakeModel`].
+    /// How the predictor models the brake within an interval: `"blend"` (the paper's: the embedded
+    /// torque of Eq. 20 over the whole interval, exact for a fast PWM driver), `"pulse"` (a motor
+    /// phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs it; smooth
+    /// friction and the hybrid predictor only) or `"auto"` (default: pulse when the brake's time
+    /// constant `I_s/K_b` is shorter than the interval `h`, else blend; the paper's robot and the
+    /// robot files' soft brakes get the blend). See [`crate::mpc::BrakeModel`].
     pub brake_model: crate::mpc::BrakeModel,
 }
 
@@ -504,7 +505,7 @@ impl Default for MpcTable {
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
-            brake_model: crate::mpc::BrakeModel::Blend,
+            brake_model: crate::mpc::BrakeModel::Auto,
         }
     }
 }
