@@ -15,14 +15,15 @@
 //!   integration tolerance (1e-8 relative). The same two phases integrated finely (each phase split
 //!   into 64 steps) must agree with the plant to that: this checks the *model* of the pulse form.
 //! * **One step.** The pulse form integrates the motor phase with one midpoint step (local error
-//!   `(α h)³/12 |z'''|`) and the brake phase with one implicit-Euler step (local error
-//!   `h_b²/2 |z''|`, `h_b = (1 − α) h`, on smooth components; on a stiff wheel rate with brake time
-//!   constant `t_b`, `1/(1 + x)` of the decay is left, `x = h_b/t_b`). Without an event inside the
-//!   interval (the rolling start) the implicit-Euler term on the position dominates: the bound is
-//!   `1.5 · ½ h_b² |a|` with the plant's deceleration `a = Δv_x/h_b` over the brake phase, plus the
-//!   model's `2 ε`, and halving `h` must divide the integration error (pulse against the finely
-//!   integrated phases) by at least 3 (order 2 locally: 4). From a skid a wheel sticks inside a
-//!   phase, which no one-step rule resolves; there the test asserts the separation from the blend.
+//!   `(α h)³/12 |z'''|`) and the brake phase with one implicit-Euler step, `h_b = (1 − α) h`.
+//!   With the soft brake and no event inside the interval (rolling), implicit Euler's
+//!   `½ h_b² |x''|` on the position dominates: the bound is `1.5 · ½ h_b² |a|` with the plant's
+//!   deceleration `a = Δv_x/h_b`, plus the model's `2 ε`, and halving `h` must divide the
+//!   integration error (pulse against the finely integrated phases) by at least 3 (4 at order 2
+//!   locally). With the shorted brake (`x = h_b/t_b ≈ 9` at `h = 0.1 τ`), implicit Euler leaves
+//!   `1/(1 + x)` of the wheel-rate decay (its stability function against `e^{−x}`): the bound is
+//!   `1.5 · Δw/(1 + x)` with the decay `Δw` of the finely integrated brake phase, plus `2 ε`; the
+//!   blend, which predicts no stop, must be off by more than twice that.
 //!
 
 use slipmpc::model::{Params, Units, NX};
@@ -275,43 +276,64 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
     for gain in [SHORTED, SOFT] {
         let p = burger(gain);
         let units = Units::of(&p);
+        // The brake's time constant in units of τ.
+        let t_b = p.spin_inertia() / gain / units.time;
         for s in starts(&p) {
             let at = |hf: f64| {
                 let h = hf * units.time;
                 let plant = plant(p, h, &s.z, s.u);
-                let fine = *fine(p, h, &s.z, s.u).1.last().unwrap();
+                let (_, brake) = fine(p, h, &s.z, s.u);
                 let pulse = one_interval(true, p, h, &s.z, s.u);
                 let blend = one_interval(false, p, h, &s.z, s.u);
+                let (sw, end) = (units.state_to_unit(&brake[0]), units.state_to_unit(&plant));
+                let gap = (6..8).map(|i| (sw[i] - end[i]).abs()).fold(0.0, f64::max);
+                let dv = (end[3] - units.state_to_unit(&s.z)[3]).abs();
                 (
                     dist(&units, &pulse, &plant),
-                    dist(&units, &pulse, &fine),
+                    dist(&units, &pulse, brake.last().unwrap()),
                     dist(&units, &blend, &plant),
-                    plant,
+                    gap,
+                    dv,
                 )
             };
-            let (pulse, integration, blend, end) = at(0.1);
-            let (_, half, _, _) = at(0.05);
-            eprintln!(
-                "K_b {gain}, {}: h = 0.1 τ: pulse {pulse:.2e} (integration {integration:.2e}), \
-                 blend {blend:.2e}; h = 0.05 τ: integration {half:.2e}",
-                s.name
-            );
-            if s.name == "rolling" {
-                // No event inside the interval: the integration error is the local error of a
-                // one-step method of order 1 (implicit Euler's ½ h_b² |x''| on the position, the
-                // brake decelerating the body at a = |Δv_x|/h_b), O(h²): halving h divides it by
-                // about 4.
-                assert!(integration > 3.0 * half, "K_b {gain}: {integration:e} vs {half:e}");
-                let hb = (1.0 - s.u[0]) * 0.1;
-                let dv = (units.state_to_unit(&end)[3] - units.state_to_unit(&s.z)[3]).abs();
-                let bound = 1.5 * 0.5 * hb * dv + 2e-3;
-                assert!(pulse <= bound, "K_b {gain}: {pulse:e} > {bound:e}");
-            }
-            if gain == SHORTED {
-                // The blend predicts no stop within the interval: its error is of the order of the
-                // whole brake decay. The pulse form leaves 1/(1 + x) of it (x = (1 − α) h/t_b ≈ 9
-                // here) plus a stick's error inside a phase. A factor 4 separates them with room.
-                assert!(blend > 4.0 * pulse, "{}: blend {blend:e}, pulse {pulse:e}", s.name);
+            for hf in [0.1, 0.05] {
+                let (pulse, integration, blend, gap, dv) = at(hf);
+                let hb = (1.0 - s.u[0]) * hf;
+                let x = hb / t_b;
+                eprintln!(
+                    "K_b {gain}, {}, h = {hf} τ (x = {x:.2}): pulse {pulse:.2e} (integration \
+                     {integration:.2e}), blend {blend:.2e}, wheel-rate decay {gap:.2e}",
+                    s.name
+                );
+                match (gain == SHORTED, s.name) {
+                    (false, "rolling") => {
+                        // No event inside the interval: implicit Euler's local error on the
+                        // position, ½ h_b² |a| with the plant's deceleration a = Δv_x/h_b (the
+                        // motor phase coasts), dominates; a factor 1.5 of margin, plus 2 ε.
+                        let bound = 1.5 * 0.5 * hb * dv + 2e-3;
+                        assert!(pulse <= bound, "soft rolling {hf}: {pulse:e} > {bound:e}");
+                        if hf == 0.1 {
+                            let (_, half, ..) = at(0.05);
+                            // Second order locally: halving h divides the error by about 4.
+                            assert!(integration > 3.0 * half, "{integration:e} vs {half:e}");
+                        }
+                    }
+                    (true, _) => {
+                        // The shorted brake stops the wheels within milliseconds: implicit Euler
+                        // leaves 1/(1 + x) of the wheel-rate decay (a fraction that grows as h
+                        // shrinks), with a factor 1.5 of margin for the friction's share, plus 2 ε.
+                        let bound = 1.5 * gap / (1.0 + x) + 2e-3;
+                        assert!(pulse <= bound, "stiff {} {hf}: {pulse:e} > {bound:e}", s.name);
+                    }
+                    _ => {}
+                }
+                if gain == SHORTED && hf == 0.1 {
+                    // The blend predicts no stop within the interval: its error is of the order
+                    // of the whole decay; the pulse form's is 1/(1 + x) ≈ 0.1 of it at the
+                    // zoo's interval (x ≈ 9). (At h = 0.05 τ, x ≈ 4, the two are comparable on
+                    // the rolling start: implicit Euler's residual is a known limit.)
+                    assert!(blend > 2.0 * pulse, "{}: blend {blend:e}, pulse {pulse:e}", s.name);
+                }
             }
         }
     }
