@@ -4,7 +4,9 @@
 mod common;
 
 use proptest::prelude::*;
-use slipmpc::ocp::{ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription};
+use slipmpc::ocp::{
+    ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription,
+};
 use slipmpc::solver::Nlp;
 use std::collections::HashSet;
 

@@ -323,7 +323,11 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
                         // leaves 1/(1 + x) of the wheel-rate decay (a fraction that grows as h
                         // shrinks), with a factor 1.5 of margin for the friction's share, plus 2 ε.
                         let bound = 1.5 * gap / (1.0 + x) + 2e-3;
-                        assert!(pulse <= bound, "stiff {} {hf}: {pulse:e} > {bound:e}", s.name);
+                        assert!(
+                            pulse <= bound,
+                            "stiff {} {hf}: {pulse:e} > {bound:e}",
+                            s.name
+                        );
                     }
                     _ => {}
                 }
@@ -332,7 +336,11 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
                     // of the whole decay; the pulse form's is 1/(1 + x) ≈ 0.1 of it at the
                     // zoo's interval (x ≈ 9). (At h = 0.05 τ, x ≈ 4, the two are comparable on
                     // the rolling start: implicit Euler's residual is a known limit.)
-                    assert!(blend > 2.0 * pulse, "{}: blend {blend:e}, pulse {pulse:e}", s.name);
+                    assert!(
+                        blend > 2.0 * pulse,
+                        "{}: blend {blend:e}, pulse {pulse:e}",
+                        s.name
+                    );
                 }
             }
         }

@@ -71,15 +71,12 @@ impl Case {
     }
 }
 
-/// Status, iterations, the nondimensional solution vector and the objective of the cold scheme.
-///
-/// The planner's defect tolerance is in SI rate units (`PlannerSettings::defect_tol`), the one
-/// setting that is not scale-free by design; it is loosened here so that the solver's own
-/// (nondimensional) tolerances decide, as they do for the paper's robot.
+/// Status, iterations, the nondimensional solution vector and the objective of the cold scheme,
+/// with the planner's own settings: its defect tolerance is in robot units
+/// (`PlannerSettings::defect_tol`), so it is scale-free too.
 fn solve(case: &Case) -> (bool, usize, Vec<f64>, f64) {
     let s = case.scenario();
-    let mut settings = planner_settings(&s);
-    settings.defect_tol = 1e3;
+    let settings = planner_settings(&s);
     let mut planner = Planner::new(ocp_config(&s), &settings).unwrap();
     let plan = planner.solve_cold(&settings, &mut Silent).unwrap();
     (

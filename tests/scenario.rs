@@ -234,7 +234,10 @@ fn the_brake_model_key_is_parsed_validated_and_auto_follows_the_brakes_stiffness
     for (value, model) in [("blend", BrakeModel::Blend), ("pulse", BrakeModel::Pulse)] {
         let s = parse(&with(&format!("[mpc]\nbrake_model = \"{value}\""))).unwrap();
         assert_eq!(s.mpc.brake_model, model);
-        assert_eq!(planner_settings(&s).pulse(&ocp_config(&s)), model == BrakeModel::Pulse);
+        assert_eq!(
+            planner_settings(&s).pulse(&ocp_config(&s)),
+            model == BrakeModel::Pulse
+        );
     }
     let msg = parse_message(&with("[mpc]\nbrake_model = \"pwm\""));
     assert!(msg.contains("pwm") && msg.contains("brake_model"), "{msg}");
@@ -243,7 +246,9 @@ fn the_brake_model_key_is_parsed_validated_and_auto_follows_the_brakes_stiffness
         "[cost]\nfriction = \"complementarity\"\n[mpc]\nbrake_model = \"pulse\"",
     ));
     assert_eq!(key, "mpc.brake_model");
-    let key = invalid_key(&with("[mpc]\npredictor = \"rolling\"\nbrake_model = \"pulse\""));
+    let key = invalid_key(&with(
+        "[mpc]\npredictor = \"rolling\"\nbrake_model = \"pulse\"",
+    ));
     assert_eq!(key, "mpc.brake_model");
     let rolling = parse(&with(
         "[robot]\nbrake_gain = 1000.0\n[mpc]\npredictor = \"rolling\"",

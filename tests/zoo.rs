@@ -161,7 +161,7 @@ fn a_ci_sized_zoo_subset_solves_and_succeeds() {
         let row = run_case(case, &out, false).unwrap();
         assert!(row.converged, "{name}: open loop did not converge");
         assert!(
-            row.open_max_defect <= 1e-8,
+            row.open_max_defect <= slipmpc::mpc::PlannerSettings::default().defect_tol,
             "{name}: defect {}",
             row.open_max_defect
         );
@@ -201,9 +201,9 @@ fn the_rescue_schemes_solve_what_the_papers_scheme_does_not() {
             "{name}"
         );
         assert!(
-            rescued.max_defect <= settings.defect_tol,
+            rescued.unit_defect <= settings.defect_tol,
             "{name}: {}",
-            rescued.max_defect
+            rescued.unit_defect
         );
         let plain = solve(&slipmpc::mpc::PlannerSettings {
             rescue: Vec::new(),

@@ -110,7 +110,7 @@ enum Command {
     /// paper's two tasks in the robot's own units, open loop and closed loop.
     ///
     /// Writes `zoo.csv` and `zoo.json` (one row per case: open-loop status, iterations, cold-scheme
-    /// ms and largest SI defect; closed-loop success — the final error in the robot's units at most
+    /// ms and largest defect in robot units; closed-loop success — the final error in the robot's units at most
     /// 0.05 —, final error, first roll, fallbacks, solve ms median / warm median / max), `zoo.png`
     /// (solve times per robot) and each case's run outputs under `<out>/<case>/`. Prints the table.
     /// Cases run one at a time by default so that their timings compare.

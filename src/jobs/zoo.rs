@@ -20,7 +20,7 @@
 //! # What a row says
 //!
 //! The open-loop solve from the task's start (status, iterations, wall time of the cold scheme,
-//! largest defect in SI rate units), and the closed loop: success (the final error **in the
+//! largest defect in robot units, `Plan::unit_defect`), and the closed loop: success (the final error **in the
 //! robot's units** at most 0.05, the paper's tolerance meaning the same on every robot), that error
 //! and its SI value, when both wheels first rolled, fallbacks, and the solve time per step (median
 //! over all steps, median over the warm steps, largest). Each case's run outputs are kept under
@@ -167,7 +167,8 @@ pub struct ZooRow {
     pub open_iterations: usize,
     /// Open loop: wall time of the cold scheme (ms).
     pub cold_ms: f64,
-    /// Open loop: largest midpoint defect in SI rate units.
+    /// Open loop: largest midpoint defect in robot units (`Plan::unit_defect`; the planner bounds
+    /// it by `defect_tol`).
     pub open_max_defect: f64,
     /// Closed loop: final error in the robot's units at most 0.05.
     pub success: bool,
@@ -308,7 +309,7 @@ pub fn run_case(case: &ZooCase, out: &Path, plots: bool) -> Result<ZooRow, JobEr
         converged: plan.status() == SolverStatus::Converged,
         open_iterations: plan.result.iterations,
         cold_ms,
-        open_max_defect: plan.max_defect,
+        open_max_defect: plan.unit_defect,
         success: final_error <= 0.05,
         final_error,
         final_error_si: summary.final_error,

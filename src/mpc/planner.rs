@@ -10,11 +10,25 @@
 //! TurtleBot3s of `scenarios/robots/`) do on some floors: the TurtleBot3 Waffle's dry point and wet
 //! line cases of `slipmpc zoo` stall in the paper's scheme and converge in a rescue (`tests/zoo.rs`).
 //!
-//! **Defect tolerance in SI.** The solver works in the robot's units ([`crate::ocp::scaling`]),
-//! where a defect of a wheel's momentum row is `Î_s / (τ²)` times the SI rate defect. Every hard
-//! solve tightens its constraint tolerance so that the largest defect in SI rate units is at most
-//! [`PlannerSettings::defect_tol`] (for the paper's robot the factor is 1 and the solver's own
-//! `constraint_tol` of 1e-9 is the tighter one).
+//! **Defect tolerance in robot units.** The solver works in the robot's units
+//! ([`crate::ocp::scaling`]), where the velocity rows of the defects are momentum balances
+//! relative to the paper's robot: a wheel's row is the rate defect times `r_w = Î_s/I_s,0` (1/32
+//! on a TurtleBot3 Burger, 1/270 on a Jackal). Every hard solve tightens its constraint tolerance
+//! so that the largest defect in robot units, the rate form `(ẑ_{j+1} − ẑ_j)/ĥ − f̂` (state units
+//! per `τ`), is at most [`PlannerSettings::defect_tol`] (default 1e-9, the solver's own
+//! `constraint_tol` on the paper's robot): the tolerance is `min(constraint_tol, defect_tol ·
+//! min_i r_i)`. It is scale-free: geometrically similar robots solve the same problem to the same
+//! tolerance, and every robot's plan is as accurate in its units as the paper robot's in SI (whose
+//! factors are all 1, so its solves are unchanged).
+//!
+//! It was 1e-8 in SI rate units, which is 1e-9 robot units within ±40 % on the Burger, Kobuki
+//! and Waffle (their wheel rows carry 400–1200 SI per robot unit), so their solves are nearly
+//! unchanged. *Measured* (`cargo run --release --example defect_tolerance -- kobuki burger
+//! waffle`): loosening the tolerance to 1e-8, 1e-7 or 1e-6 robot units (1e-7 and 1e-6 leave the
+//! solver's own 1e-9 on the momentum rows in charge) does not make their warm steps cheaper: the
+//! median warm iterations go from 20–34 to 23–36, the sums by −10…+40 %. A plan converged less
+//! tightly is a worse warm start for the next step. So the tolerance is not what keeps the small
+//! robots' warm steps at 20–30 iterations against the paper robot's 4; that gap is open.
 
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
@@ -125,7 +139,8 @@ pub struct PlannerSettings {
     /// penalty solution), then the scheme with the penalty stages solved to 1e-4 (a penalty path
     /// tracked closely). Empty: no rescue.
     pub rescue: Vec<ContinuationSettings>,
-    /// Largest midpoint defect of a converged plan in SI rate units (m/s², rad/s²). Default 1e-8.
+    /// Largest midpoint defect of a converged plan in robot units (the rate form, state units per
+    /// `τ`; see the module docs). Default 1e-9.
     pub defect_tol: f64,
     /// The predictor's brake within an interval. Default [`BrakeModel::Blend`] (the paper's; a
     /// scenario's default is `Auto`, see `[mpc] brake_model`). With `Auto`, a predictor other
@@ -145,7 +160,7 @@ impl Default for PlannerSettings {
                 ..Settings::default()
             },
             rescue: default_rescue(),
-            defect_tol: 1e-8,
+            defect_tol: 1e-9,
             brake_model: BrakeModel::Blend,
         }
     }
@@ -189,8 +204,10 @@ pub struct Plan {
     pub objective: f64,
     /// Its terms.
     pub terms: CostTerms,
-    /// `‖c‖∞` of the midpoint defects.
+    /// `‖c‖∞` of the midpoint defects (SI rate units).
     pub max_defect: f64,
+    /// `‖c‖∞` of the midpoint defects in robot units (what `defect_tol` bounds).
+    pub unit_defect: f64,
     /// 2-norm of `z_N − z_f` over the non-free components.
     pub final_error: f64,
     /// Solver report, per stage.
@@ -264,6 +281,7 @@ impl Plan {
             objective: f64::NAN,
             terms: CostTerms::default(),
             max_defect: f64::NAN,
+            unit_defect: f64::NAN,
             final_error: f64::NAN,
             result: ContinuationResult {
                 status: SolverStatus::NumericalFailure,
@@ -408,6 +426,7 @@ impl Planner {
         plan.intervals = t.config().intervals;
         plan.objective = t.objective(x);
         plan.max_defect = t.max_defect(x);
+        plan.unit_defect = t.max_unit_defect(x);
         plan.final_error = t.final_error(x);
     }
 
@@ -456,8 +475,8 @@ impl Planner {
         Ok(last)
     }
 
-    /// `settings` with the constraint tolerance tightened so that the SI rate defect stays within
-    /// the planner's `defect_tol` (see the [module docs](self)); does not allocate.
+    /// `settings` with the constraint tolerance tightened so that the defect in robot units stays
+    /// within the planner's `defect_tol` (see the [module docs](self)); does not allocate.
     fn tightened(&self, settings: &Settings) -> Settings {
         Settings {
             constraint_tol: settings.constraint_tol.min(self.defect_tol),

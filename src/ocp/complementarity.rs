@@ -173,11 +173,22 @@ impl ComplementarityTranscription {
 
     /// The largest midpoint defect `max_j ‖c_j‖_∞` (dynamics rows only), in SI rate units.
     pub fn max_defect(&self, x: &[f64]) -> f64 {
-        let scaling = &self.stages.scaling;
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_si(i, c))
+    }
+
+    /// The largest midpoint defect (dynamics rows only) in robot units
+    /// ([`super::Scaling::defect_to_unit`]).
+    pub fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_unit(i, c))
+    }
+
+    fn max_defect_by(&self, x: &[f64], to: impl Fn(usize, f64) -> f64) -> f64 {
         (0..self.layout().intervals())
             .map(|j| {
                 let c = self.residual(&self.interval(x, j));
-                (0..NX).fold(0.0, |m: f64, i| m.max(scaling.defect_to_si(i, c[i]).abs()))
+                (0..NX).fold(0.0, |m: f64, i| m.max(to(i, c[i]).abs()))
             })
             .fold(0.0, f64::max)
     }

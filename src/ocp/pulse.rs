@@ -71,7 +71,9 @@
 use super::assembly::{LocalBlock, Scatter};
 use super::config::{ConfigError, OcpConfig};
 use super::curvature::{vector_field_hessian, Friction, INPUTS};
-use super::dual::{first_derivative, is_active, midpoint_inputs, seed_first, state_with_active, ACTIVE};
+use super::dual::{
+    first_derivative, is_active, midpoint_inputs, seed_first, state_with_active, ACTIVE,
+};
 use super::layout::Layout;
 use super::smooth::AlphaBoundsError;
 use super::stages::Stages;
@@ -166,21 +168,28 @@ impl PulseTranscription {
 
     /// The switch node `z_a,j` of a solution, in SI (the predicted state when the brake engages).
     pub fn switch_node(&self, x: &[f64], j: usize) -> [f64; NX] {
-        self.stages
-            .scaling
-            .units
-            .state_to_si(&self.switch(x, j))
+        self.stages.scaling.units.state_to_si(&self.switch(x, j))
     }
 
     /// `‖c(x)‖_∞` over both phases' defects, in SI rate units.
     pub fn max_defect(&self, x: &[f64]) -> f64 {
-        let scaling = &self.stages.scaling;
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_si(i, c))
+    }
+
+    /// The largest defect of both phases in robot units ([`super::Scaling::defect_to_unit`]).
+    pub fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_unit(i, c))
+    }
+
+    fn max_defect_by(&self, x: &[f64], to: impl Fn(usize, f64) -> f64) -> f64 {
         (0..self.layout().intervals())
             .flat_map(|j| {
                 let c = self.defect(x, j);
-                (0..ROWS).map(move |r| scaling.defect_to_si(r % NX, c[r]))
+                (0..ROWS).map(move |r| (r % NX, c[r]))
             })
-            .fold(0.0, |m: f64, c| m.max(c.abs()))
+            .fold(0.0, |m: f64, (i, c)| m.max(to(i, c).abs()))
     }
 
     fn layout(&self) -> &Layout {
@@ -251,7 +260,12 @@ impl PulseTranscription {
         w[8] = u2;
         let d = seed_first(w);
         let one = num_dual::DualSVec64::from_re(1.0);
-        let f = model::smooth_dynamics(&p, &state_with_active(&zm, &d[..6]), &[one, d[7], d[8]], eps);
+        let f = model::smooth_dynamics(
+            &p,
+            &state_with_active(&zm, &d[..6]),
+            &[one, d[7], d[8]],
+            eps,
+        );
         let db = seed_first(ACTIVE.map(|i| zn[i]));
         let zero = num_dual::DualSVec64::from_re(0.0);
         let g = model::smooth_dynamics(&p, &state_with_active(&zn, &db), &[zero; NU], eps);
@@ -500,7 +514,12 @@ mod tests {
         let mut s = s;
         s.constraints(&xs, &mut cs);
         for i in 0..NX {
-            assert!((c[i] - cs[i]).abs() < 1e-12, "row {i}: {} vs {}", c[i], cs[i]);
+            assert!(
+                (c[i] - cs[i]).abs() < 1e-12,
+                "row {i}: {} vs {}",
+                c[i],
+                cs[i]
+            );
             assert_eq!(c[NX + i], 0.0);
         }
     }

@@ -105,15 +105,25 @@ impl super::transcription::sealed::Staged for RollingTranscription {
     }
 }
 
-impl super::Transcription for RollingTranscription {
-    fn max_defect(&self, x: &[f64]) -> f64 {
-        let scaling = &self.stages.scaling;
+impl RollingTranscription {
+    fn max_defect_by(&self, x: &[f64], to: impl Fn(usize, f64) -> f64) -> f64 {
         (0..self.stages.layout.intervals())
             .flat_map(|j| {
                 let c = self.defect(x, j);
-                (0..NX).map(move |i| scaling.defect_to_si(i, c[i]))
+                (0..NX).map(move |i| (i, c[i]))
             })
-            .fold(0.0, |m: f64, c| m.max(c.abs()))
+            .fold(0.0, |m: f64, (i, c)| m.max(to(i, c).abs()))
+    }
+}
+
+impl super::Transcription for RollingTranscription {
+    fn max_defect(&self, x: &[f64]) -> f64 {
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_si(i, c))
+    }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_unit(i, c))
     }
 }
 

@@ -24,7 +24,9 @@
 //!   Jacobian's condition number falls from 7·10⁶ to 3·10³ on a TurtleBot) and weighs the penalty
 //!   stages' `c4 Σ ĥ |ĉ|²` by momentum instead of acceleration.
 //! * **Reported in SI.** Nodes, controls, the final error and the largest defect (in SI rate units,
-//!   `(z_{j+1} − z_j)/h − f`) are converted back at the transcription's boundary.
+//!   `(z_{j+1} − z_j)/h − f`) are converted back at the transcription's boundary; the largest
+//!   defect also in robot units (the rate form `(ẑ_{j+1} − ẑ_j)/ĥ − f̂`, the momentum rows divided
+//!   by their factors), which the planner's tolerance bounds ([`Scaling::defect_tolerance`]).
 //!
 //! For the paper's robot every factor is exactly 1, so its problem, iterates and optima are those
 //! of the SI formulation to the last bit.
@@ -82,12 +84,22 @@ impl Scaling {
         }
     }
 
-    /// The tolerance on the nondimensional, row-scaled defects that bounds every defect in SI rate
-    /// units by `si_tol`.
-    pub fn defect_tolerance(&self, si_tol: f64) -> f64 {
-        (0..NX)
-            .map(|i| si_tol / self.defect_to_si(i, 1.0))
+    /// The tolerance on the nondimensional, row-scaled defects that bounds every defect in robot
+    /// units ([`Scaling::defect_to_unit`]) by `unit_tol`: `min_i unit_tol · r_i`, `r_i` the row
+    /// factors. Scale-free: geometrically similar robots get the same tolerance; for the paper's
+    /// robot every `r_i` is 1.
+    pub fn defect_tolerance(&self, unit_tol: f64) -> f64 {
+        self.rows
+            .iter()
+            .map(|r| unit_tol * r)
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Defect `ĉ_i` of row `i` (nondimensional, row-scaled) in the rate form in robot units,
+    /// `(ẑ_{j+1} − ẑ_j)/ĥ − f̂`: the momentum row divided by its factor (state unit per `τ`).
+    #[inline]
+    pub fn defect_to_unit(&self, i: usize, c: f64) -> f64 {
+        c / self.rows[i]
     }
 
     /// Defect `ĉ_i` of row `i` (nondimensional, row-scaled) in SI rate units.

@@ -125,13 +125,23 @@ impl SmoothTranscription {
 
     /// `‖c(x)‖_∞`, the largest midpoint defect in SI rate units (`(z_{j+1} − z_j)/h − f`).
     pub fn max_defect(&self, x: &[f64]) -> f64 {
-        let scaling = &self.stages.scaling;
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_si(i, c))
+    }
+
+    /// The largest midpoint defect in robot units ([`super::Scaling::defect_to_unit`]).
+    pub fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        let s = &self.stages.scaling;
+        self.max_defect_by(x, |i, c| s.defect_to_unit(i, c))
+    }
+
+    fn max_defect_by(&self, x: &[f64], to: impl Fn(usize, f64) -> f64) -> f64 {
         (0..self.layout().intervals())
             .flat_map(|j| {
                 let c = self.defect(x, j);
-                (0..NX).map(move |i| scaling.defect_to_si(i, c[i]))
+                (0..NX).map(move |i| (i, c[i]))
             })
-            .fold(0.0, |m: f64, c| m.max(c.abs()))
+            .fold(0.0, |m: f64, (i, c)| m.max(to(i, c).abs()))
     }
 
     /// Defect `c_j` of interval `j` (nondimensional, velocity rows in momentum form).

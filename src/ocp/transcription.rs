@@ -79,6 +79,9 @@ pub trait Transcription: Nlp + std::fmt::Debug + Send + sealed::Staged {
     }
     /// ∞-norm of the midpoint defects, in SI rate units.
     fn max_defect(&self, x: &[f64]) -> f64;
+    /// ∞-norm of the midpoint defects in robot units ([`Scaling::defect_to_unit`]): what the
+    /// planner's `defect_tol` bounds.
+    fn max_unit_defect(&self, x: &[f64]) -> f64;
     /// 2-norm of `z_N − z_f` over the non-free components, in SI.
     fn final_error(&self, x: &[f64]) -> f64 {
         self.stages().final_error(x)
@@ -137,6 +140,9 @@ impl Transcription for SmoothTranscription {
     fn max_defect(&self, x: &[f64]) -> f64 {
         SmoothTranscription::max_defect(self, x)
     }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        SmoothTranscription::max_unit_defect(self, x)
+    }
 }
 
 impl Transcription for PulseTranscription {
@@ -151,11 +157,17 @@ impl Transcription for PulseTranscription {
     fn max_defect(&self, x: &[f64]) -> f64 {
         PulseTranscription::max_defect(self, x)
     }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        PulseTranscription::max_unit_defect(self, x)
+    }
 }
 
 impl Transcription for ComplementarityTranscription {
     fn max_defect(&self, x: &[f64]) -> f64 {
         ComplementarityTranscription::max_defect(self, x)
+    }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        ComplementarityTranscription::max_unit_defect(self, x)
     }
     fn set_relaxation(&mut self, tau: f64) {
         self.set_tau(tau)
