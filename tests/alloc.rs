@@ -351,3 +351,26 @@ fn rti_steps_allocate_nothing() {
         assert_warm_steps_allocate_nothing(&settings, 1);
     }
 }
+
+#[test]
+fn pulse_predictor_warm_and_rti_steps_allocate_nothing() {
+    // The pulse form (its switch nodes in the stage blocks, its interval-0 sensitivity right-hand
+    // side) under converged warm steps and under the real-time iteration.
+    let planner = slipmpc::mpc::PlannerSettings {
+        brake_model: slipmpc::mpc::BrakeModel::Pulse,
+        ..Default::default()
+    };
+    let warm = slipmpc::mpc::ControllerSettings {
+        planner: planner.clone(),
+        ..Default::default()
+    };
+    // Task 1's first two steps are cold with the pulse form (the guard): the first warm step
+    // after them sizes the reused warm-start buffers once, as the first RTI step does.
+    assert_warm_steps_allocate_nothing(&warm, 1);
+    let rti = slipmpc::mpc::ControllerSettings {
+        scheme: slipmpc::mpc::Scheme::Rti,
+        planner,
+        ..Default::default()
+    };
+    assert_warm_steps_allocate_nothing(&rti, 1);
+}

@@ -12,19 +12,32 @@ mod common;
 use slipmpc::model::{Units, NX};
 use slipmpc::mpc::{Planner, PlannerSettings};
 use slipmpc::ocp::sensitivity::initial_state_step_by_evaluation;
-use slipmpc::ocp::{InitialStateStep, OcpConfig, SmoothTranscription, Transcription};
+use slipmpc::ocp::{
+    InitialStateStep, OcpConfig, PulseTranscription, SmoothTranscription, Transcription,
+};
 use slipmpc::solver::{
     FeedbackInfo, Ipm, Nlp, ParameterStep, Preparation, Settings, Silent, SolverStatus,
 };
 
 /// A converged solution of `cfg` in an [`Ipm`] with its transcription.
 fn solved(cfg: OcpConfig) -> (SmoothTranscription, Ipm, Settings) {
-    let settings = PlannerSettings::default();
-    let plan = Planner::new(cfg, &settings)
-        .and_then(|mut p| p.solve_cold(&settings, &mut Silent))
+    solved_with(cfg, &PlannerSettings::default(), |c| {
+        SmoothTranscription::new(c).expect("valid")
+    })
+}
+
+/// A converged solution of `cfg` with the planner `settings`, re-solved tightly in an [`Ipm`] on
+/// the transcription `make` builds (the one the settings select).
+fn solved_with<T: Transcription>(
+    cfg: OcpConfig,
+    settings: &PlannerSettings,
+    make: impl Fn(OcpConfig) -> T,
+) -> (T, Ipm, Settings) {
+    let plan = Planner::new(cfg, settings)
+        .and_then(|mut p| p.solve_cold(settings, &mut Silent))
         .expect("the cold scheme runs");
     assert_eq!(plan.status(), SolverStatus::Converged);
-    let mut t = SmoothTranscription::new(cfg).expect("valid");
+    let mut t = make(cfg);
     let mut ipm = Ipm::new(&t).expect("solver");
     let s = Settings {
         tol: 1e-10,
@@ -50,7 +63,7 @@ fn perturbed(cfg: &OcpConfig, eps: f64) -> [f64; NX] {
 }
 
 /// The feedback of the prepared `ipm` for the measured state `z0` (which `t` takes).
-fn feed(t: &mut SmoothTranscription, ipm: &mut Ipm, z0: &[f64; NX]) -> FeedbackInfo {
+fn feed<T: Transcription + ?Sized>(t: &mut T, ipm: &mut Ipm, z0: &[f64; NX]) -> FeedbackInfo {
     let (mut rx, mut rc) = (vec![0.0; t.num_variables()], vec![0.0; t.num_constraints()]);
     let (x, lambda) = (ipm.x().to_vec(), ipm.lambda().to_vec());
     t.initial_state_step(
@@ -70,8 +83,8 @@ fn feed(t: &mut SmoothTranscription, ipm: &mut Ipm, z0: &[f64; NX]) -> FeedbackI
 }
 
 /// The feedback's primal step for `z0` from the prepared solution, and the re-solve's.
-fn steps(
-    t: &mut SmoothTranscription,
+fn steps<T: Transcription>(
+    t: &mut T,
     ipm: &mut Ipm,
     settings: &Settings,
     z0: &[f64; NX],
@@ -109,11 +122,36 @@ fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
 fn feedback_agrees_with_re_solves_to_second_order() {
     for cfg in [OcpConfig::default(), OcpConfig::paper_task2()] {
         let (mut t, mut ipm, s) = solved(cfg);
-        let prep = ipm.prepare_feedback(&mut t, &s).expect("inputs");
+        second_order(&mut t, &mut ipm, &s, &cfg);
+    }
+}
+
+#[test]
+fn the_pulse_forms_feedback_agrees_with_re_solves_to_second_order() {
+    // Task 2. (Task 1's pulse optimum has a weakly active bound, α_67 = 1 with a vanishing
+    // multiplier: a re-solve for ε ≤ 2e-3 leaves the bound by 2e-3, an active-set change that no
+    // tangent predictor follows, so its error stays at 2e-3 instead of falling as ε².)
+    let cfg = OcpConfig::paper_task2();
+    let settings = PlannerSettings {
+        brake_model: slipmpc::mpc::BrakeModel::Pulse,
+        ..PlannerSettings::default()
+    };
+    let (mut t, mut ipm, s) = solved_with(cfg, &settings, |c| {
+        PulseTranscription::new(c).expect("valid")
+    });
+    second_order(&mut t, &mut ipm, &s, &cfg);
+}
+
+/// The feedback for `z_0` moved by ε = 4, 2, 1 · 10⁻³ against re-solves: first-order steps,
+/// second-order errors.
+fn second_order<T: Transcription>(t: &mut T, ipm: &mut Ipm, s: &Settings, cfg: &OcpConfig) {
+    {
+        let (t, ipm, s, cfg) = (t, ipm, s, *cfg);
+        let prep = ipm.prepare_feedback(t, s).expect("inputs");
         assert!(matches!(prep, Preparation::Ready { .. }), "{prep:?}");
         let mut errors = Vec::new();
         for eps in [4e-3, 2e-3, 1e-3] {
-            let (fb, re) = steps(&mut t, &mut ipm, &s, &perturbed(&cfg, eps));
+            let (fb, re) = steps(t, ipm, s, &perturbed(&cfg, eps));
             let size = max_abs(re.iter().copied());
             let err = max_abs(fb.iter().zip(&re).map(|(a, b)| a - b));
             assert!(
@@ -152,7 +190,17 @@ fn pioneer() -> OcpConfig {
 #[test]
 fn interval_zero_right_hand_side_equals_whole_evaluations() {
     for cfg in [OcpConfig::default(), pioneer()] {
-        let mut t = SmoothTranscription::new(cfg).expect("valid");
+        interval_zero_rhs(&mut SmoothTranscription::new(cfg).expect("valid"), &cfg);
+        // The pulse form (z_0 enters interval 0's motor rows), with a shorted-winding brake too.
+        interval_zero_rhs(&mut PulseTranscription::new(cfg).expect("valid"), &cfg);
+        let mut stiff = cfg;
+        stiff.params.brake_gain *= 100.0;
+        interval_zero_rhs(&mut PulseTranscription::new(stiff).expect("valid"), &stiff);
+    }
+}
+
+fn interval_zero_rhs(t: &mut dyn Transcription, cfg: &OcpConfig) {
+    {
         let (n, m) = (t.num_variables(), t.num_constraints());
         // Any point will do: both sides are the same differences.
         let x: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64).sin()).collect();
@@ -175,7 +223,7 @@ fn interval_zero_right_hand_side_equals_whole_evaluations() {
         assert_eq!(t.config().initial_state, z0, "z_0 is set");
         t.set_initial_state(&start);
         initial_state_step_by_evaluation(
-            &mut t,
+            t,
             &x,
             &lambda,
             &z0,
@@ -197,7 +245,8 @@ fn interval_zero_right_hand_side_equals_whole_evaluations() {
         // Only interval 0's rows and variables move.
         let stride = t.layout().stride();
         assert!(full.0[stride..].iter().all(|&v| v.abs() <= 1e-10 * scale));
-        assert!(full.1[NX..].iter().all(|&v| v == 0.0));
+        let rows = t.num_constraints() / cfg.intervals;
+        assert!(full.1[rows..].iter().all(|&v| v == 0.0));
     }
 }
 

@@ -196,6 +196,45 @@ impl PulseTranscription {
         &self.stages.layout
     }
 
+    /// Sets `z_0` to `z0` (SI) and writes the right-hand side of the solver's sensitivity step for
+    /// the change at `(x, λ)` from interval 0 alone, as
+    /// [`super::SmoothTranscription::initial_state_step`]: `z_0` enters interval 0's motor rows
+    /// only, so `r_c = −Δc_0` on its 16 rows (the brake rows' change is 0) and
+    /// `r_x = −(ΔJ_0)ᵀλ_0` on `[u_0, z_a,0, z_1]`. Does not allocate.
+    ///
+    /// # Panics
+    /// If the lengths of `x`, `lambda` or `out` are not the problem's.
+    pub fn initial_state_step(
+        &mut self,
+        x: &[f64],
+        lambda: &[f64],
+        z0: &[f64; NX],
+        out: super::InitialStateStep<'_>,
+    ) {
+        assert_eq!(lambda.len(), ROWS * self.stages.layout.intervals(), "λ");
+        out.primal.fill(0.0);
+        out.constraints.fill(0.0);
+        let layout = self.stages.layout;
+        for (sign, state) in [(1.0, None), (-1.0, Some(z0))] {
+            if let Some(z) = state {
+                self.stages.set_initial_state(z);
+            }
+            self.jacobian_block(x, 0);
+            for a in NX..LOCALS {
+                let g = layout
+                    .local_to_global(0, a)
+                    .expect("interval 0's own variables");
+                let jtl: f64 = (0..ROWS)
+                    .map(|r| lambda[r] * self.jacobian_block.get(r, a))
+                    .sum();
+                out.primal[g] += sign * jtl;
+            }
+            for (rc, c) in out.constraints.iter_mut().zip(self.defect(x, 0)) {
+                *rc += sign * c;
+            }
+        }
+    }
+
     /// `z_a,j` (robot units).
     #[inline]
     fn switch(&self, x: &[f64], j: usize) -> [f64; NX] {

@@ -154,6 +154,15 @@ impl Transcription for PulseTranscription {
     ) -> Result<(), AlphaBoundsError> {
         PulseTranscription::set_alpha_bounds(self, j, lower, upper)
     }
+    fn initial_state_step(
+        &mut self,
+        x: &[f64],
+        lambda: &[f64],
+        z0: &[f64; NX],
+        out: InitialStateStep<'_>,
+    ) {
+        PulseTranscription::initial_state_step(self, x, lambda, z0, out)
+    }
     fn max_defect(&self, x: &[f64]) -> f64 {
         PulseTranscription::max_defect(self, x)
     }
