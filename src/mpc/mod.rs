@@ -19,4 +19,4 @@ pub use controller::{
     Tracking, DEFAULT_PWM_HZ,
 };
 pub use metrics::{LoopMetrics, SolveTimes};
-pub use planner::{Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};
+pub use planner::{BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

@@ -10,17 +10,31 @@
 //! TurtleBot3s of `scenarios/robots/`) do on some floors: the TurtleBot3 Waffle's dry point and wet
 //! line cases of `slipmpc zoo` stall in the paper's scheme and converge in a rescue (`tests/zoo.rs`).
 //!
-//! **Defect tolerance in SI.** The solver works in the robot's units ([`crate::ocp::scaling`]),
-//! where a defect of a wheel's momentum row is `Î_s / (τ²)` times the SI rate defect. Every hard
-//! solve tightens its constraint tolerance so that the largest defect in SI rate units is at most
-//! [`PlannerSettings::defect_tol`] (for the paper's robot the factor is 1 and the solver's own
-//! `constraint_tol` of 1e-9 is the tighter one).
+//! **Defect tolerance in robot units.** The solver works in the robot's units
+//! ([`crate::ocp::scaling`]), where the velocity rows of the defects are momentum balances
+//! relative to the paper's robot: a wheel's row is the rate defect times `r_w = Î_s/I_s,0` (1/32
+//! on a TurtleBot3 Burger, 1/270 on a Jackal). Every hard solve tightens its constraint tolerance
+//! so that the largest defect in robot units, the rate form `(ẑ_{j+1} − ẑ_j)/ĥ − f̂` (state units
+//! per `τ`), is at most [`PlannerSettings::defect_tol`] (default 1e-9, the solver's own
+//! `constraint_tol` on the paper's robot): the tolerance is `min(constraint_tol, defect_tol ·
+//! min_i r_i)`. It is scale-free: geometrically similar robots solve the same problem to the same
+//! tolerance, and every robot's plan is as accurate in its units as the paper robot's in SI (whose
+//! factors are all 1, so its solves are unchanged).
+//!
+//! It was 1e-8 in SI rate units, which is 1e-9 robot units within ±40 % on the Burger, Kobuki
+//! and Waffle (their wheel rows carry 400–1200 SI per robot unit), so their solves are nearly
+//! unchanged. *Measured* (`cargo run --release --example defect_tolerance -- kobuki burger
+//! waffle`): loosening the tolerance to 1e-8, 1e-7 or 1e-6 robot units (1e-7 and 1e-6 leave the
+//! solver's own 1e-9 on the momentum rows in charge) does not make their warm steps cheaper: the
+//! median warm iterations go from 20–34 to 23–36, the sums by −10…+40 %. A plan converged less
+//! tightly is a worse warm start for the next step. So the tolerance is not what keeps the small
+//! robots' warm steps at 20–30 iterations against the paper robot's 4; that gap is open.
 
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
-    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, RollingTranscription,
-    SmoothTranscription, Transcription,
+    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
+    RollingTranscription, SmoothTranscription, Transcription,
 };
 use crate::solver::{
     Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,
@@ -36,6 +50,9 @@ pub enum PlanError {
     #[error(transparent)]
     /// The solver refused the problem or its settings.
     Solver(#[from] SolverError),
+    /// `brake_model = "pulse"` with a predictor other than the smooth hybrid one.
+    #[error("brake_model = \"pulse\" needs the smooth hybrid predictor ([cost] friction = \"smooth\", [mpc] predictor = \"hybrid\")")]
+    PulseNeedsSmooth,
 }
 
 /// The friction law inside the predictor (MODEL.md §3).
@@ -63,6 +80,51 @@ impl Predictor {
     }
 }
 
+/// How the predictor models the brake within an interval (`[mpc] brake_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BrakeModel {
+    /// The embedded torque of Eq. 20 over the whole interval, `α u + (1 − α) u_brake(w)`: what a
+    /// fast PWM driver applies on average (MODEL.md §7). The paper's (default).
+    #[default]
+    Blend,
+    /// A motor phase of `α h`, then a brake phase of `(1 − α) h` ([`PulseTranscription`]): what
+    /// the once-per-interval realisations (`pwm`, `round`, `sur`) apply. Smooth friction only.
+    Pulse,
+    /// [`BrakeModel::Pulse`] when the brake is stiff for the interval, its time constant
+    /// `I_s/K_b` shorter than `h` (the brake phase of a `pwm` interval then stops the wheel, which
+    /// the blend does not predict), else [`BrakeModel::Blend`] ([`BrakeModel::resolve`]). For
+    /// realisations that switch once per interval; a driver that switches within the interval
+    /// (fast PWM) makes the blend exact, and a scenario's `auto` resolves to `Blend` under
+    /// `realization = "fast_pwm"` (`scenario::planner_settings`).
+    Auto,
+}
+
+impl BrakeModel {
+    /// The model used for `config`: `Auto` decided by the brake's stiffness (see
+    /// [`BrakeModel::Auto`]), the others as they are.
+    ///
+    /// Measured (`cargo run --release --example brake_models`, realisation `pwm`): with shorted
+    /// windings (brake time constants 1–2.4 ms against h = 28–77 ms) the blend fails the
+    /// TurtleBot3-Burger skid (final error 0.21 in robot units) and the Pioneer-sized ice case
+    /// (0.11), the pulse form succeeds on all three cases (0.005, 0.0003, 0.0005) at 5–30× the
+    /// warm step time; with the paper's brake (0.4 s against 0.1 s) both succeed and the blend is
+    /// 25× faster per step, so `Auto` keeps it there.
+    pub fn resolve(self, config: &OcpConfig) -> BrakeModel {
+        match self {
+            BrakeModel::Auto => {
+                let p = &config.params;
+                if p.spin_inertia() < p.brake_gain * config.step() {
+                    BrakeModel::Pulse
+                } else {
+                    BrakeModel::Blend
+                }
+            }
+            other => other,
+        }
+    }
+}
+
 /// Settings of the planner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerSettings {
@@ -78,8 +140,13 @@ pub struct PlannerSettings {
     /// penalty solution), then the scheme with the penalty stages solved to 1e-4 (a penalty path
     /// tracked closely). Empty: no rescue.
     pub rescue: Vec<ContinuationSettings>,
-    /// Largest midpoint defect of a converged plan in SI rate units (m/s², rad/s²). Default 1e-8.
+    /// Largest midpoint defect of a converged plan in robot units (the rate form, state units per
+    /// `τ`; see the module docs). Default 1e-9.
     pub defect_tol: f64,
+    /// The predictor's brake within an interval. Default [`BrakeModel::Blend`] (the paper's; a
+    /// scenario's default is `Auto`, see `[mpc] brake_model`). With `Auto`, a predictor other
+    /// than the smooth one keeps the blend.
+    pub brake_model: BrakeModel,
 }
 
 impl Default for PlannerSettings {
@@ -94,8 +161,18 @@ impl Default for PlannerSettings {
                 ..Settings::default()
             },
             rescue: default_rescue(),
-            defect_tol: 1e-8,
+            defect_tol: 1e-9,
+            brake_model: BrakeModel::Blend,
         }
+    }
+}
+
+impl PlannerSettings {
+    /// Whether the planner of `config` uses the pulse form: [`BrakeModel::resolve`], `Auto`
+    /// keeping the blend for a predictor other than the smooth one.
+    pub fn pulse(&self, config: &OcpConfig) -> bool {
+        let auto_ok = self.brake_model != BrakeModel::Auto || self.predictor == Predictor::Smooth;
+        auto_ok && self.brake_model.resolve(config) == BrakeModel::Pulse
     }
 }
 
@@ -128,8 +205,10 @@ pub struct Plan {
     pub objective: f64,
     /// Its terms.
     pub terms: CostTerms,
-    /// `‖c‖∞` of the midpoint defects.
+    /// `‖c‖∞` of the midpoint defects (SI rate units).
     pub max_defect: f64,
+    /// `‖c‖∞` of the midpoint defects in robot units (what `defect_tol` bounds).
+    pub unit_defect: f64,
     /// 2-norm of `z_N − z_f` over the non-free components.
     pub final_error: f64,
     /// Solver report, per stage.
@@ -203,6 +282,7 @@ impl Plan {
             objective: f64::NAN,
             terms: CostTerms::default(),
             max_defect: f64::NAN,
+            unit_defect: f64::NAN,
             final_error: f64::NAN,
             result: ContinuationResult {
                 status: SolverStatus::NumericalFailure,
@@ -239,10 +319,18 @@ impl Planner {
     /// Builds the transcription and allocates the solver for it.
     pub fn new(config: OcpConfig, settings: &PlannerSettings) -> Result<Self, PlanError> {
         let (mut transcription, taus): (Box<dyn Transcription>, Vec<f64>) =
-            match &settings.predictor {
-                Predictor::Smooth => (Box::new(SmoothTranscription::new(config)?), Vec::new()),
-                Predictor::Rolling => (Box::new(RollingTranscription::new(config)?), Vec::new()),
-                Predictor::Complementarity { tau_schedule } => {
+            match (&settings.predictor, settings.pulse(&config)) {
+                (Predictor::Smooth, true) => {
+                    (Box::new(PulseTranscription::new(config)?), Vec::new())
+                }
+                (_, true) => return Err(PlanError::PulseNeedsSmooth),
+                (Predictor::Smooth, false) => {
+                    (Box::new(SmoothTranscription::new(config)?), Vec::new())
+                }
+                (Predictor::Rolling, _) => {
+                    (Box::new(RollingTranscription::new(config)?), Vec::new())
+                }
+                (Predictor::Complementarity { tau_schedule }, _) => {
                     let bad = tau_schedule.iter().find(|t| !(t.is_finite() && **t > 0.0));
                     if tau_schedule.is_empty() || bad.is_some() {
                         return Err(PlanError::Solver(SolverError::Settings(
@@ -339,6 +427,7 @@ impl Planner {
         plan.intervals = t.config().intervals;
         plan.objective = t.objective(x);
         plan.max_defect = t.max_defect(x);
+        plan.unit_defect = t.max_unit_defect(x);
         plan.final_error = t.final_error(x);
     }
 
@@ -387,8 +476,8 @@ impl Planner {
         Ok(last)
     }
 
-    /// `settings` with the constraint tolerance tightened so that the SI rate defect stays within
-    /// the planner's `defect_tol` (see the [module docs](self)); does not allocate.
+    /// `settings` with the constraint tolerance tightened so that the defect in robot units stays
+    /// within the planner's `defect_tol` (see the [module docs](self)); does not allocate.
     fn tightened(&self, settings: &Settings) -> Settings {
         Settings {
             constraint_tol: settings.constraint_tol.min(self.defect_tol),

@@ -3,7 +3,8 @@
 use super::sensitivity::{initial_state_step_by_evaluation, InitialStateStep};
 use super::smooth::AlphaBoundsError;
 use super::{
-    ComplementarityTranscription, CostTerms, Layout, OcpConfig, Scaling, SmoothTranscription,
+    ComplementarityTranscription, CostTerms, Layout, OcpConfig, PulseTranscription, Scaling,
+    SmoothTranscription,
 };
 use crate::model::{Params, NU, NX};
 use crate::solver::Nlp;
@@ -78,6 +79,9 @@ pub trait Transcription: Nlp + std::fmt::Debug + Send + sealed::Staged {
     }
     /// ∞-norm of the midpoint defects, in SI rate units.
     fn max_defect(&self, x: &[f64]) -> f64;
+    /// ∞-norm of the midpoint defects in robot units ([`Scaling::defect_to_unit`]): what the
+    /// planner's `defect_tol` bounds.
+    fn max_unit_defect(&self, x: &[f64]) -> f64;
     /// 2-norm of `z_N − z_f` over the non-free components, in SI.
     fn final_error(&self, x: &[f64]) -> f64 {
         self.stages().final_error(x)
@@ -136,11 +140,43 @@ impl Transcription for SmoothTranscription {
     fn max_defect(&self, x: &[f64]) -> f64 {
         SmoothTranscription::max_defect(self, x)
     }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        SmoothTranscription::max_unit_defect(self, x)
+    }
+}
+
+impl Transcription for PulseTranscription {
+    fn set_alpha_bounds(
+        &mut self,
+        j: usize,
+        lower: f64,
+        upper: f64,
+    ) -> Result<(), AlphaBoundsError> {
+        PulseTranscription::set_alpha_bounds(self, j, lower, upper)
+    }
+    fn initial_state_step(
+        &mut self,
+        x: &[f64],
+        lambda: &[f64],
+        z0: &[f64; NX],
+        out: InitialStateStep<'_>,
+    ) {
+        PulseTranscription::initial_state_step(self, x, lambda, z0, out)
+    }
+    fn max_defect(&self, x: &[f64]) -> f64 {
+        PulseTranscription::max_defect(self, x)
+    }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        PulseTranscription::max_unit_defect(self, x)
+    }
 }
 
 impl Transcription for ComplementarityTranscription {
     fn max_defect(&self, x: &[f64]) -> f64 {
         ComplementarityTranscription::max_defect(self, x)
+    }
+    fn max_unit_defect(&self, x: &[f64]) -> f64 {
+        ComplementarityTranscription::max_unit_defect(self, x)
     }
     fn set_relaxation(&mut self, tau: f64) {
         self.set_tau(tau)

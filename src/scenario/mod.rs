@@ -490,6 +490,13 @@ pub struct MpcTable {
     /// The barrier parameter each RTI preparation's solve starts at (default: the warm solves'
     /// `1e-4`); see [`crate::mpc::ControllerSettings::rti_barrier`]. Positive.
     pub rti_barrier: Option<f64>,
+    /// How the predictor models the brake within an interval: `"blend"` (the paper's: the embedded
+    /// torque of Eq. 20 over the whole interval, exact for a fast PWM driver), `"pulse"` (a motor
+    /// phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs it; smooth
+    /// friction and the hybrid predictor only) or `"auto"` (default: pulse when the brake's time
+    /// constant `I_s/K_b` is shorter than the interval `h`, else blend; the paper's robot and the
+    /// robot files' soft brakes get the blend). See [`crate::mpc::BrakeModel`].
+    pub brake_model: crate::mpc::BrakeModel,
 }
 
 /// Largest accepted `mpc.pwm_hz` (Hz): motor drivers switch at 1–100 kHz; a pulsed plant
@@ -523,6 +530,7 @@ impl Default for MpcTable {
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
+            brake_model: crate::mpc::BrakeModel::Auto,
         }
     }
 }
@@ -645,6 +653,7 @@ impl Scenario {
             .map_err(|m| parse(format!("[plant]: {m}")))?;
         let plant = robot::resolve(&merged, "plant", path)?;
         ok(raw.mpc.validate())?;
+        ok(check_brake_model(&raw.mpc, &cost))?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
         let disturbance = raw
             .disturbance
@@ -662,6 +671,19 @@ impl Scenario {
             disturbance,
         })
     }
+}
+
+/// `[mpc] brake_model = "pulse"` needs the smooth hybrid predictor (`PulseTranscription`).
+fn check_brake_model(mpc: &MpcTable, cost: &Cost) -> Result<(), Invalid> {
+    let pulse = mpc.brake_model == crate::mpc::BrakeModel::Pulse;
+    if pulse && (mpc.predictor != PredictorKind::Hybrid || cost.friction != Friction::Smooth) {
+        return Err(Invalid::new(
+            "mpc.brake_model",
+            "pulse",
+            "needs [mpc] predictor = \"hybrid\" and [cost] friction = \"smooth\"",
+        ));
+    }
+    Ok(())
 }
 
 /// Loads `[task] reference` (a file relative to the scenario, or a shape sampled over the run and

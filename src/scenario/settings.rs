@@ -4,7 +4,10 @@
 //! (the plant's `[plant]` parameters and disturbances).
 
 use super::{Friction, PredictorKind, Scenario};
-use crate::mpc::{ClosedLoopProblem, ControllerSettings, MpcSettings, PlannerSettings, Predictor};
+use crate::mpc::{
+    BrakeModel, ClosedLoopProblem, ControllerSettings, MpcSettings, PlannerSettings, Predictor,
+    Realization,
+};
 use crate::ocp::OcpConfig;
 
 /// The full-horizon OCP of a scenario (the predictor's model: `[robot]`).
@@ -32,6 +35,12 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
         (PredictorKind::Rolling, _) => Predictor::Rolling,
         (_, Friction::Smooth) => Predictor::Smooth,
         (_, Friction::Complementarity) => Predictor::complementarity(),
+    };
+    // `auto` decides by the brake's stiffness for the realisations that switch once per interval;
+    // a driver switching within the interval (fast PWM) applies the blend exactly (MODEL.md §7).
+    p.brake_model = match (s.mpc.brake_model, s.mpc.realization) {
+        (BrakeModel::Auto, Realization::FastPwm) => BrakeModel::Blend,
+        (model, _) => model,
     };
     p
 }
