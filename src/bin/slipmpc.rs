@@ -48,6 +48,12 @@ enum Command {
     /// objective J without the penalty term, its terms, max defect, final error, per-stage
     /// iterations and times) and `solution.csv` (per node t and the 8 states; per interval α, u1, u2
     /// and the embedded torques).
+    ///
+    /// With `--starts K` (or `[solver] starts = K`) K > 1 diverse cold starts run in parallel (the
+    /// paper's zero guess first, then rescaled penalty rows, a rolling path, all-motor / all-brake /
+    /// half α and seeded random controls) and the best converged plan is kept; `solution.json`
+    /// lists every start and the winner. `[solver] starts_budget_ms` bounds the wall time of the
+    /// starts after the first.
     Solve(SolveArgs),
     /// Run the shrinking-horizon hybrid MPC on the exact plant: the main job.
     ///
@@ -232,6 +238,9 @@ struct MergeArgs {
 struct SolveArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
+    /// Number of cold starts K ≥ 1, the best converged plan kept [default: `[solver] starts`, 1].
+    #[arg(long, value_name = "K")]
+    starts: Option<NonZeroUsize>,
     /// Output folder (created if needed) [default: out/solve/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -409,7 +418,10 @@ fn simulate_text(s: &SimulationSummary, args: &SimulateArgs, dir: &Path) -> Stri
 }
 
 fn solve(args: &SolveArgs) -> CliResult {
-    let scenario = Scenario::load(&args.scenario)?;
+    let mut scenario = Scenario::load(&args.scenario)?;
+    if let Some(k) = args.starts {
+        scenario.solver.starts = k.get();
+    }
     let dir = out_dir(&args.out, "solve", &scenario.name);
     let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
     args.output.print(&s, || {
@@ -432,6 +444,24 @@ fn solve(args: &SolveArgs) -> CliResult {
                 st.status,
                 st.ms
             );
+        }
+        if let Some(m) = &s.multistart {
+            let _ = writeln!(
+                t,
+                "  {} starts in {:.1} ms{}; best: {}",
+                m.candidates.len(),
+                m.wall_ms,
+                if m.budget_hit { " (budget hit)" } else { "" },
+                m.winner
+            );
+            for c in &m.candidates {
+                let status = c.status.map_or("skipped", |st| st.name());
+                let _ = writeln!(
+                    t,
+                    "    {:<13} {:<15} J = {:<12.6} defect {:.1e} {:>5} it {:8.1} ms",
+                    c.name, status, c.objective, c.max_defect, c.iterations, c.ms
+                );
+            }
         }
         let _ = writeln!(t, "wrote {}/{{solution.json, solution.csv}}", dir.display());
         t

@@ -43,6 +43,9 @@ pub enum JobError {
     #[error("plant: {0}")]
     /// The plant refused a setting, an input or a state.
     Sim(#[from] SimError),
+    #[error(transparent)]
+    /// The multi-start refused its settings or a start's planner.
+    MultiStart(#[from] crate::mpc::multistart::MultiStartError),
     /// A job option out of range.
     #[error("`{field}` = {value}: {reason}")]
     Invalid {

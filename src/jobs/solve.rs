@@ -1,8 +1,13 @@
 //! `slipmpc solve`: the open-loop embedded OCP from the scenario's initial state by the paper's
 //! scheme (zero guess, penalty stages, hard stage), written to `solution.json` and `solution.csv`.
+//!
+//! With `[solver] starts = K > 1` (or `solve --starts K`) the problem is solved from `K` diverse
+//! starts in parallel and the best converged plan is kept ([`crate::mpc::multistart`]);
+//! `solution.json` then lists every start's outcome and names the winner.
 
 use super::{ocp_config, planner_settings, JobError};
 use crate::model::{embedded_torque, NX, STATE_NAMES};
+use crate::mpc::multistart::{self, Candidate};
 use crate::mpc::{Plan, Planner};
 use crate::ocp::CostTerms;
 use crate::report::{create_output_dir, write_csv, write_json};
@@ -43,8 +48,24 @@ pub struct SolutionSummary {
     pub iterations: usize,
     /// The stages of the scheme, in order.
     pub stages: Vec<StageSummary>,
-    /// Wall time of the whole scheme (ms).
+    /// Wall time of the whole scheme (ms; the winning start's under multi-start).
     pub total_ms: f64,
+    /// The multi-start's outcome (`None` for the paper's single start).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multistart: Option<MultiStartSummary>,
+}
+
+/// The multi-start part of `solution.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiStartSummary {
+    /// The winning start's name.
+    pub winner: String,
+    /// Every start's outcome, in start order.
+    pub candidates: Vec<Candidate>,
+    /// Whether the budget cut or skipped a start (the result may then depend on timing).
+    pub budget_hit: bool,
+    /// Wall time of all starts (ms).
+    pub wall_ms: f64,
 }
 
 /// The cost terms of Eq. 25.
@@ -93,7 +114,32 @@ pub fn summarize(scenario: &Scenario, plan: &Plan) -> SolutionSummary {
             })
             .collect(),
         total_ms: plan.result.time.as_secs_f64() * 1e3,
+        multistart: None,
     }
+}
+
+/// The scenario's plan by its `[solver]` settings: the paper's cold scheme (with the planner's
+/// rescues) for one start, else the multi-start; the planner holds the plan's problem.
+pub fn plan(
+    scenario: &Scenario,
+    observer: &mut dyn Observer,
+) -> Result<(Planner, Plan, Option<MultiStartSummary>), JobError> {
+    let config = ocp_config(scenario);
+    let settings = planner_settings(scenario);
+    let mut planner = Planner::new(config, &settings)?;
+    let multi = scenario.solver.multistart();
+    if multi.starts <= 1 {
+        let plan = planner.solve_cold(&settings, observer)?;
+        return Ok((planner, plan, None));
+    }
+    let result = multistart::solve(config, &settings, &multi)?;
+    let summary = MultiStartSummary {
+        winner: result.candidates[result.winner].name.clone(),
+        candidates: result.candidates,
+        budget_hit: result.budget_hit,
+        wall_ms: result.ms,
+    };
+    Ok((planner, result.plan, Some(summary)))
 }
 
 /// Solves the scenario's open-loop problem and writes `solution.json` and `solution.csv` under `out`.
@@ -103,10 +149,9 @@ pub fn solve(
     observer: &mut dyn Observer,
 ) -> Result<SolutionSummary, JobError> {
     let config = ocp_config(scenario);
-    let settings = planner_settings(scenario);
-    let mut planner = Planner::new(config, &settings)?;
-    let plan = planner.solve_cold(&settings, observer)?;
-    let summary = summarize(scenario, &plan);
+    let (planner, plan, multi) = plan(scenario, observer)?;
+    let mut summary = summarize(scenario, &plan);
+    summary.multistart = multi;
     create_output_dir(out)?;
     // Per node: t and the state; per interval (on the row of its first node): α, u1, u2 and the
     // embedded torques at the interval's midpoint.

@@ -1,11 +1,12 @@
 //! Model predictive control: the open-loop [`planner`], the steppable [`controller`] for the user's
 //! own loop, the shrinking-horizon [`closed_loop`] harness on the exact plant, and the [`metrics`]
-//! of a finished loop.
+//! of a finished loop; the [`multistart`] solve keeps the best of several diverse cold starts.
 
 pub mod closed_loop;
 pub mod controller;
 pub mod friction;
 pub mod metrics;
+pub mod multistart;
 pub mod planner;
 pub mod reference;
 pub mod tracking;

@@ -456,6 +456,33 @@ impl Planner {
         Ok(self.finish(result))
     }
 
+    /// The cold scheme from an explicit guess `x0` (the robot's units, as [`Plan::x`]) instead of
+    /// the zero guess, with the penalty weights of constraint row `i` multiplied by
+    /// `row_factors[i % row_factors.len()]` ([`crate::solver::RowWeighted`]; empty: the
+    /// transcription's own weights). The multi-start's alternative starts
+    /// ([`crate::mpc::multistart`]); with the zero guess and no factors it is
+    /// [`Planner::solve_scheme`] for the smooth and rolling predictors. The complementarity
+    /// predictor has no starts of its own: it runs [`Planner::solve_scheme`].
+    pub fn solve_scheme_from(
+        &mut self,
+        scheme: &ContinuationSettings,
+        x0: &[f64],
+        row_factors: &[f64],
+        observer: &mut dyn Observer,
+    ) -> Result<Plan, PlanError> {
+        if !self.taus.is_empty() {
+            return self.solve_scheme(scheme, observer);
+        }
+        let mut tightened = scheme.clone();
+        tightened.hard = self.tightened(&scheme.hard);
+        let mut nlp = crate::solver::RowWeighted {
+            inner: self.transcription.as_mut(),
+            factors: row_factors,
+        };
+        let result = self.scheme.solve(&mut nlp, x0, &tightened, observer)?;
+        Ok(self.finish(result))
+    }
+
     /// The hard stage alone from a primal-dual warm start.
     pub fn solve_warm_start(
         &mut self,

@@ -35,6 +35,8 @@
 //! mu_static = 0.5
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
+//! [solver]                        # optional: multi-start (see `solver`)
+//! starts = 8                      # default 1 (the paper's single start)
 //! ```
 //!
 //! Unknown keys are rejected everywhere; a value out of range gives a [`InputError::Invalid`] that
@@ -47,6 +49,7 @@
 pub mod disturbance;
 pub mod input;
 pub mod settings;
+pub mod solver;
 
 pub use input::{InputError, Invalid};
 
@@ -554,6 +557,8 @@ pub struct RawScenario {
     mpc: MpcTable,
     #[serde(default)]
     disturbance: disturbance::RawDisturbance,
+    #[serde(default)]
+    solver: solver::SolverTable,
 }
 
 /// A validated scenario.
@@ -575,6 +580,8 @@ pub struct Scenario {
     pub mpc: MpcTable,
     /// Disturbances of the plant (`[disturbance]`; default none).
     pub disturbance: Disturbance,
+    /// How the open-loop problem is solved (`[solver]`; default the paper's single start).
+    pub solver: solver::SolverTable,
 }
 
 fn param_error(table: &str, e: crate::model::ParamError) -> Invalid {
@@ -606,6 +613,7 @@ impl Scenario {
             plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
         ok(plant.validate().map_err(|e| param_error("plant", e)))?;
         ok(raw.mpc.validate())?;
+        ok(raw.solver.validate())?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
         let disturbance = raw
             .disturbance
@@ -620,6 +628,7 @@ impl Scenario {
             plant,
             mpc: raw.mpc,
             disturbance,
+            solver: raw.solver,
         })
     }
 }

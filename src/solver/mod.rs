@@ -10,7 +10,9 @@
 //! * [`sensitivity`]: the advanced-step feedback: the first-order correction of a solution for a
 //!   parameter change, one back-substitution on the factorisation prepared at the solution;
 //! * [`deadline`]: a wall-clock deadline shared by several solves, with an iteration-time prediction;
-//! * [`continuation`]: the paper's scheme: penalty stages of increasing `c4`, then a hard solve.
+//! * [`continuation`]: the paper's scheme: penalty stages of increasing `c4`, then a hard solve;
+//! * [`reweighted`]: the same problem with its penalty weights rescaled row by row (another
+//!   continuation path, the same hard-stage minimisers).
 
 pub mod barrier;
 pub mod continuation;
@@ -23,6 +25,7 @@ pub mod linesearch;
 pub mod penalty;
 pub mod problem;
 pub mod residuals;
+pub mod reweighted;
 pub mod sensitivity;
 pub mod settings;
 pub mod step;
@@ -37,6 +40,7 @@ pub use info::{SolveInfo, SolverStatus};
 pub use ipm::{ConstraintMode, Ipm, IterationRecord, Observer, Silent, SolverError};
 pub use penalty::{PenaltyAdapter, PenaltyNlp};
 pub use problem::{Nlp, StageLayout};
+pub use reweighted::RowWeighted;
 pub use sensitivity::{FeedbackInfo, FeedbackPoint, ParameterStep, Preparation};
 pub use settings::{PenaltyHessian, Settings, SettingsError};
 #[cfg(test)]

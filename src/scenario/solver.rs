@@ -1,0 +1,73 @@
+//! `[solver]`: how the scenario's open-loop problem is solved (`slipmpc solve`, `slipmpc best`, and
+//! the closed loop's first plan when `[mpc] multistart_step0` is set).
+//!
+//! ```toml
+//! [solver]
+//! starts = 8               # K cold starts, the best converged plan kept (default 1: the paper's)
+//! starts_budget_ms = 2000  # wall-clock budget of the starts after the first (default none)
+//! seed = 0                 # seed of the perturbed starts (default 0)
+//! ```
+//!
+//! See [`crate::mpc::multistart`] for the starts, the budget and the choice of the plan.
+
+use super::input::Invalid;
+use crate::mpc::multistart::MultiStartSettings;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+
+/// `[solver]`: every key optional (module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverTable {
+    /// Number of cold starts `K ≥ 1` (default 1: the paper's single start, bit for bit).
+    pub starts: usize,
+    /// Wall-clock budget (ms) of the starts after the first (default none; positive). The first
+    /// start (the paper's) is never cut.
+    pub starts_budget_ms: Option<f64>,
+    /// Seed of the perturbed starts (default 0).
+    pub seed: u64,
+}
+
+impl Default for SolverTable {
+    fn default() -> Self {
+        Self {
+            starts: 1,
+            starts_budget_ms: None,
+            seed: 0,
+        }
+    }
+}
+
+impl SolverTable {
+    /// Checks the keys' ranges.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        if self.starts == 0 {
+            return Err(Invalid::new(
+                "solver.starts",
+                self.starts,
+                "at least one start is needed",
+            ));
+        }
+        if let Some(ms) = self.starts_budget_ms {
+            if !(ms.is_finite() && ms > 0.0) {
+                return Err(Invalid::new(
+                    "solver.starts_budget_ms",
+                    ms,
+                    "must be a positive number of milliseconds (leave it out for none)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The multi-start settings of this table.
+    pub fn multistart(&self) -> MultiStartSettings {
+        MultiStartSettings {
+            starts: self.starts,
+            budget: self
+                .starts_budget_ms
+                .map(|ms| Duration::from_secs_f64(ms * 1e-3)),
+            seed: self.seed,
+        }
+    }
+}
