@@ -166,6 +166,15 @@ fn out_of_range_values_are_rejected_with_the_key_named() {
         ("mpc.rti_barrier", with("[mpc]\nrti_barrier = 0.0")),
         ("mpc.rti_barrier", with("[mpc]\nrti_barrier = nan")),
         ("mpc.step_budget_ms", with("[mpc]\nstep_budget_ms = -1.0")),
+        ("solver.starts", with("[solver]\nstarts = 0")),
+        (
+            "solver.starts_budget_ms",
+            with("[solver]\nstarts_budget_ms = 0.0"),
+        ),
+        (
+            "solver.starts_budget_ms",
+            with("[solver]\nstarts_budget_ms = nan"),
+        ),
         ("name", format!("name = \"../escape\"\n{TASK}")),
         ("name", format!("name = \"\"\n{TASK}")),
     ];

@@ -49,12 +49,21 @@ enum Command {
     /// iterations and times) and `solution.csv` (per node t and the 8 states; per interval α, u1, u2
     /// and the embedded torques).
     ///
-    /// With `--starts K` (or `[solver] starts = K`) K > 1 diverse cold starts run in parallel (the
+    /// With `--starts K` (or `[solver] starts = K`; default 32, the paper's two scenario files pin
+    /// 1) K > 1 diverse cold starts run in parallel (the
     /// paper's zero guess first, then rescaled penalty rows, a rolling path, all-motor / all-brake /
     /// half α and seeded random controls) and the best converged plan is kept; `solution.json`
     /// lists every start and the winner. `[solver] starts_budget_ms` bounds the wall time of the
     /// starts after the first.
     Solve(SolveArgs),
+    /// Regenerate the best-known objectives, `docs/best-known.csv`.
+    ///
+    /// Over every scenario of `scenarios/` and `scenarios/robots/`, the zoo's cases and compare's
+    /// problems (tasks 1 and 2 at N = 4, 6, …, 14): the default solve (the file's `[solver]`) and a
+    /// multi-start with `--starts K`; each row keeps the lowest converged objective of both and of
+    /// the previous table (the start that found it, the starts needed with seed 0, its defect) and
+    /// the default solve's objective. `tests/best_known.rs` holds the default solves to within 1 %.
+    Best(BestArgs),
     /// Run the shrinking-horizon hybrid MPC on the exact plant: the main job.
     ///
     /// Each of the N steps solves the embedded problem on the remaining horizon from the plant's
@@ -238,12 +247,27 @@ struct MergeArgs {
 struct SolveArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Number of cold starts K ≥ 1, the best converged plan kept [default: `[solver] starts`, 1].
+    /// Number of cold starts K ≥ 1, the best converged plan kept [default: `[solver] starts`, 32].
     #[arg(long, value_name = "K")]
     starts: Option<NonZeroUsize>,
     /// Output folder (created if needed) [default: out/solve/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
+}
+
+#[derive(Debug, Args)]
+struct BestArgs {
+    /// Folder of scenarios (its `robots/` subfolder holds the zoo's robots).
+    #[arg(long, value_name = "DIR", default_value = "scenarios")]
+    scenarios: PathBuf,
+    /// The table, read (previous best known) and rewritten.
+    #[arg(long, value_name = "FILE", default_value = "docs/best-known.csv")]
+    table: PathBuf,
+    /// Starts of each case's multi-start, at least 1.
+    #[arg(long, value_name = "K", default_value = "64")]
+    starts: NonZeroUsize,
     #[command(flatten)]
     output: Output,
 }
@@ -464,6 +488,28 @@ fn solve(args: &SolveArgs) -> CliResult {
             }
         }
         let _ = writeln!(t, "wrote {}/{{solution.json, solution.csv}}", dir.display());
+        t
+    })
+}
+
+fn best(args: &BestArgs) -> CliResult {
+    let rows = slipmpc::jobs::best::best(&args.scenarios, &args.table, args.starts.get())?;
+    args.output.print(&serde_json::json!({ "rows": rows }), || {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "{:<48} {:>14} {:<13} {:>4} {:>14} {:>8}",
+            "case", "best J", "start", "K*", "default J", "gap %"
+        );
+        for r in &rows {
+            let gap = 100.0 * (r.default_objective - r.best_objective) / r.best_objective.abs();
+            let _ = writeln!(
+                t,
+                "{:<48} {:>14.6} {:<13} {:>4} {:>14.6} {:>8.2}",
+                r.case, r.best_objective, r.best_start, r.starts_needed, r.default_objective, gap
+            );
+        }
+        let _ = writeln!(t, "wrote {}", args.table.display());
         t
     })
 }
@@ -843,6 +889,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Simulate(args) => simulate(args),
         Command::Solve(args) => solve(args),
+        Command::Best(args) => best(args),
         Command::Run(args) => run(args),
         Command::Compare(args) => compare(args),
         Command::Sweep(args) => sweep(args),

@@ -172,6 +172,9 @@ pub struct CompareConfig {
     /// workers. A rebuild costs one allocation of the solver's workspace (small against a solve);
     /// `false` reuses it (allocation once per worker, results order-dependent).
     pub fresh_solver: bool,
+    /// Starts of the multi-start relaxation ([`IntervalsReport::multistart`],
+    /// [`crate::mpc::multistart`]); 1 for none. Default 32 (the scenarios' `[solver] starts`).
+    pub relaxed_starts: usize,
 }
 
 impl Default for CompareConfig {
@@ -192,6 +195,7 @@ impl Default for CompareConfig {
             bnb_relative_tolerance: 1e-6,
             integrality_tolerance: 1e-6,
             fresh_solver: true,
+            relaxed_starts: crate::scenario::solver::DEFAULT_STARTS,
         }
     }
 }
@@ -385,6 +389,31 @@ pub struct IntervalsReport {
     /// the cold relaxed objective, the paper's scheme from the zero guess ended in a worse local
     /// optimum of the relaxation. `None` without an enumeration or if it did not converge.
     pub relaxed_from_reference: Option<f64>,
+    /// The embedded NLP by a multi-start of [`CompareConfig::relaxed_starts`] cold starts
+    /// (`None` for one start): a better local optimum of the relaxation than the paper's scheme's.
+    pub multistart: Option<MultiStartRelaxation>,
+}
+
+/// The relaxation by multi-start, against the cold relaxed solve and the reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MultiStartRelaxation {
+    /// Its objective (`None` if no start converged).
+    pub objective: Option<f64>,
+    /// The start that found it.
+    pub start: String,
+    /// Number of starts.
+    pub starts: usize,
+    /// Wall time (ms).
+    pub wall_ms: f64,
+    /// `(J_ms − J_ref)/|J_ref|`: the multi-start embedding's gap to the reference optimum.
+    pub gap: Option<f64>,
+    /// `(J_relaxed − J_ms)/|J_ms|`: how far above the multi-start relaxation the paper's scheme
+    /// ends.
+    pub relaxed_gap: Option<f64>,
+    /// Whether branch and bound's root bound (the cold relaxed objective) lies above the
+    /// multi-start relaxation by more than [`CompareConfig::bnb_relative_tolerance`]: the bound is
+    /// then only a local solve's, and branch and bound may have pruned better schedules.
+    pub bnb_bound_is_local: bool,
 }
 
 impl IntervalsReport {
@@ -630,8 +659,10 @@ fn compare_one(
         branch_and_bound,
         bnb,
         relaxed_from_reference: None,
+        multistart: None,
     };
     set_gaps(&mut row);
+    row.multistart = multistart_relaxation(config, ocp, &row)?;
     if row.enumeration.objective.is_some() {
         let ones = row
             .enumeration
@@ -654,6 +685,46 @@ fn compare_one(
         row.relaxed_from_reference = polished.converged().then_some(polished.plan.objective);
     }
     Ok(row)
+}
+
+/// The relaxation by multi-start (see [`MultiStartRelaxation`]); `None` for one start.
+fn multistart_relaxation(
+    config: &CompareConfig,
+    ocp: OcpConfig,
+    row: &IntervalsReport,
+) -> Result<Option<MultiStartRelaxation>, CompareError> {
+    if config.relaxed_starts <= 1 {
+        return Ok(None);
+    }
+    let multi = crate::mpc::multistart::MultiStartSettings {
+        starts: config.relaxed_starts,
+        ..Default::default()
+    };
+    use crate::mpc::multistart::MultiStartError;
+    let m = crate::mpc::multistart::solve(ocp, &config.planner, &multi).map_err(|e| match e {
+        MultiStartError::Plan(p) => CompareError::Plan(p),
+        MultiStartError::Settings { .. } => CompareError::Setting {
+            field: "relaxed_starts",
+            reason: "must be at least 1",
+        },
+    })?;
+    let winner = &m.candidates[m.winner];
+    let objective =
+        (winner.status == Some(crate::solver::SolverStatus::Converged)).then_some(winner.objective);
+    let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => Some((a - b) / b.abs().max(f64::MIN_POSITIVE)),
+        _ => None,
+    };
+    let relaxed_gap = rel(row.relaxed.objective, objective);
+    Ok(Some(MultiStartRelaxation {
+        objective,
+        start: winner.name.clone(),
+        starts: config.relaxed_starts,
+        wall_ms: m.ms,
+        gap: rel(objective, row.reference),
+        relaxed_gap,
+        bnb_bound_is_local: relaxed_gap.is_some_and(|g| g > config.bnb_relative_tolerance),
+    }))
 }
 
 /// Chooses the reference optimum and fills in every method's gaps.

@@ -177,6 +177,25 @@ pub fn format_table(report: &CompareReport) -> String {
                 o.statuses.failed(),
             ));
         }
+        if let Some(m) = &row.multistart {
+            s.push_str(&format!(
+                "{:>3}  {:<18} {:>12} {:>10} {:>12.1} {:>7}   best of {} starts: {}; the relaxed solve is {} above it{}\n",
+                row.intervals,
+                "relaxed_multistart",
+                opt(m.objective, &|j| format!("{j:.4}")),
+                opt(m.gap, &|g| format!("{:+.3}%", 100.0 * g)),
+                m.wall_ms,
+                m.starts,
+                m.starts,
+                m.start,
+                opt(m.relaxed_gap, &|g| format!("{:+.3}%", 100.0 * g)),
+                if m.bnb_bound_is_local {
+                    "; branch and bound's root bound is only local"
+                } else {
+                    ""
+                },
+            ));
+        }
     }
     s
 }

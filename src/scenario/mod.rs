@@ -36,7 +36,7 @@
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
 //! [solver]                        # optional: multi-start (see `solver`)
-//! starts = 8                      # default 1 (the paper's single start)
+//! starts = 32                     # default 32; 1 is the paper's single start
 //! ```
 //!
 //! Unknown keys are rejected everywhere; a value out of range gives a [`InputError::Invalid`] that
@@ -580,7 +580,7 @@ pub struct Scenario {
     pub mpc: MpcTable,
     /// Disturbances of the plant (`[disturbance]`; default none).
     pub disturbance: Disturbance,
-    /// How the open-loop problem is solved (`[solver]`; default the paper's single start).
+    /// How the open-loop problem is solved (`[solver]`; default 32 starts, `solver` module).
     pub solver: solver::SolverTable,
 }
 

@@ -3,23 +3,35 @@
 //!
 //! ```toml
 //! [solver]
-//! starts = 8               # K cold starts, the best converged plan kept (default 1: the paper's)
+//! starts = 32              # K cold starts, the best converged plan kept (default 32; 1: the paper's)
 //! starts_budget_ms = 2000  # wall-clock budget of the starts after the first (default none)
 //! seed = 0                 # seed of the perturbed starts (default 0)
 //! ```
 //!
 //! See [`crate::mpc::multistart`] for the starts, the budget and the choice of the plan.
+//!
+//! **Default `starts = 32`.** Measured with `slipmpc best --starts 32` over the 104 shipped
+//! problems (`docs/best-known.csv`): the paper's single start ends more than 1 % above the best of
+//! 32 starts in 26 of them (task 2: 99.27 against 67.40; the paper's robot on ice, point task:
+//! 27.90 against 8.45; compare's task 1 at N = 6: 1306 against 933), and the winning start is
+//! among the first 32 in every case. The paper's two scenario files pin `starts = 1` (their
+//! pinned numbers are the paper scheme's). A solve then costs about `K/cores` times a single
+//! start (16 times on 2 cores; a few hundred milliseconds on the paper's tasks).
 
 use super::input::Invalid;
 use crate::mpc::multistart::MultiStartSettings;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
+/// The default number of starts (module docs).
+pub const DEFAULT_STARTS: usize = 32;
+
 /// `[solver]`: every key optional (module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverTable {
-    /// Number of cold starts `K ≥ 1` (default 1: the paper's single start, bit for bit).
+    /// Number of cold starts `K ≥ 1` (default 32, module docs; 1 is the paper's single start, bit
+    /// for bit).
     pub starts: usize,
     /// Wall-clock budget (ms) of the starts after the first (default none; positive). The first
     /// start (the paper's) is never cut.
@@ -31,7 +43,7 @@ pub struct SolverTable {
 impl Default for SolverTable {
     fn default() -> Self {
         Self {
-            starts: 1,
+            starts: DEFAULT_STARTS,
             starts_budget_ms: None,
             seed: 0,
         }
