@@ -12,6 +12,8 @@
 //! * `kkt/N=80`: one block-tridiagonal KKT factorisation plus one solve ([`KktFixture`]);
 //! * `cold/task1` (N = 80), `cold/task2` (N = 50, x free): the paper's full scheme (five penalty
 //!   stages and the hard stage) from the zero guess; the planner is built once, outside the timing;
+//! * `multistart8/task1`, `multistart8/task2`: the first 8 starts of the multi-start solve on
+//!   the rayon pool, planners built inside the timing ([`multistart`]);
 //! * `planner_new/task1`: building a [`Planner`] for N = 80 (the controller builds one per horizon
 //!   length when it is constructed, outside the steps' `solve_ms`);
 //! * `warm_shifted/task1`: the hard stage of the task-1 problem shifted by one interval (N = 79,
@@ -43,6 +45,7 @@
 
 pub mod feedback;
 pub mod ipopt;
+pub mod multistart;
 
 use crate::model::{Params, NX};
 use crate::mpc::{self, ClosedLoopProblem, MpcSettings, Plan, Planner, PlannerSettings};
@@ -786,6 +789,13 @@ pub fn run_benchmarks(
     cases.push(cold1);
     progress("cold/task2");
     cases.push(cold_scheme("cold/task2", task2(), rc)?.0);
+    for (name, cfg) in [
+        ("multistart8/task1", task1()),
+        ("multistart8/task2", task2()),
+    ] {
+        progress(name);
+        cases.push(multistart::multistart_row(name, cfg, rc)?);
+    }
     progress("planner_new/task1");
     cases.push(planner_construction("planner_new/task1", task1(), rs)?);
     progress("warm_shifted/task1");

@@ -262,9 +262,9 @@ struct BestArgs {
     /// Folder of scenarios (its `robots/` subfolder holds the zoo's robots).
     #[arg(long, value_name = "DIR", default_value = "scenarios")]
     scenarios: PathBuf,
-    /// The table, read (previous best known) and rewritten.
+    /// The table (a file, like `report`'s page), read (the previous best known) and rewritten.
     #[arg(long, value_name = "FILE", default_value = "docs/best-known.csv")]
-    table: PathBuf,
+    out: PathBuf,
     /// Starts of each case's multi-start, at least 1.
     #[arg(long, value_name = "K", default_value = "64")]
     starts: NonZeroUsize,
@@ -493,7 +493,7 @@ fn solve(args: &SolveArgs) -> CliResult {
 }
 
 fn best(args: &BestArgs) -> CliResult {
-    let rows = slipmpc::jobs::best::best(&args.scenarios, &args.table, args.starts.get())?;
+    let rows = slipmpc::jobs::best::best(&args.scenarios, &args.out, args.starts.get())?;
     args.output.print(&serde_json::json!({ "rows": rows }), || {
         let mut t = String::new();
         let _ = writeln!(
@@ -509,7 +509,7 @@ fn best(args: &BestArgs) -> CliResult {
                 r.case, r.best_objective, r.best_start, r.starts_needed, r.default_objective, gap
             );
         }
-        let _ = writeln!(t, "wrote {}", args.table.display());
+        let _ = writeln!(t, "wrote {}", args.out.display());
         t
     })
 }

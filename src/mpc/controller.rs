@@ -184,6 +184,11 @@ pub struct ControllerSettings {
     /// its warm plan's (module `background`). While the worker is busy, a cold step runs its
     /// candidates itself. The worker and its planners are built with the controller.
     pub background_candidates: bool,
+    /// Starts of the first step's cold plan ([`super::multistart`]): with `K > 1` the first step
+    /// (shrinking horizon, no tracking) also solves a `K`-start multi-start, re-solves its winner
+    /// warm on the step's planner and offers it as a candidate, so the loop starts from the best
+    /// plan found. Default 1 (off: the paper's scheme).
+    pub step0_starts: usize,
 }
 
 impl Default for ControllerSettings {
@@ -208,6 +213,7 @@ impl Default for ControllerSettings {
             tracking: None,
             step_budget: None,
             background_candidates: false,
+            step0_starts: 1,
         }
     }
 }

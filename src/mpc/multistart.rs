@@ -8,9 +8,10 @@
 //! 1. **Starts.** The first `K` of [`StartKind::sequence`]: the paper's scheme from the zero guess
 //!    ([`Planner::solve_cold`], with its rescues: start 0, always), the same scheme with the penalty
 //!    rows rescaled ([`StartKind::Rescaled`]), a guess along a rolling-kinematics path to the
-//!    target, the zero guess with all-motor, all-brake and half `α`, then seeded random controls
-//!    ([`StartKind::Perturbed`], reproducible from [`MultiStartSettings::seed`]) and, 13th, the
-//!    straight line to the target. Every start but the first runs the paper's scheme
+//!    target, the zero guess with all-motor, all-brake and half `α`, the straight line to the
+//!    target, then the 80 bang-bang torque patterns over the two halves of the horizon
+//!    ([`StartKind::Torques`]) alternating with seeded random controls ([`StartKind::Perturbed`],
+//!    reproducible from [`MultiStartSettings::seed`]). Every start but the first runs the paper's scheme
 //!    ([`Planner::solve_scheme_from`]) from its guess.
 //! 2. **Parallel.** The starts are solved on the current rayon pool (`par_iter`), each on a fresh
 //!    planner, and collected in start order: a start's result depends neither on the others nor
@@ -39,7 +40,7 @@ use std::time::{Duration, Instant};
 
 /// A later start replaces an earlier one only when its objective is lower by more than this
 /// relative amount.
-pub const TIE_TOLERANCE: f64 = 1e-9;
+pub const TIE_TOLERANCE: f64 = 1e-6;
 
 /// Which start a candidate plan came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -69,27 +70,45 @@ pub enum StartKind {
     /// with `n` (measured on task 2: random controls reach optima the paper's scheme misses, where
     /// perturbed node paths stall).
     Perturbed(u64),
+    /// The zero guess's nodes, motors on, with bang-bang torques `u = s u_max` constant over each
+    /// half of the horizon: the signs `s = (s1, s2)` of the first half and `(s3, s4)` of the
+    /// second, each in `{−1, 0, 1}`, as the digits of the pattern `0 ≤ p < 81` in base 3
+    /// (digit − 1), first half first. Measured: the paper's zero guess misses the maneuvers these
+    /// reach (task 2: `[+, 0 | 0, −]` converges to J = 53.37 against the paper scheme's 99.27;
+    /// task 1 at N = 10: 386.8 against 438.7, below the enumeration's best schedule).
+    Torques(u8),
 }
 
 impl StartKind {
     /// The first `k` starts, in the order they are taken: paper, rescaled, rolling, motor, brake,
-    /// half α, then the perturbed starts 0, 1, … with the straight line in the 13th place
-    /// (measured on tasks 1 and 2: the costliest start, 1192 and 718 iterations against 28 and
-    /// 39, and never the best).
+    /// half α, straight line; then the 80 torque patterns ([`StartKind::Torques`], two nonzero
+    /// signs first, then three, four and one: [`TORQUE_ORDER`]) alternating with the perturbed
+    /// starts 0, 1, …, a torque pattern first; the perturbed starts alone after the last
+    /// pattern. Measured with `slipmpc best` (32 starts): each family finds optima the others miss
+    /// (task 2: the torque pattern `[+, 0 | 0, −]`, J = 53.37; the paper's robot on a dry floor,
+    /// line task: a perturbed start, 79.56 against the best torque pattern's 98.16; the Waffle's
+    /// offset ice figure-eight: the straight line, 932 against 2946).
     pub fn sequence(k: usize) -> Vec<StartKind> {
         use StartKind::*;
-        let fixed = [Paper, Rescaled, Rolling, Motor, Brake, HalfAlpha];
-        let mut perturbed = 0;
+        let mut all = vec![Paper, Rescaled, Rolling, Motor, Brake, HalfAlpha, Straight];
+        let torques = torque_order();
+        for (i, &p) in torques.iter().enumerate() {
+            all.push(Torques(p));
+            all.push(Perturbed(i as u64));
+        }
+        let (fixed, perturbed) = (all.len(), torques.len());
         (0..k)
-            .map(|i| match (fixed.get(i), i) {
-                (Some(&s), _) => s,
-                (None, 12) => Straight,
-                (None, _) => {
-                    perturbed += 1;
-                    Perturbed(perturbed - 1)
-                }
+            .map(|i| match all.get(i) {
+                Some(&s) => s,
+                None => Perturbed((perturbed + i - fixed) as u64),
             })
             .collect()
+    }
+
+    /// The signs `(s1, s2, s3, s4)` of torque pattern `p` ([`StartKind::Torques`]).
+    pub fn torque_signs(p: u8) -> [i8; 4] {
+        let p = p as i32;
+        [p % 3, p / 3 % 3, p / 9 % 3, p / 27 % 3].map(|d| (d - 1) as i8)
     }
 
     /// The start's name (`paper`, `rescaled`, …, `perturbed-3`).
@@ -103,8 +122,34 @@ impl StartKind {
             StartKind::HalfAlpha => "half-alpha".into(),
             StartKind::Brake => "brake".into(),
             StartKind::Perturbed(n) => format!("perturbed-{n}"),
+            StartKind::Torques(p) => {
+                let c = |v: i8| match v {
+                    1 => '+',
+                    -1 => '-',
+                    _ => '0',
+                };
+                let t = StartKind::torque_signs(*p);
+                format!("torques{}{}|{}{}", c(t[0]), c(t[1]), c(t[2]), c(t[3]))
+            }
         }
     }
+}
+
+/// The order of the torque patterns (module docs of [`StartKind::sequence`]): by the number of
+/// nonzero signs, 2, 3, 4, then 1 (the zero pattern is the motor start), then by pattern.
+pub const TORQUE_ORDER: [usize; 4] = [2, 3, 4, 1];
+
+fn torque_order() -> Vec<u8> {
+    let nonzero = |p: u8| {
+        StartKind::torque_signs(p)
+            .iter()
+            .filter(|s| **s != 0)
+            .count()
+    };
+    TORQUE_ORDER
+        .iter()
+        .flat_map(|&k| (0..81u8).filter(move |&p| nonzero(p) == k))
+        .collect()
 }
 
 /// Settings of a multi-start solve.
@@ -424,9 +469,18 @@ fn guess(t: &dyn Transcription, kind: StartKind, seed: u64) -> Vec<f64> {
         ),
         _ => (None, 0.0),
     };
-    for j in 0..layout.intervals() {
+    let n = layout.intervals();
+    for j in 0..n {
         let c = layout.control(j);
         x[c] = alpha;
+        if let StartKind::Torques(p) = kind {
+            let t = StartKind::torque_signs(p);
+            let half = if 2 * j < n { 0 } else { 2 };
+            for k in 1..NU {
+                let limit = config.params.torque_limit / scaling.control[k];
+                x[c + k] = f64::from(t[half + k - 1]) * limit;
+            }
+        }
         if let Some(rng) = rng.as_mut() {
             x[c] = rng.uniform();
             for k in 1..NU {
@@ -465,13 +519,30 @@ mod tests {
 
     #[test]
     fn the_sequence_starts_with_the_papers_start_and_then_perturbs() {
-        let s = StartKind::sequence(14);
+        let s = StartKind::sequence(170);
         assert_eq!(s[0], StartKind::Paper);
-        assert_eq!(s[6], StartKind::Perturbed(0));
-        assert_eq!(s[7], StartKind::Perturbed(1));
-        assert_eq!(s[7].name(), "perturbed-1");
-        assert_eq!(s[12], StartKind::Straight);
-        assert_eq!(s[13], StartKind::Perturbed(6));
+        assert_eq!(s[6], StartKind::Straight);
+        // The 80 nonzero torque patterns, each once, two nonzero signs first, alternating with
+        // the perturbed starts 0..80, then the perturbed starts alone.
+        let mut patterns: Vec<u8> = (0..80)
+            .map(|i| match s[7 + 2 * i] {
+                StartKind::Torques(p) => p,
+                other => panic!("{other:?}"),
+            })
+            .collect();
+        for i in 0..80 {
+            assert_eq!(s[8 + 2 * i], StartKind::Perturbed(i as u64));
+        }
+        let first = StartKind::torque_signs(patterns[0]);
+        assert_eq!(first.iter().filter(|v| **v != 0).count(), 2);
+        patterns.sort();
+        patterns.dedup();
+        assert_eq!(patterns.len(), 80);
+        assert!(!patterns.contains(&40)); // all signs zero: the motor start
+        assert_eq!(s[167], StartKind::Perturbed(80));
+        assert_eq!(s[169].name(), "perturbed-82");
+        assert_eq!(StartKind::Torques(0).name(), "torques--|--");
+        assert_eq!(StartKind::torque_signs(80), [1, 1, 1, 1]);
     }
 
     #[test]

@@ -462,6 +462,10 @@ pub struct MpcTable {
     /// Run the guard's restart and cold schemes on a worker thread, their plan taken at the next
     /// step (default false): see [`crate::mpc::ControllerSettings::background_candidates`].
     pub background_candidates: bool,
+    /// Starts of the first step's plan (default `1`: the paper's scheme; `K > 1` also runs a
+    /// `K`-start multi-start at the first step, shrinking horizon without tracking): see
+    /// [`crate::mpc::ControllerSettings::step0_starts`]. At least 1.
+    pub step0_starts: usize,
     /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
     /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
     /// back-substitution; [`crate::mpc::controller::rti`]).
@@ -498,6 +502,7 @@ impl Default for MpcTable {
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
             background_candidates: false,
+            step0_starts: 1,
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
@@ -529,6 +534,13 @@ impl MpcTable {
             }
         }
         finite("mpc.friction_margin", self.friction_margin)?;
+        if self.step0_starts == 0 {
+            return Err(Invalid::new(
+                "mpc.step0_starts",
+                self.step0_starts,
+                "at least one start is needed",
+            ));
+        }
         if !(0.0..1.0).contains(&self.friction_margin) {
             return Err(Invalid::new(
                 "mpc.friction_margin",

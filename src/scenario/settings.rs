@@ -58,6 +58,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
         horizon: s.mpc.horizon_for(&s.task),
         scheme: s.mpc.scheme,
         background_candidates: s.mpc.background_candidates,
+        step0_starts: s.mpc.step0_starts,
         rti_iterations: Some(s.mpc.rti_iterations),
         rti_barrier: s.mpc.rti_barrier,
         tracking: s

@@ -230,6 +230,9 @@ impl StepSolves<'_> {
         if run_schemes && in_time(self.planner) {
             self.cold_schemes()?;
         }
+        if self.memory.k == 0 && in_time(self.planner) {
+            self.step0_multistart()?;
+        }
         if self.search.chosen.is_none() && run_schemes && in_time(self.planner) {
             // Both cold candidates failed: the planner's rescue schemes before a fallback.
             if let Some(plan) = self.planner.solve_rescue(self.settings, &mut Silent)? {
@@ -266,6 +269,46 @@ impl StepSolves<'_> {
                 break;
             }
         }
+        Ok(())
+    }
+}
+
+impl StepSolves<'_> {
+    /// The first step's multi-start ([`ControllerSettings::step0_starts`]): its winner, re-solved
+    /// warm on the step's planner (so that the planner holds the plan it offers), is a candidate.
+    /// Shrinking horizon without tracking only (a fresh planner has no tracking term).
+    fn step0_multistart(&mut self) -> Result<(), MpcError> {
+        let starts = self.controller.step0_starts;
+        if starts <= 1
+            || self.controller.tracking.is_some()
+            || self.controller.horizon != Horizon::Shrinking
+        {
+            return Ok(());
+        }
+        let config = *self.planner.transcription().config();
+        let multi = crate::mpc::multistart::MultiStartSettings {
+            starts,
+            ..Default::default()
+        };
+        let Ok(m) = crate::mpc::multistart::solve(config, self.settings, &multi) else {
+            return Ok(());
+        };
+        if m.winner == 0 {
+            return Ok(()); // the paper's start: the cold scheme's plan, already a candidate
+        }
+        let w = &m.plan;
+        let start = WarmStart {
+            x: w.x.clone(),
+            duals: Some((
+                w.lambda.clone(),
+                w.bound_duals.0.clone(),
+                w.bound_duals.1.clone(),
+            )),
+        };
+        let plan = self
+            .planner
+            .solve_warm_start(&start, self.settings, &mut Silent)?;
+        self.search.offer(plan, self.failed);
         Ok(())
     }
 }
