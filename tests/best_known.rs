@@ -50,7 +50,7 @@ fn every_default_solve_is_within_one_percent_of_the_best_known() {
             );
             let j = reached(case, row);
             let limit = row.best_objective + 0.01 * row.best_objective.abs();
-            (!(j <= limit)).then(|| {
+            (j.is_nan() || j > limit).then(|| {
                 format!(
                     "{}: J = {j} against the best known {} ({} starts)",
                     case.name, row.best_objective, row.starts_needed

@@ -8,8 +8,9 @@ use std::time::Duration;
 
 #[test]
 fn task2_has_a_better_feasible_plan_than_the_papers_scheme_finds() {
-    // MODEL.md §5: the paper scheme's 99.27 is not global. 32 starts reach a feasible plan below 70
-    // (a random-control start; the paper's start is kept as candidate 0).
+    // MODEL.md §5: the paper scheme's 99.27 is not global; the independent implementation found a
+    // feasible 62.206. 32 starts reach a feasible plan below 62.3 (a bang-bang torque start; the
+    // paper's start is kept as candidate 0).
     let ps = PlannerSettings::default();
     let multi = MultiStartSettings {
         starts: 32,
@@ -19,7 +20,7 @@ fn task2_has_a_better_feasible_plan_than_the_papers_scheme_finds() {
     let p = &m.plan;
     assert_eq!(p.status(), SolverStatus::Converged);
     assert!(p.max_defect <= ps.defect_tol, "{}", p.max_defect);
-    assert!(p.objective < 70.0, "J = {}", p.objective);
+    assert!(p.objective < 62.3, "J = {}", p.objective);
     let paper = &m.candidates[0];
     assert_eq!(paper.start, StartKind::Paper);
     assert!(

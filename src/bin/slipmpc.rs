@@ -49,12 +49,13 @@ enum Command {
     /// iterations and times) and `solution.csv` (per node t and the 8 states; per interval α, u1, u2
     /// and the embedded torques).
     ///
-    /// With `--starts K` (or `[solver] starts = K`; default 32, the paper's two scenario files pin
-    /// 1) K > 1 diverse cold starts run in parallel (the
-    /// paper's zero guess first, then rescaled penalty rows, a rolling path, all-motor / all-brake /
-    /// half α and seeded random controls) and the best converged plan is kept; `solution.json`
-    /// lists every start and the winner. `[solver] starts_budget_ms` bounds the wall time of the
-    /// starts after the first.
+    /// With `--starts K` or `[solver] starts = K` (default 32; the paper's two scenario files pin
+    /// one start), K diverse cold starts run in parallel: the paper's zero guess first, then
+    /// rescaled penalty rows, a rolling path, all-motor, all-brake and half α, then bang-bang
+    /// torque patterns alternating with seeded random controls. The best converged plan is kept
+    /// (a later start wins only by more than 1e-6 relative); `solution.json` lists every start and
+    /// the winner. `[solver] starts_budget_ms` bounds the wall time of the starts after the first
+    /// (the paper's start is never cut).
     Solve(SolveArgs),
     /// Regenerate the best-known objectives, `docs/best-known.csv`.
     ///

@@ -81,20 +81,24 @@ pub enum StartKind {
 
 impl StartKind {
     /// The first `k` starts, in the order they are taken: paper, rescaled, rolling, motor, brake,
-    /// half α, straight line; then the 80 torque patterns ([`StartKind::Torques`], two nonzero
-    /// signs first, then three, four and one: [`TORQUE_ORDER`]) alternating with the perturbed
-    /// starts 0, 1, …, a torque pattern first; the perturbed starts alone after the last
-    /// pattern. Measured with `slipmpc best` (32 starts): each family finds optima the others miss
-    /// (task 2: the torque pattern `[+, 0 | 0, −]`, J = 53.37; the paper's robot on a dry floor,
-    /// line task: a perturbed start, 79.56 against the best torque pattern's 98.16; the Waffle's
-    /// offset ice figure-eight: the straight line, 932 against 2946).
+    /// half α; then the 80 torque patterns ([`StartKind::Torques`], two nonzero signs first, then
+    /// three, four and one: [`TORQUE_ORDER`]) alternating with the perturbed starts 0, 1, …, a
+    /// torque pattern first, with the straight line after the first pair (9th: the costliest
+    /// start, 1192 iterations on task 1 against the paper's 28, kept out of the first 8); the
+    /// perturbed starts alone after the last pattern. Measured with `slipmpc best`: each family finds optima the others miss (task 2:
+    /// the torque pattern `[+, 0 | 0, −]`, J = 53.37; the paper's robot on a dry floor, line task:
+    /// `perturbed-22` reaches 79.56, the best torque pattern 98.16; the Waffle's offset ice
+    /// figure-eight: the straight line, 932, the best torque pattern 2946).
     pub fn sequence(k: usize) -> Vec<StartKind> {
         use StartKind::*;
-        let mut all = vec![Paper, Rescaled, Rolling, Motor, Brake, HalfAlpha, Straight];
+        let mut all = vec![Paper, Rescaled, Rolling, Motor, Brake, HalfAlpha];
         let torques = torque_order();
         for (i, &p) in torques.iter().enumerate() {
             all.push(Torques(p));
             all.push(Perturbed(i as u64));
+            if i == 0 {
+                all.push(Straight);
+            }
         }
         let (fixed, perturbed) = (all.len(), torques.len());
         (0..k)
@@ -521,17 +525,18 @@ mod tests {
     fn the_sequence_starts_with_the_papers_start_and_then_perturbs() {
         let s = StartKind::sequence(170);
         assert_eq!(s[0], StartKind::Paper);
-        assert_eq!(s[6], StartKind::Straight);
+        assert_eq!(s[8], StartKind::Straight);
         // The 80 nonzero torque patterns, each once, two nonzero signs first, alternating with
         // the perturbed starts 0..80, then the perturbed starts alone.
+        let at = |i: usize| if i == 0 { 6 } else { 7 + 2 * i };
         let mut patterns: Vec<u8> = (0..80)
-            .map(|i| match s[7 + 2 * i] {
+            .map(|i| match s[at(i)] {
                 StartKind::Torques(p) => p,
                 other => panic!("{other:?}"),
             })
             .collect();
         for i in 0..80 {
-            assert_eq!(s[8 + 2 * i], StartKind::Perturbed(i as u64));
+            assert_eq!(s[at(i) + 1], StartKind::Perturbed(i as u64));
         }
         let first = StartKind::torque_signs(patterns[0]);
         assert_eq!(first.iter().filter(|v| **v != 0).count(), 2);

@@ -10,13 +10,14 @@
 //!
 //! See [`crate::mpc::multistart`] for the starts, the budget and the choice of the plan.
 //!
-//! **Default `starts = 32`.** Measured with `slipmpc best --starts 32` over the 104 shipped
-//! problems (`docs/best-known.csv`): the paper's single start ends more than 1 % above the best of
-//! 32 starts in 26 of them (task 2: 99.27 against 67.40; the paper's robot on ice, point task:
-//! 27.90 against 8.45; compare's task 1 at N = 6: 1306 against 933), and the winning start is
-//! among the first 32 in every case. The paper's two scenario files pin `starts = 1` (their
-//! pinned numbers are the paper scheme's). A solve then costs about `K/cores` times a single
-//! start (16 times on 2 cores; a few hundred milliseconds on the paper's tasks).
+//! **Default `starts = 32`.** Measured with `slipmpc best --starts 32` over the 95 shipped
+//! problems (`docs/best-known.csv`): the best of 32 starts is more than 1 % below the paper's
+//! single start in 30 of them (task 2: 53.37 against 99.27; the paper's robot on ice, point task:
+//! 8.45 against 27.90; compare's task 1 at N = 6: 942.4 against 1306.1; the Waffle's offset ice
+//! figure-eight: 932 against 8100) and never above it. The paper's two scenario files pin
+//! `starts = 1` (their pinned numbers are the paper scheme's). A solve then costs up to `K/cores`
+//! times a single start, more where the alternative starts need more iterations (task 1 on 2
+//! shared cores: 3.8 s for 32 starts against 6 ms for one).
 
 use super::input::Invalid;
 use crate::mpc::multistart::MultiStartSettings;
