@@ -17,7 +17,7 @@
 //! * [`report`]: CSV, JSON and figures from records;
 //! * [`compare`]: embedding against combinatorial search (sum-up rounding, enumeration, B&B);
 //! * [`sweep`]: Monte Carlo sweeps;
-//! * [`jobs`]: the library side of the `slipmpc` binary's commands `simulate`, `solve`, `run`, `zoo`;
+//! * [`jobs`]: the library side of the `slipmpc` binary's commands `simulate`, `solve`, `run`, `zoo`, `best`;
 //! * [`bench`](mod@bench): speed measurements (of the solver and of the jobs).
 //!
 //! The `slipmpc` binary and the Python package (`python/`) are thin shells over these.
