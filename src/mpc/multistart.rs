@@ -23,8 +23,8 @@
 //!    ([`Candidate::skipped`]). Start 0 is never cut, so the result is never worse than the
 //!    single start's. When the budget is hit the answer depends on timing
 //!    ([`MultiStartResult::budget_hit`] says so); when it is not, it does not.
-//! 4. **Choice.** Among the converged plans whose largest defect is within the planner's
-//!    `defect_tol`, the lowest objective wins; a later start must beat an earlier one by more than
+//! 4. **Choice.** Among the converged plans (each within the planner's defect tolerance), the
+//!    lowest objective wins; a later start must beat an earlier one by more than
 //!    a relative [`TIE_TOLERANCE`] (ties go to the lower start index, so the same optimum found
 //!    twice keeps the earlier plan bit for bit). With no converged start, start 0's plan is kept.
 //!
@@ -291,7 +291,7 @@ pub fn solve(
         .zip(&outcomes)
         .map(|(&kind, plan)| candidate(kind, plan.as_ref()))
         .collect();
-    let winner = choose(&candidates, settings.defect_tol);
+    let winner = choose(&candidates);
     let budget_hit = candidates
         .iter()
         .any(|c| c.skipped || c.status == Some(SolverStatus::TimeLimit));
@@ -366,12 +366,11 @@ fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
 }
 
 /// The index of the best acceptable candidate (module docs, step 4); 0 when none is acceptable.
-pub fn choose(candidates: &[Candidate], defect_tol: f64) -> usize {
-    let acceptable = |c: &Candidate| {
-        c.status == Some(SolverStatus::Converged)
-            && c.objective.is_finite()
-            && c.max_defect <= defect_tol
-    };
+/// A converged plan meets the planner's defect tolerance (every hard solve is tightened to it), so
+/// the status alone decides.
+pub fn choose(candidates: &[Candidate]) -> usize {
+    let acceptable =
+        |c: &Candidate| c.status == Some(SolverStatus::Converged) && c.objective.is_finite();
     let mut best: Option<usize> = None;
     for (i, c) in candidates.iter().enumerate() {
         if !acceptable(c) {
@@ -597,8 +596,8 @@ mod tests {
             c(1.0, Stalled),
             c(9.0, Converged),
         ];
-        assert_eq!(choose(&cs, 1e-8), 3);
-        assert_eq!(choose(&cs[..3], 1e-8), 0);
-        assert_eq!(choose(&[c(5.0, Stalled)], 1e-8), 0);
+        assert_eq!(choose(&cs), 3);
+        assert_eq!(choose(&cs[..3]), 0);
+        assert_eq!(choose(&[c(5.0, Stalled)]), 0);
     }
 }
