@@ -48,7 +48,23 @@ enum Command {
     /// objective J without the penalty term, its terms, max defect, final error, per-stage
     /// iterations and times) and `solution.csv` (per node t and the 8 states; per interval α, u1, u2
     /// and the embedded torques).
+    ///
+    /// With `--starts K` or `[solver] starts = K` (default 32; the paper's two scenario files pin
+    /// one start), K diverse cold starts run in parallel: the paper's zero guess first, then
+    /// rescaled penalty rows, a rolling path, all-motor, all-brake and half α, then bang-bang
+    /// torque patterns alternating with seeded random controls. The best converged plan is kept
+    /// (a later start wins only by more than 1e-6 relative); `solution.json` lists every start and
+    /// the winner. `[solver] starts_budget_ms` bounds the wall time of the starts after the first
+    /// (the paper's start is never cut).
     Solve(SolveArgs),
+    /// Regenerate the best-known objectives, `docs/best-known.csv`.
+    ///
+    /// Over every scenario of `scenarios/` and `scenarios/robots/`, the zoo's cases and compare's
+    /// problems (tasks 1 and 2 at N = 4, 6, …, 14): the default solve (the file's `[solver]`) and a
+    /// multi-start with `--starts K`; each row keeps the lowest converged objective of both and of
+    /// the previous table (the start that found it, the starts needed with seed 0, its defect) and
+    /// the default solve's objective. `tests/best_known.rs` holds the default solves to within 1 %.
+    Best(BestArgs),
     /// Run the shrinking-horizon hybrid MPC on the exact plant: the main job.
     ///
     /// Each of the N steps solves the embedded problem on the remaining horizon from the plant's
@@ -239,9 +255,27 @@ struct MergeArgs {
 struct SolveArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
+    /// Number of cold starts K ≥ 1, the best converged plan kept [default: `[solver] starts`, 32].
+    #[arg(long, value_name = "K")]
+    starts: Option<NonZeroUsize>,
     /// Output folder (created if needed) [default: out/solve/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
+}
+
+#[derive(Debug, Args)]
+struct BestArgs {
+    /// Folder of scenarios (its `robots/` subfolder holds the zoo's robots).
+    #[arg(long, value_name = "DIR", default_value = "scenarios")]
+    scenarios: PathBuf,
+    /// The table (a file, like `report`'s page), read (the previous best known) and rewritten.
+    #[arg(long, value_name = "FILE", default_value = "docs/best-known.csv")]
+    out: PathBuf,
+    /// Starts of each case's multi-start, at least 1.
+    #[arg(long, value_name = "K", default_value = "64")]
+    starts: NonZeroUsize,
     #[command(flatten)]
     output: Output,
 }
@@ -437,7 +471,10 @@ fn simulate_text(s: &SimulationSummary, args: &SimulateArgs, dir: &Path) -> Stri
 }
 
 fn solve(args: &SolveArgs) -> CliResult {
-    let scenario = Scenario::load(&args.scenario)?;
+    let mut scenario = Scenario::load(&args.scenario)?;
+    if let Some(k) = args.starts {
+        scenario.solver.starts = k.get();
+    }
     let dir = out_dir(&args.out, "solve", &scenario.name);
     let s = slipmpc::jobs::solve::solve(&scenario, &dir, &mut slipmpc::solver::Silent)?;
     args.output.print(&s, || {
@@ -461,7 +498,47 @@ fn solve(args: &SolveArgs) -> CliResult {
                 st.ms
             );
         }
+        if let Some(m) = &s.multistart {
+            let _ = writeln!(
+                t,
+                "  {} starts in {:.1} ms{}; best: {}",
+                m.candidates.len(),
+                m.wall_ms,
+                if m.budget_hit { " (budget hit)" } else { "" },
+                m.winner
+            );
+            for c in &m.candidates {
+                let status = c.status.map_or("skipped", |st| st.name());
+                let _ = writeln!(
+                    t,
+                    "    {:<13} {:<15} J = {:<12.6} defect {:.1e} {:>5} it {:8.1} ms",
+                    c.name, status, c.objective, c.max_defect, c.iterations, c.ms
+                );
+            }
+        }
         let _ = writeln!(t, "wrote {}/{{solution.json, solution.csv}}", dir.display());
+        t
+    })
+}
+
+fn best(args: &BestArgs) -> CliResult {
+    let rows = slipmpc::jobs::best::best(&args.scenarios, &args.out, args.starts.get())?;
+    args.output.print(&serde_json::json!({ "rows": rows }), || {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "{:<48} {:>14} {:<13} {:>4} {:>14} {:>8}",
+            "case", "best J", "start", "K*", "default J", "gap %"
+        );
+        for r in &rows {
+            let gap = 100.0 * (r.default_objective - r.best_objective) / r.best_objective.abs();
+            let _ = writeln!(
+                t,
+                "{:<48} {:>14.6} {:<13} {:>4} {:>14.6} {:>8.2}",
+                r.case, r.best_objective, r.best_start, r.starts_needed, r.default_objective, gap
+            );
+        }
+        let _ = writeln!(t, "wrote {}", args.out.display());
         t
     })
 }
@@ -843,6 +920,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Simulate(args) => simulate(args),
         Command::Solve(args) => solve(args),
+        Command::Best(args) => best(args),
         Command::Run(args) => run(args),
         Command::Compare(args) => compare(args),
         Command::Sweep(args) => sweep(args),

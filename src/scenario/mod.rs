@@ -40,6 +40,8 @@
 //! fast_pwm = "averaged"           # or "pulsed": how the plant integrates fast PWM (see `robot`)
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
+//! [solver]                        # optional: multi-start (see `solver`)
+//! starts = 32                     # default 32; 1 is the paper's single start
 //! ```
 //!
 //! Unknown keys are rejected everywhere; a value out of range gives a [`InputError::Invalid`] that
@@ -53,6 +55,7 @@ pub mod disturbance;
 pub mod input;
 pub mod robot;
 pub mod settings;
+pub mod solver;
 
 pub use input::{InputError, Invalid};
 
@@ -479,6 +482,10 @@ pub struct MpcTable {
     /// Run the guard's restart and cold schemes on a worker thread, their plan taken at the next
     /// step (default false): see [`crate::mpc::ControllerSettings::background_candidates`].
     pub background_candidates: bool,
+    /// Starts of the first step's plan (default `1`: the paper's scheme; `K > 1` also runs a
+    /// `K`-start multi-start at the first step, shrinking horizon without tracking): see
+    /// [`crate::mpc::ControllerSettings::step0_starts`]. At least 1.
+    pub step0_starts: usize,
     /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
     /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
     /// back-substitution; [`crate::mpc::controller::rti`]).
@@ -527,6 +534,7 @@ impl Default for MpcTable {
             predictor: PredictorKind::Hybrid,
             step_budget_ms: None,
             background_candidates: false,
+            step0_starts: 1,
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
@@ -567,6 +575,13 @@ impl MpcTable {
             }
         }
         finite("mpc.friction_margin", self.friction_margin)?;
+        if self.step0_starts == 0 {
+            return Err(Invalid::new(
+                "mpc.step0_starts",
+                self.step0_starts,
+                "at least one start is needed",
+            ));
+        }
         if !(0.0..1.0).contains(&self.friction_margin) {
             return Err(Invalid::new(
                 "mpc.friction_margin",
@@ -596,6 +611,8 @@ pub struct RawScenario {
     mpc: MpcTable,
     #[serde(default)]
     disturbance: disturbance::RawDisturbance,
+    #[serde(default)]
+    solver: solver::SolverTable,
 }
 
 /// A validated scenario.
@@ -619,6 +636,8 @@ pub struct Scenario {
     pub mpc: MpcTable,
     /// Disturbances of the plant (`[disturbance]`; default none).
     pub disturbance: Disturbance,
+    /// How the open-loop problem is solved (`[solver]`; default 32 starts, `solver` module).
+    pub solver: solver::SolverTable,
 }
 
 impl Scenario {
@@ -654,6 +673,7 @@ impl Scenario {
         let plant = robot::resolve(&merged, "plant", path)?;
         ok(raw.mpc.validate())?;
         ok(check_brake_model(&raw.mpc, &cost))?;
+        ok(raw.solver.validate())?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
         let disturbance = raw
             .disturbance
@@ -669,6 +689,7 @@ impl Scenario {
             plant_pwm,
             mpc: raw.mpc,
             disturbance,
+            solver: raw.solver,
         })
     }
 }
