@@ -346,3 +346,31 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
         }
     }
 }
+
+#[test]
+fn auto_decides_once_per_controller_even_at_its_threshold() {
+    // h/t_b = 2 exactly (paper robot, h = 0.4 s, K_b = 20): the shrinking horizon's steps
+    // `h m / m` differ from h in the last bit, so a per-planner decision would mix the blend's
+    // and the pulse form's layouts within one loop (a plan of one shifted into the other).
+    use slipmpc::mpc::{BrakeModel, Controller, ControllerSettings, PlannerSettings};
+    let mut cfg = OcpConfig {
+        horizon: 4.0,
+        intervals: 10,
+        initial_state: [0.0, 1.0, 0.5, 0.0, 0.0, 0.0, 0.5, 0.5],
+        ..OcpConfig::default()
+    };
+    cfg.params.brake_gain = 20.0;
+    let settings = ControllerSettings {
+        planner: PlannerSettings {
+            brake_model: BrakeModel::Auto,
+            ..PlannerSettings::default()
+        },
+        ..ControllerSettings::default()
+    };
+    let mut controller = Controller::new(&cfg, &settings).unwrap();
+    let mut robot = Plant::new(cfg.params, cfg.initial_state, sim::Settings::default()).unwrap();
+    for _ in 0..cfg.intervals {
+        let cmd = controller.step(robot.time(), &robot.state()).unwrap();
+        robot.run(cmd.phases()).unwrap();
+    }
+}

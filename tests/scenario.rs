@@ -226,10 +226,10 @@ fn the_brake_model_key_is_parsed_validated_and_auto_follows_the_brakes_stiffness
     // A brake 100 times as stiff: 4 ms against 0.1 s: the pulse form.
     let stiff = parse(&with("[robot]\nbrake_gain = 1000.0\ntorque_limit = 30.0")).unwrap();
     assert!(planner_settings(&stiff).pulse(&ocp_config(&stiff)));
-    // The boundary: I_s/K_b = h exactly (K_b = 40) is not stiff, just above it is.
-    let at = parse(&with("[robot]\nbrake_gain = 40.0")).unwrap();
+    // The boundary: I_s/K_b = h/2 exactly (K_b = 80) is not stiff, just above it is.
+    let at = parse(&with("[robot]\nbrake_gain = 80.0")).unwrap();
     assert!(!planner_settings(&at).pulse(&ocp_config(&at)));
-    let above = parse(&with("[robot]\nbrake_gain = 40.5")).unwrap();
+    let above = parse(&with("[robot]\nbrake_gain = 81.0")).unwrap();
     assert!(planner_settings(&above).pulse(&ocp_config(&above)));
     for (value, model) in [("blend", BrakeModel::Blend), ("pulse", BrakeModel::Pulse)] {
         let s = parse(&with(&format!("[mpc]\nbrake_model = \"{value}\""))).unwrap();

@@ -522,6 +522,11 @@ impl Controller {
             }
         }
         ocp.validate().map_err(PlanError::from)?;
+        // One brake model for every planner of the loop, decided on the full horizon.
+        let settings = &ControllerSettings {
+            planner: settings.planner.resolved(ocp),
+            ..settings.clone()
+        };
         let margin = settings.friction_margin;
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
             return Err(bad("friction_margin", margin, "must lie in [0, 1)"));

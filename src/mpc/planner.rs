@@ -92,8 +92,10 @@ pub enum BrakeModel {
     /// the once-per-interval realisations (`pwm`, `round`, `sur`) apply. Smooth friction only.
     Pulse,
     /// [`BrakeModel::Pulse`] when the brake is stiff for the interval, its time constant
-    /// `I_s/K_b` shorter than `h` (the brake phase of a `pwm` interval then stops the wheel, which
-    /// the blend does not predict), else [`BrakeModel::Blend`] ([`BrakeModel::resolve`]). For
+    /// `t_b = I_s/K_b` shorter than `h/2`, else [`BrakeModel::Blend`] ([`BrakeModel::resolve`]).
+    /// At `h/t_b > 2` the blend's midpoint rule turns a braked wheel's decay into a ringing one
+    /// (its amplification `(1 − x/2)/(1 + x/2)`, `x = h/t_b`, is negative) while the brake phase of
+    /// a `pwm` interval stops the wheel. For
     /// realisations that switch once per interval; a driver that switches within the interval
     /// (fast PWM) makes the blend exact and wants `Blend`.
     Auto,
@@ -104,7 +106,8 @@ impl BrakeModel {
     /// [`BrakeModel::Auto`]), the others as they are.
     ///
     /// Measured (`cargo run --release --example brake_models`, realisation `pwm`): with shorted
-    /// windings (brake time constants 1–2.4 ms against h = 28–77 ms) the blend fails the
+    /// windings (brake time constants 1–2.4 ms against h = 28–77 ms, `h/t_b` = 19–77) the blend
+    /// fails the
     /// TurtleBot3-Burger skid (final error 0.21 in robot units) and the Pioneer-sized ice case
     /// (0.11), the pulse form succeeds on all three cases (0.005, 0.0003, 0.0005) at 5–30× the
     /// warm step time; with the paper's brake (0.4 s against 0.1 s) both succeed and the blend is
@@ -113,7 +116,7 @@ impl BrakeModel {
         match self {
             BrakeModel::Auto => {
                 let p = &config.params;
-                if p.spin_inertia() < p.brake_gain * config.step() {
+                if 2.0 * p.spin_inertia() < p.brake_gain * config.step() {
                     BrakeModel::Pulse
                 } else {
                     BrakeModel::Blend
@@ -172,6 +175,20 @@ impl PlannerSettings {
     pub fn pulse(&self, config: &OcpConfig) -> bool {
         let auto_ok = self.brake_model != BrakeModel::Auto || self.predictor == Predictor::Smooth;
         auto_ok && self.brake_model.resolve(config) == BrakeModel::Pulse
+    }
+
+    /// These settings with `brake_model` decided for `config` (`Blend` or `Pulse`, never `Auto`):
+    /// what a controller gives all its planners, so that every horizon length of one closed loop
+    /// uses the same form (their steps `h m / m` may differ in the last bit).
+    pub fn resolved(&self, config: &OcpConfig) -> Self {
+        Self {
+            brake_model: if self.pulse(config) {
+                BrakeModel::Pulse
+            } else {
+                BrakeModel::Blend
+            },
+            ..self.clone()
+        }
     }
 }
 

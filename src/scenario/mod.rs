@@ -474,8 +474,8 @@ pub struct MpcTable {
     /// torque of Eq. 20 over the whole interval, exact for a fast PWM driver), `"pulse"` (a motor
     /// phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs it; smooth
     /// friction and the hybrid predictor only) or `"auto"` (default: pulse when the brake's time
-    /// constant `I_s/K_b` is shorter than the interval `h`, else blend; the paper's robot and the
-    /// robot files' soft brakes get the blend). See [`crate::mpc::BrakeModel`].
+    /// constant `I_s/K_b` is shorter than half the interval `h`, else blend; the paper's robot and
+    /// the robot files' soft brakes get the blend). See [`crate::mpc::BrakeModel`].
     pub brake_model: crate::mpc::BrakeModel,
 }
 
