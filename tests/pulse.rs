@@ -115,8 +115,9 @@ fn lu_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         for i in k + 1..n {
             let f = a[i][k] / a[k][k];
             if f != 0.0 {
-                for j in k..n {
-                    a[i][j] -= f * a[k][j];
+                let (top, rest) = a.split_at_mut(i);
+                for (x, y) in rest[0][k..].iter_mut().zip(&top[k][k..]) {
+                    *x -= f * y;
                 }
                 b[i] -= f * b[k];
             }
@@ -138,10 +139,10 @@ fn predict(mut t: Box<dyn Transcription>, z0: &[f64; NX], controls: &[[f64; 3]])
     let z0u = units.state_to_unit(z0);
     let cu = units.control();
     let mut x = vec![0.0; t.num_variables()];
-    for j in 0..layout.intervals() {
+    for (j, c) in controls.iter().enumerate().take(layout.intervals()) {
         let o = layout.control(j);
         for k in 0..3 {
-            x[o + k] = controls[j][k] / cu[k];
+            x[o + k] = c[k] / cu[k];
         }
         // Every state of the interval (algebraic block too, for the pulse form) from z0.
         for i in o + 3..o + layout.stride() {
