@@ -1,5 +1,5 @@
 //! Dense symmetric indefinite `LDLᵀ` with Bunch–Kaufman partial pivoting, for the small blocks of the
-//! stage-wise KKT factorisation (typically 19 × 19).
+//! stage-wise KKT factorisation (typically 19 × 19, 35 × 35 with the pulse form).
 //!
 //! At step `k` the pivot is a 1 × 1 or 2 × 2 block chosen by the Bunch–Kaufman test
 //! (`α = (1 + √17)/8`), the trailing rows and columns are interchanged and updated; `L`'s columns overwrite the strict lower part (LAPACK `dsytf2` with `uplo = L`, product
@@ -9,7 +9,7 @@
 //! The full-storage kernels (`factor`, `solve`, `solve_many`) are compiled for tests only: they are
 //! the reference the tests hold the product kernels to. The stage-wise KKT factorisation uses the
 //! packed lower-triangle variants ([`factor_packed`] and the split solves, further below): same
-//! pivoting, half the storage and arithmetic, and a fixed-size path for 19 × 19 blocks.
+//! pivoting, half the storage and arithmetic, and fixed-size paths for 19 × 19 and 35 × 35 blocks.
 
 use super::kkt::Inertia;
 
@@ -33,8 +33,10 @@ impl Pivots {
         Self {
             piv: vec![0; n],
             kind: vec![0; n],
-            work: if n >= FIXED_N {
-                vec![0.0; BUF]
+            work: if n >= FIXED_PULSE_N {
+                vec![0.0; k35::BUF]
+            } else if n >= FIXED_N {
+                vec![0.0; k19::BUF]
             } else {
                 Vec::new()
             },
@@ -429,6 +431,8 @@ pub fn solve_many(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize)
 pub const FIXED_N: usize = 19;
 /// Number of right-hand sides (the link) given a fixed-size path.
 pub const FIXED_M: usize = 8;
+/// Block size of the pulse transcription (19 variables + 16 defects) given a fixed-size path.
+pub const FIXED_PULSE_N: usize = 35;
 
 /// Length of the packed lower triangle of an `n × n` matrix.
 #[inline(always)]
@@ -586,245 +590,249 @@ fn factor_packed_body(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
 /// Factorises the `n × n` symmetric matrix `a` (packed lower, [`packed_len`]`(n)` entries) in place
 /// and returns its inertia; [`forward_packed`], [`dinv_packed`] and [`backward_packed`] solve with it.
 pub fn factor_packed(a: &mut [f64], n: usize, pivots: &mut Pivots) -> Inertia {
-    if n == FIXED_N && pivots.work.len() >= BUF {
-        factor_fixed(a, pivots)
+    if n == FIXED_N && pivots.work.len() >= k19::BUF {
+        k19::factor(a, pivots)
+    } else if n == FIXED_PULSE_N && pivots.work.len() >= k35::BUF {
+        k35::factor(a, pivots)
     } else {
         factor_packed_body(a, n, pivots)
     }
 }
 
 // ---------------------------------------------------------------------------------------------
-// Fixed-size factorisation of the 19 × 19 blocks.
+// Fixed-size factorisation of the 19 × 19 (blend) and 35 × 35 (pulse form) blocks, one module
+// per size from one macro (`fixed_kernel!`).
 //
 // The packed lower triangle is unpacked into a column-major square buffer with an even leading
-// dimension (`LD = 20`, a work vector owned by the `Pivots`, so no allocation), factorised there
+// dimension (`LD = N + 1`, a work vector owned by the `Pivots`, so no allocation), factorised there
 // and packed back. The trailing update of step `k` is written out column by column
 // (`each_column!`): column `j` is updated over the rows `j & !1 .. N`, a range known at compile
 // time, so every inner loop is fully unrolled and vectorised (whole SSE pairs, no remainder or
 // trip-count logic), where the packed loops had run-time trip counts of about 6 and their
 // overhead dominated. The extra row (`j − 1` for odd `j`) and the copy-in of each column (rows
 // `0..N`, taken from the packed entries ending with column `j`) only touch entries above the
-// diagonal, which are never read; the padding row 19 stays zero. Every entry on and below the
+// diagonal, which are never read; the padding row N stays zero. Every entry on and below the
 // diagonal sees the operations of the generic packed path in the same order, and the pivot search
 // looks at the same values: the results agree bit for bit (tested).
 // ---------------------------------------------------------------------------------------------
 
-const LD: usize = FIXED_N + 1;
-const BUF: usize = LD * FIXED_N;
-/// `dst = src`, 19 entries, in pieces short enough to be copied inline.
-#[inline(always)]
-fn copy_col(dst: &mut [f64], src: &[f64]) {
-    dst[..8].copy_from_slice(&src[..8]);
-    dst[8..16].copy_from_slice(&src[8..16]);
-    dst[16..FIXED_N].copy_from_slice(&src[16..FIXED_N]);
-}
+/// The fixed-size factorisation of `$n × $n` blocks, in module `$name` (see above).
+macro_rules! fixed_kernel {
+    ($name:ident, $n:literal) => {
+        mod $name {
+            use super::{add_2x2_inertia, packed_col, packed_len, Inertia, Pivots, ALPHA};
 
-/// Expands `$m!(j)` for every column `j = 1..19` of the fixed-size block, so that each column's
-/// update has a row range known at compile time.
-macro_rules! each_column {
-    ($m:ident) => {
-        $m!(1);
-        $m!(2);
-        $m!(3);
-        $m!(4);
-        $m!(5);
-        $m!(6);
-        $m!(7);
-        $m!(8);
-        $m!(9);
-        $m!(10);
-        $m!(11);
-        $m!(12);
-        $m!(13);
-        $m!(14);
-        $m!(15);
-        $m!(16);
-        $m!(17);
-        $m!(18);
+        pub(super) const N: usize = $n;
+                pub(super) const LD: usize = N + 1;
+                pub(super) const BUF: usize = LD * N;
+        /// `dst = src`, `N` entries, in pieces of 8, short enough to be copied inline.
+        #[inline(always)]
+        fn copy_col(dst: &mut [f64], src: &[f64]) {
+            let mut lo = 0;
+            while lo < N {
+                let hi = if lo + 8 < N { lo + 8 } else { N };
+                dst[lo..hi].copy_from_slice(&src[lo..hi]);
+                lo = hi;
+            }
+        }
+
+        /// Expands `$m!(j)` for every column `j = 1..N` of the fixed-size block (listed up to 34, the
+        /// largest `N`; the columns `j ≥ N` are compile-time dead), so that each column's update has a row
+        /// range known at compile time.
+        macro_rules! each_column {
+            ($m:ident) => {
+                $m!(1); $m!(2); $m!(3); $m!(4); $m!(5); $m!(6); $m!(7); $m!(8); $m!(9); $m!(10);
+                $m!(11); $m!(12); $m!(13); $m!(14); $m!(15); $m!(16); $m!(17); $m!(18); $m!(19);
+                $m!(20); $m!(21); $m!(22); $m!(23); $m!(24); $m!(25); $m!(26); $m!(27); $m!(28);
+                $m!(29); $m!(30); $m!(31); $m!(32); $m!(33); $m!(34);
+            };
+        }
+
+        /// Step `k` with the 1 × 1 pivot `d = A(k, k)`: `A(j.., j) −= c f_j` for the columns `j > k` with
+        /// `c_j ≠ 0`, `c = A(.., k)`, `f_j = c_j / d`, then `A(k+1.., k) = c / d`. Column `j` is updated
+        /// from the even row `j & !1` on (its lower triangle and at most one entry above the diagonal).
+        #[inline(always)]
+        fn fixed_rank1(buf: &mut [f64; BUF], k: usize, inv: f64) {
+            let (head, tail) = buf.split_at_mut((k + 1) * LD);
+            let colk = &mut head[k * LD..(k + 1) * LD];
+            macro_rules! column {
+                ($j:literal) => {
+                    if $j < N && $j > k {
+                        let cj = colk[$j];
+                        let f = cj * inv;
+                        if cj != 0.0 {
+                            let off = ($j - k - 1) * LD;
+                            let r = $j & !1;
+                            for (x, cv) in tail[off + r..off + N].iter_mut().zip(&colk[r..N]) {
+                                *x -= cv * f;
+                            }
+                        }
+                        // L(j, k) = c_j / d: rows j.. of c are still unscaled for the later columns.
+                        colk[$j] = f;
+                    }
+                };
+            }
+            each_column!(column);
+        }
+
+        /// Step `k` with the 2 × 2 pivot `D = [d11 d21; d21 d22]`: `W = C D⁻¹` overwrites
+        /// `C = A(k+2.., k..k+2)`, then `A(j.., j) −= w₁ e₁ⱼ + w₂ e₂ⱼ` for the columns `j > k + 1`,
+        /// `(e₁ⱼ, e₂ⱼ) = D W(j, :)` (rows from `j & !1` on, as in [`fixed_rank1`]).
+        #[inline(always)]
+        fn fixed_rank2(buf: &mut [f64; BUF], k: usize, d: (f64, f64, f64)) {
+            let (d11, d21, d22) = d;
+            let det = d11 * d22 - d21 * d21;
+            let (head, tail) = buf.split_at_mut((k + 2) * LD);
+            let (c1, c2) = head[k * LD..(k + 2) * LD].split_at_mut(LD);
+            for (p, q) in c1[k + 2..N].iter_mut().zip(c2[k + 2..N].iter_mut()) {
+                let (x1, x2) = (*p, *q);
+                *p = (d22 * x1 - d21 * x2) / det;
+                *q = (d11 * x2 - d21 * x1) / det;
+            }
+            // Rows k..k+2 of the two columns (the pivot block and the entry above it) enter the update
+            // only on entries above the diagonal.
+            let (c1, c2) = (&*c1, &*c2);
+            macro_rules! column {
+                ($j:literal) => {
+                    if $j < N && $j > k + 1 {
+                        let (w1, w2) = (c1[$j], c2[$j]);
+                        let (e1, e2) = (d11 * w1 + d21 * w2, d21 * w1 + d22 * w2);
+                        let off = ($j - k - 2) * LD;
+                        let r = $j & !1;
+                        for ((x, p), q) in tail[off + r..off + N]
+                            .iter_mut()
+                            .zip(&c1[r..N])
+                            .zip(&c2[r..N])
+                        {
+                            *x -= p * e1 + q * e2;
+                        }
+                    }
+                };
+            }
+            each_column!(column);
+        }
+
+        #[inline(never)]
+        pub(super) fn factor(a: &mut [f64], pivots: &mut Pivots) -> Inertia {
+            let a = &mut a[..packed_len(N)];
+            let piv = &mut pivots.piv[..N];
+            let kind = &mut pivots.kind[..N];
+            let buf: &mut [f64; BUF] = (&mut pivots.work[..BUF]).try_into().unwrap();
+            // Unpack: column j of the buffer, rows 0..N, from the packed entries ending with column j
+            // (rows j..N); the rows above the diagonal receive entries of earlier columns, never read.
+            for (j, col) in buf.chunks_exact_mut(LD).enumerate() {
+                let start = packed_col(N, j) - j;
+                copy_col(&mut col[..N], &a[start..start + N]);
+            }
+            let at = |i: usize, j: usize| j * LD + i;
+            let mut inertia = Inertia::default();
+            let mut k = 0;
+            while k < N {
+                let ck = at(k, k);
+                let absakk = buf[ck].abs();
+                // Largest magnitude below the diagonal: a branch-free pass over the whole column (rows
+                // above the diagonal masked); its first position only when the pivot test needs it.
+                // (Four running maxima, merged at the end: the maximum does not depend on the order.)
+                let colk: &[f64; LD] = buf[k * LD..(k + 1) * LD].try_into().unwrap();
+                let mut m = [0.0_f64; 4];
+                for (c, ch) in colk.chunks_exact(4).enumerate() {
+                    for (l, (v, m)) in ch.iter().zip(m.iter_mut()).enumerate() {
+                        let v = if 4 * c + l > k { v.abs() } else { 0.0 };
+                        *m = if v > *m { v } else { *m };
+                    }
+                }
+                let m01 = if m[1] > m[0] { m[1] } else { m[0] };
+                let m23 = if m[3] > m[2] { m[3] } else { m[2] };
+                let colmax = if m23 > m01 { m23 } else { m01 };
+                if absakk.max(colmax) == 0.0 {
+                    piv[k] = k;
+                    kind[k] = 1;
+                    inertia.zero += 1;
+                    k += 1;
+                    continue;
+                }
+                let (kp, kstep) = if absakk >= ALPHA * colmax {
+                    (k, 1)
+                } else {
+                    let imax = k
+                        + 1
+                        + colk[k + 1..N]
+                            .iter()
+                            .position(|v| v.abs() == colmax)
+                            .unwrap_or(0);
+                    // `if v > m { v } else { m }` is `m.max(v)` here (m is never NaN) in one instruction.
+                    let mut rowmax = 0.0_f64;
+                    for j in k..imax {
+                        let v = buf[at(imax, j)].abs();
+                        rowmax = if v > rowmax { v } else { rowmax };
+                    }
+                    let ci = at(imax, imax);
+                    for v in &buf[ci + 1..imax * LD + N] {
+                        let v = v.abs();
+                        rowmax = if v > rowmax { v } else { rowmax };
+                    }
+                    if absakk * rowmax >= ALPHA * colmax * colmax {
+                        (k, 1)
+                    } else if buf[ci].abs() >= ALPHA * rowmax {
+                        (imax, 1)
+                    } else {
+                        (imax, 2)
+                    }
+                };
+                let kk = k + kstep - 1;
+                if kp != kk {
+                    // Interchange rows and columns kk < kp of the trailing matrix (lower triangle).
+                    for i in kp + 1..N {
+                        buf.swap(at(i, kk), at(i, kp));
+                    }
+                    for j in kk + 1..kp {
+                        buf.swap(at(j, kk), at(kp, j));
+                    }
+                    buf.swap(at(kk, kk), at(kp, kp));
+                    if kk > k {
+                        buf.swap(at(kk, k), at(kp, k));
+                    }
+                }
+                if kstep == 1 {
+                    piv[k] = kp;
+                    kind[k] = 1;
+                    let d = buf[ck];
+                    if d > 0.0 {
+                        inertia.positive += 1;
+                    } else if d < 0.0 {
+                        inertia.negative += 1;
+                    } else {
+                        inertia.zero += 1;
+                    }
+                    let inv = 1.0 / d;
+                    fixed_rank1(buf, k, inv);
+                } else {
+                    piv[k] = kp;
+                    piv[k + 1] = kp;
+                    kind[k] = 2;
+                    kind[k + 1] = 0;
+                    let (d11, d21, d22) = (buf[ck], buf[ck + 1], buf[at(k + 1, k + 1)]);
+                    let det = d11 * d22 - d21 * d21;
+                    add_2x2_inertia(&mut inertia, det, d11 + d22);
+                    fixed_rank2(buf, k, (d11, d21, d22));
+                }
+                k += kstep;
+            }
+            // Pack, last column first: each copy's leading entries (garbage from above the diagonal) fall
+            // on earlier columns, which are written afterwards.
+            for (j, col) in buf.chunks_exact(LD).enumerate().rev() {
+                let start = packed_col(N, j) - j;
+                copy_col(&mut a[start..start + N], &col[..N]);
+            }
+            inertia
+        }
+
+        }
     };
 }
 
-/// Step `k` with the 1 × 1 pivot `d = A(k, k)`: `A(j.., j) −= c f_j` for the columns `j > k` with
-/// `c_j ≠ 0`, `c = A(.., k)`, `f_j = c_j / d`, then `A(k+1.., k) = c / d`. Column `j` is updated
-/// from the even row `j & !1` on (its lower triangle and at most one entry above the diagonal).
-#[inline(always)]
-fn fixed_rank1(buf: &mut [f64; BUF], k: usize, inv: f64) {
-    const N: usize = FIXED_N;
-    let (head, tail) = buf.split_at_mut((k + 1) * LD);
-    let colk = &mut head[k * LD..(k + 1) * LD];
-    macro_rules! column {
-        ($j:literal) => {
-            if $j > k {
-                let cj = colk[$j];
-                let f = cj * inv;
-                if cj != 0.0 {
-                    let off = ($j - k - 1) * LD;
-                    let r = $j & !1;
-                    for (x, cv) in tail[off + r..off + N].iter_mut().zip(&colk[r..N]) {
-                        *x -= cv * f;
-                    }
-                }
-                // L(j, k) = c_j / d: rows j.. of c are still unscaled for the later columns.
-                colk[$j] = f;
-            }
-        };
-    }
-    each_column!(column);
-}
-
-/// Step `k` with the 2 × 2 pivot `D = [d11 d21; d21 d22]`: `W = C D⁻¹` overwrites
-/// `C = A(k+2.., k..k+2)`, then `A(j.., j) −= w₁ e₁ⱼ + w₂ e₂ⱼ` for the columns `j > k + 1`,
-/// `(e₁ⱼ, e₂ⱼ) = D W(j, :)` (rows from `j & !1` on, as in [`fixed_rank1`]).
-#[inline(always)]
-fn fixed_rank2(buf: &mut [f64; BUF], k: usize, d: (f64, f64, f64)) {
-    const N: usize = FIXED_N;
-    let (d11, d21, d22) = d;
-    let det = d11 * d22 - d21 * d21;
-    let (head, tail) = buf.split_at_mut((k + 2) * LD);
-    let (c1, c2) = head[k * LD..(k + 2) * LD].split_at_mut(LD);
-    for (p, q) in c1[k + 2..N].iter_mut().zip(c2[k + 2..N].iter_mut()) {
-        let (x1, x2) = (*p, *q);
-        *p = (d22 * x1 - d21 * x2) / det;
-        *q = (d11 * x2 - d21 * x1) / det;
-    }
-    // Rows k..k+2 of the two columns (the pivot block and the entry above it) enter the update
-    // only on entries above the diagonal.
-    let (c1, c2) = (&*c1, &*c2);
-    macro_rules! column {
-        ($j:literal) => {
-            if $j > k + 1 {
-                let (w1, w2) = (c1[$j], c2[$j]);
-                let (e1, e2) = (d11 * w1 + d21 * w2, d21 * w1 + d22 * w2);
-                let off = ($j - k - 2) * LD;
-                let r = $j & !1;
-                for ((x, p), q) in tail[off + r..off + N]
-                    .iter_mut()
-                    .zip(&c1[r..N])
-                    .zip(&c2[r..N])
-                {
-                    *x -= p * e1 + q * e2;
-                }
-            }
-        };
-    }
-    each_column!(column);
-}
-
-#[inline(never)]
-fn factor_fixed(a: &mut [f64], pivots: &mut Pivots) -> Inertia {
-    const N: usize = FIXED_N;
-    let a = &mut a[..packed_len(N)];
-    let piv = &mut pivots.piv[..N];
-    let kind = &mut pivots.kind[..N];
-    let buf: &mut [f64; BUF] = (&mut pivots.work[..BUF]).try_into().unwrap();
-    // Unpack: column j of the buffer, rows 0..N, from the packed entries ending with column j
-    // (rows j..N); the rows above the diagonal receive entries of earlier columns, never read.
-    for (j, col) in buf.chunks_exact_mut(LD).enumerate() {
-        let start = packed_col(N, j) - j;
-        copy_col(&mut col[..N], &a[start..start + N]);
-    }
-    let at = |i: usize, j: usize| j * LD + i;
-    let mut inertia = Inertia::default();
-    let mut k = 0;
-    while k < N {
-        let ck = at(k, k);
-        let absakk = buf[ck].abs();
-        // Largest magnitude below the diagonal: a branch-free pass over the whole column (rows
-        // above the diagonal masked); its first position only when the pivot test needs it.
-        // (Four running maxima, merged at the end: the maximum does not depend on the order.)
-        let colk: &[f64; LD] = buf[k * LD..(k + 1) * LD].try_into().unwrap();
-        let mut m = [0.0_f64; 4];
-        for (c, ch) in colk.chunks_exact(4).enumerate() {
-            for (l, (v, m)) in ch.iter().zip(m.iter_mut()).enumerate() {
-                let v = if 4 * c + l > k { v.abs() } else { 0.0 };
-                *m = if v > *m { v } else { *m };
-            }
-        }
-        let m01 = if m[1] > m[0] { m[1] } else { m[0] };
-        let m23 = if m[3] > m[2] { m[3] } else { m[2] };
-        let colmax = if m23 > m01 { m23 } else { m01 };
-        if absakk.max(colmax) == 0.0 {
-            piv[k] = k;
-            kind[k] = 1;
-            inertia.zero += 1;
-            k += 1;
-            continue;
-        }
-        let (kp, kstep) = if absakk >= ALPHA * colmax {
-            (k, 1)
-        } else {
-            let imax = k
-                + 1
-                + colk[k + 1..N]
-                    .iter()
-                    .position(|v| v.abs() == colmax)
-                    .unwrap_or(0);
-            // `if v > m { v } else { m }` is `m.max(v)` here (m is never NaN) in one instruction.
-            let mut rowmax = 0.0_f64;
-            for j in k..imax {
-                let v = buf[at(imax, j)].abs();
-                rowmax = if v > rowmax { v } else { rowmax };
-            }
-            let ci = at(imax, imax);
-            for v in &buf[ci + 1..imax * LD + N] {
-                let v = v.abs();
-                rowmax = if v > rowmax { v } else { rowmax };
-            }
-            if absakk * rowmax >= ALPHA * colmax * colmax {
-                (k, 1)
-            } else if buf[ci].abs() >= ALPHA * rowmax {
-                (imax, 1)
-            } else {
-                (imax, 2)
-            }
-        };
-        let kk = k + kstep - 1;
-        if kp != kk {
-            // Interchange rows and columns kk < kp of the trailing matrix (lower triangle).
-            for i in kp + 1..N {
-                buf.swap(at(i, kk), at(i, kp));
-            }
-            for j in kk + 1..kp {
-                buf.swap(at(j, kk), at(kp, j));
-            }
-            buf.swap(at(kk, kk), at(kp, kp));
-            if kk > k {
-                buf.swap(at(kk, k), at(kp, k));
-            }
-        }
-        if kstep == 1 {
-            piv[k] = kp;
-            kind[k] = 1;
-            let d = buf[ck];
-            if d > 0.0 {
-                inertia.positive += 1;
-            } else if d < 0.0 {
-                inertia.negative += 1;
-            } else {
-                inertia.zero += 1;
-            }
-            let inv = 1.0 / d;
-            fixed_rank1(buf, k, inv);
-        } else {
-            piv[k] = kp;
-            piv[k + 1] = kp;
-            kind[k] = 2;
-            kind[k + 1] = 0;
-            let (d11, d21, d22) = (buf[ck], buf[ck + 1], buf[at(k + 1, k + 1)]);
-            let det = d11 * d22 - d21 * d21;
-            add_2x2_inertia(&mut inertia, det, d11 + d22);
-            fixed_rank2(buf, k, (d11, d21, d22));
-        }
-        k += kstep;
-    }
-    // Pack, last column first: each copy's leading entries (garbage from above the diagonal) fall
-    // on earlier columns, which are written afterwards.
-    for (j, col) in buf.chunks_exact(LD).enumerate().rev() {
-        let start = packed_col(N, j) - j;
-        copy_col(&mut a[start..start + N], &col[..N]);
-    }
-    inertia
-}
+fixed_kernel!(k19, 19);
+fixed_kernel!(k35, 35);
 
 /// [`factor_packed`] without the fixed-size path (for tests).
 #[inline(never)]
@@ -921,6 +929,8 @@ fn backward_body(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
 pub fn forward_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
     if n == FIXED_N {
         forward_body(a, FIXED_N, pivots, b)
+    } else if n == FIXED_PULSE_N {
+        forward_body(a, FIXED_PULSE_N, pivots, b)
     } else {
         forward_body(a, n, pivots, b)
     }
@@ -935,6 +945,8 @@ pub fn dinv_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
 pub fn backward_packed(a: &[f64], n: usize, pivots: &Pivots, b: &mut [f64]) {
     if n == FIXED_N {
         backward_body(a, FIXED_N, pivots, b)
+    } else if n == FIXED_PULSE_N {
+        backward_body(a, FIXED_PULSE_N, pivots, b)
     } else {
         backward_body(a, n, pivots, b)
     }
@@ -997,6 +1009,8 @@ fn forward_many_body(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usi
 pub fn forward_many_packed(a: &[f64], n: usize, pivots: &Pivots, x: &mut [f64], m: usize) {
     if n == FIXED_N && m == FIXED_M {
         forward_many_body(a, FIXED_N, pivots, x, FIXED_M)
+    } else if n == FIXED_PULSE_N && m == FIXED_M {
+        forward_many_body(a, FIXED_PULSE_N, pivots, x, FIXED_M)
     } else {
         forward_many_body(a, n, pivots, x, m)
     }
@@ -1182,10 +1196,12 @@ mod packed_tests {
     #[test]
     fn fixed_size_path_equals_generic_path_bit_for_bit() {
         let mut st = 23;
-        let (n, m) = (FIXED_N, FIXED_M);
-        for trial in 0..60 {
+        // The blend's 11 + 8 and the pulse form's 19 + 16 blocks.
+        for trial in 0..120 {
+            let (nv, nc) = if trial < 60 { (11, 8) } else { (19, 16) };
+            let (n, m) = (nv + nc, FIXED_M);
             let delta = [0.0, 1e-8, 0.5][trial % 3];
-            let full = kkt_shaped(&mut st, 11, 8, delta);
+            let full = kkt_shaped(&mut st, nv, nc, delta);
             let mut p1 = pack(&full, n);
             let mut p2 = p1.clone();
             let (mut v1, mut v2) = (Pivots::new(n), Pivots::new(n));
