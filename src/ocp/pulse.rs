@@ -53,7 +53,7 @@
 //! * **Layout.** `z_a,j` is the interval's algebraic block ([`Layout`]): interval `j` owns
 //!   `[u_j, z_a,j, z_{j+1}]` (19 variables) and its 16 defect rows, so the problem stays
 //!   block-tridiagonal in the stages, a stage block of 35 rows of the KKT system (the dense
-//!   kernel's generic path; the fixed-size path is the blend's 19).
+//!   kernel has a fixed-size path for it, as for the blend's 19).
 //! * **Binary α.** With `round` and `sur` the plant applies α ∈ {0, 1} for the whole interval; this
 //!   form then degenerates to the motor phase alone or to the brake phase over the whole interval,
 //!   which is what such an interval is. The relaxed α the optimiser returns is rounded by the
