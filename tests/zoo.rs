@@ -158,7 +158,7 @@ fn a_ci_sized_zoo_subset_solves_and_succeeds() {
     ];
     for name in pick {
         let case = all.iter().find(|c| c.name() == name).expect(name);
-        let row = run_case(case, &out, false).unwrap();
+        let row = run_case(case, &out, false, "as written").unwrap();
         assert!(row.converged, "{name}: open loop did not converge");
         assert!(
             row.open_max_defect <= slipmpc::mpc::PlannerSettings::default().defect_tol,
@@ -185,7 +185,12 @@ fn the_rescue_schemes_solve_what_the_papers_scheme_does_not() {
     for name in ["turtlebot3-waffle-dry-point", "turtlebot3-waffle-wet-line"] {
         let s = &all.iter().find(|c| c.name() == name).expect(name).scenario;
         let cfg = slipmpc::jobs::ocp_config(s);
-        let settings = slipmpc::jobs::planner_settings(s);
+        // The blend: with the Waffle's shorted-winding brake `auto` picks the pulse form under
+        // `pwm`, whose plain scheme converges on these cases (208 and 655 iterations).
+        let settings = slipmpc::mpc::PlannerSettings {
+            brake_model: slipmpc::mpc::BrakeModel::Blend,
+            ..slipmpc::jobs::planner_settings(s)
+        };
         let solve = |settings: &slipmpc::mpc::PlannerSettings| {
             // A fresh planner each: the solver's memory (its last regularisation) carries over
             // between solves of one planner.

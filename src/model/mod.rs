@@ -3,6 +3,7 @@
 //! * [`params`]: physical parameters, their defaults (MODEL.md §1) and validation.
 //! * [`dynamics`]: Eq. 1 in matrix form, slip velocities, the brake law (Eq. 8), the embedded torque
 //!   (Eq. 20) and the smooth-friction vector field used inside the optimiser.
+//! * [`motor`]: a drive motor's datasheet figures and the brake gain of its shorted winding.
 //! * [`contact`]: the four contact modes (RR, RS, SR, SS), their constraint forces and the memoryless
 //!   mode map η(z, u).
 //!
@@ -11,11 +12,13 @@
 
 pub mod contact;
 pub mod dynamics;
+pub mod motor;
 pub mod params;
 pub mod units;
 
 pub use contact::{select_modes, ContactForces, Mode, Modes};
 pub use dynamics::*;
+pub use motor::Motor;
 pub use params::{ParamError, Params};
 pub use units::Units;
 
@@ -46,6 +49,25 @@ pub mod idx {
     pub const W1: usize = 6;
     /// `w2` (rad/s).
     pub const W2: usize = 7;
+}
+
+/// `|(z − z_f)/s|`: the Euclidean distance from `z` to `target` over the components not marked
+/// `free`, each component measured in its unit `s_i` of the robot's own units
+/// ([`Units::state`]: ℓ for the position, 1 for the heading, ℓ/τ for the velocities, 1/τ for the
+/// wheel rates). The success criterion of every run: `[task] tolerance` bounds this. For the
+/// paper's robot every unit is 1 and it is [`distance_to_target`].
+pub fn distance_in_units(
+    z: &[f64; NX],
+    target: &[f64; NX],
+    free: &[bool; NX],
+    units: &Units,
+) -> f64 {
+    let s = units.state();
+    (0..NX)
+        .filter(|&i| !free[i])
+        .map(|i| ((z[i] - target[i]) / s[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// `|z − z_f|`: the Euclidean distance from `z` to `target` over the components not marked `free`

@@ -97,7 +97,8 @@ pub enum BrakeModel {
     /// (its amplification `(1 − x/2)/(1 + x/2)`, `x = h/t_b`, is negative) while the brake phase of
     /// a `pwm` interval stops the wheel. For
     /// realisations that switch once per interval; a driver that switches within the interval
-    /// (fast PWM) makes the blend exact and wants `Blend`.
+    /// (fast PWM) makes the blend exact, and a scenario's `auto` resolves to `Blend` under
+    /// `realization = "fast_pwm"` (`scenario::planner_settings`).
     Auto,
 }
 

@@ -4,7 +4,10 @@
 //! (the plant's `[plant]` parameters and disturbances).
 
 use super::{Friction, PredictorKind, Scenario};
-use crate::mpc::{ClosedLoopProblem, ControllerSettings, MpcSettings, PlannerSettings, Predictor};
+use crate::mpc::{
+    BrakeModel, ClosedLoopProblem, ControllerSettings, MpcSettings, PlannerSettings, Predictor,
+    Realization,
+};
 use crate::ocp::OcpConfig;
 
 /// The full-horizon OCP of a scenario (the predictor's model: `[robot]`).
@@ -33,7 +36,12 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
         (_, Friction::Smooth) => Predictor::Smooth,
         (_, Friction::Complementarity) => Predictor::complementarity(),
     };
-    p.brake_model = s.mpc.brake_model;
+    // `auto` decides by the brake's stiffness for the realisations that switch once per interval;
+    // a driver switching within the interval (fast PWM) applies the blend exactly (MODEL.md §7).
+    p.brake_model = match (s.mpc.brake_model, s.mpc.realization) {
+        (BrakeModel::Auto, Realization::FastPwm) => BrakeModel::Blend,
+        (model, _) => model,
+    };
     p
 }
 
@@ -41,6 +49,7 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
 pub fn controller_settings(s: &Scenario) -> ControllerSettings {
     ControllerSettings {
         realization: s.mpc.realization,
+        pwm_hz: s.mpc.pwm_hz,
         warm_start: s.mpc.warm_start,
         guard_ratio: s.mpc.guard_ratio,
         step_budget: s
@@ -77,6 +86,10 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
 pub fn mpc_settings(s: &Scenario) -> MpcSettings {
     MpcSettings {
         controller: controller_settings(s),
+        plant: crate::sim::Settings {
+            fast_pwm: s.plant_pwm,
+            ..crate::sim::Settings::default()
+        },
         disturbance: s.disturbance.clone(),
         duration: s.task.duration,
         ..MpcSettings::default()
