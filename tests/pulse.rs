@@ -115,8 +115,9 @@ fn lu_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         for i in k + 1..n {
             let f = a[i][k] / a[k][k];
             if f != 0.0 {
-                for j in k..n {
-                    a[i][j] -= f * a[k][j];
+                let (top, rest) = a.split_at_mut(i);
+                for (x, y) in rest[0][k..].iter_mut().zip(&top[k][k..]) {
+                    *x -= f * y;
                 }
                 b[i] -= f * b[k];
             }
@@ -138,10 +139,10 @@ fn predict(mut t: Box<dyn Transcription>, z0: &[f64; NX], controls: &[[f64; 3]])
     let z0u = units.state_to_unit(z0);
     let cu = units.control();
     let mut x = vec![0.0; t.num_variables()];
-    for j in 0..layout.intervals() {
+    for (j, c) in controls.iter().enumerate().take(layout.intervals()) {
         let o = layout.control(j);
         for k in 0..3 {
-            x[o + k] = controls[j][k] / cu[k];
+            x[o + k] = c[k] / cu[k];
         }
         // Every state of the interval (algebraic block too, for the pulse form) from z0.
         for i in o + 3..o + layout.stride() {
@@ -344,5 +345,33 @@ fn the_pulse_predictor_matches_the_plant_to_its_integration_error_and_beats_the_
                 }
             }
         }
+    }
+}
+
+#[test]
+fn auto_decides_once_per_controller_even_at_its_threshold() {
+    // h/t_b = 2 exactly (paper robot, h = 0.4 s, K_b = 20): the shrinking horizon's steps
+    // `h m / m` differ from h in the last bit, so a per-planner decision would mix the blend's
+    // and the pulse form's layouts within one loop (a plan of one shifted into the other).
+    use slipmpc::mpc::{BrakeModel, Controller, ControllerSettings, PlannerSettings};
+    let mut cfg = OcpConfig {
+        horizon: 4.0,
+        intervals: 10,
+        initial_state: [0.0, 1.0, 0.5, 0.0, 0.0, 0.0, 0.5, 0.5],
+        ..OcpConfig::default()
+    };
+    cfg.params.brake_gain = 20.0;
+    let settings = ControllerSettings {
+        planner: PlannerSettings {
+            brake_model: BrakeModel::Auto,
+            ..PlannerSettings::default()
+        },
+        ..ControllerSettings::default()
+    };
+    let mut controller = Controller::new(&cfg, &settings).unwrap();
+    let mut robot = Plant::new(cfg.params, cfg.initial_state, sim::Settings::default()).unwrap();
+    for _ in 0..cfg.intervals {
+        let cmd = controller.step(robot.time(), &robot.state()).unwrap();
+        robot.run(cmd.phases()).unwrap();
     }
 }

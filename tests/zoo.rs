@@ -185,7 +185,12 @@ fn the_rescue_schemes_solve_what_the_papers_scheme_does_not() {
     for name in ["turtlebot3-waffle-dry-point", "turtlebot3-waffle-wet-line"] {
         let s = &all.iter().find(|c| c.name() == name).expect(name).scenario;
         let cfg = slipmpc::jobs::ocp_config(s);
-        let settings = slipmpc::jobs::planner_settings(s);
+        // The blend: with the Waffle's shorted-winding brake `auto` picks the pulse form under
+        // `pwm`, whose plain scheme converges on these cases (208 and 655 iterations).
+        let settings = slipmpc::mpc::PlannerSettings {
+            brake_model: slipmpc::mpc::BrakeModel::Blend,
+            ..slipmpc::jobs::planner_settings(s)
+        };
         let solve = |settings: &slipmpc::mpc::PlannerSettings| {
             // A fresh planner each: the solver's memory (its last regularisation) carries over
             // between solves of one planner.
