@@ -3,12 +3,15 @@
 //!
 //! With both wheels rolling (`v_r1 = v_r2 = 0`, so `vy = 0`) the robot has two degrees of freedom,
 //! the wheel speeds, with `vx = −r (w1 + w2)/2` and `ω = r (w2 − w1)/(2L)`. Its kinetic energy
-//! `½ m vx² + ½ I ω² + ½ I_w (w1² + w2²)` is a constant quadratic form in `w`, and the rolling
+//! `½ m vx² + ½ I ω² + ½ I_s (w1² + w2²)` is a constant quadratic form in `w`, and the rolling
 //! constraint forces do no work, so Lagrange's equations are
 //!
 //! ```text
-//! M_r w' = τ,   M_r = [[a + b + I_w, a − b], [a − b, a + b + I_w]],   a = m r²/4,  b = I r²/(4 L²),
+//! M_r w' = τ,   M_r = [[a + b + I_s, a − b], [a − b, a + b + I_s]],   a = m r²/4,  b = I r²/(4 L²),
 //! ```
+//!
+//! with `I_s = I_w + G² I_rotor` the spin inertia ([`Params::spin_inertia`]: the motor's rotor turns
+//! with the wheel, so a geared robot's rolling dynamics carry its reflected inertia).
 //!
 //! `τ_i` the embedded torque of Eq. 20. The vector field on the full state `z` is then
 //! `vx' = −r (w1' + w2')/2`, `ω' = r (w2' − w1')/(2L)`, `vy' = 0` and the kinematics of Eq. 1
@@ -39,7 +42,7 @@ pub fn rolling_dynamics<T: Scalar>(p: &Params, z: &[T; NX], control: &[T; NU]) -
     let (l, r) = (p.half_track, p.wheel_radius);
     let a = p.total_mass() * r * r / 4.0;
     let b = p.yaw_inertia() * r * r / (4.0 * l * l);
-    let (d, o) = (a + b + p.wheel_inertia, a - b);
+    let (d, o) = (a + b + p.spin_inertia(), a - b);
     let det = d * d - o * o;
     let dw1 = (tau[0] * d - tau[1] * o) / det;
     let dw2 = (tau[1] * d - tau[0] * o) / det;
@@ -169,9 +172,9 @@ mod tests {
     use super::*;
     use crate::model::{contact::hybrid_dynamics, slip_velocities, Mode};
 
-    #[test]
-    fn on_the_rolling_manifold_the_field_is_the_hybrid_model_in_mode_rr() {
-        let p = Params::default();
+    /// On the rolling manifold of `p`, the pure-rolling field equals the hybrid model's field in
+    /// mode RR (whose spin rows carry `I_s = I_w + G² I_rotor`) for a few controls.
+    fn assert_rolling_field_is_mode_rr(p: &Params) {
         // A rolling state: w from vx, ω.
         let (vx, om) = (0.7, -0.3);
         let (l, r) = (p.half_track, p.wheel_radius);
@@ -185,19 +188,38 @@ mod tests {
             -(vx + l * om) / r,
             -(vx - l * om) / r,
         ];
-        assert!(slip_velocities(&p, &z)
+        assert!(slip_velocities(p, &z)
             .iter()
             .all(|v| v[0].abs() < 1e-15 && v[1].abs() < 1e-15));
         for u in [[1.0, 5.0, -3.0], [0.4, 12.0, 7.0], [0.0, 0.0, 0.0]] {
             let tau = [
-                embedded_torque(&p, u[0], u[1], z[6]),
-                embedded_torque(&p, u[0], u[2], z[7]),
+                embedded_torque(p, u[0], u[1], z[6]),
+                embedded_torque(p, u[0], u[2], z[7]),
             ];
-            let want = hybrid_dynamics(&p, &z, tau, [Mode::Rolling; 2], [[0.0; 2]; 2]);
-            let got = rolling_dynamics(&p, &z, &u);
+            let want = hybrid_dynamics(p, &z, tau, [Mode::Rolling; 2], [[0.0; 2]; 2]);
+            let got = rolling_dynamics(p, &z, &u);
             for i in 0..NX {
                 assert!((got[i] - want[i]).abs() < 1e-12, "{i}: {got:?} vs {want:?}");
             }
         }
+    }
+
+    #[test]
+    fn on_the_rolling_manifold_the_field_is_the_hybrid_model_in_mode_rr() {
+        assert_rolling_field_is_mode_rr(&Params::default());
+    }
+
+    #[test]
+    fn a_geared_robot_rolls_with_its_rotor_inertia() {
+        // G² I_rotor = 100 · 0.02 = 2, half the wheel's own 4: the spin inertia is 6, not 4. With
+        // `wheel_inertia` in place of the spin inertia the field's w' differ from mode RR's by
+        // a third (this test failed before the fix).
+        let p = Params {
+            gear_ratio: 10.0,
+            rotor_inertia: 0.02,
+            ..Params::default()
+        };
+        assert_eq!(p.spin_inertia(), 6.0);
+        assert_rolling_field_is_mode_rr(&p);
     }
 }
