@@ -31,7 +31,7 @@ impl PyScenario {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::load(&path).map_err(scenario_err)?,
+            inner: two_wheeler(Scenario::load(&path))?,
         })
     }
 
@@ -41,7 +41,7 @@ impl PyScenario {
     #[pyo3(signature = (text, path = "scenario.toml"))]
     fn from_toml(text: &str, path: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::from_toml(text, Path::new(path)).map_err(scenario_err)?,
+            inner: two_wheeler(Scenario::from_toml(text, Path::new(path)))?,
         })
     }
 
@@ -130,4 +130,15 @@ impl PyScenario {
             self.inner.source.display().to_string()
         )
     }
+}
+
+/// A loaded scenario whose robot the package supports: the paper's two-wheel `[robot]` keys
+/// (a wheel list or a URDF is refused with a `ValueError` naming the layout, until the plant
+/// and the optimiser are generalised).
+fn two_wheeler(loaded: Result<Scenario, slipmpc::scenario::InputError>) -> PyResult<Scenario> {
+    let scenario = loaded.map_err(scenario_err)?;
+    scenario
+        .require_two_wheeler("the Python package")
+        .map_err(scenario_err)?;
+    Ok(scenario)
 }

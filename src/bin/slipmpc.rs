@@ -115,6 +115,32 @@ enum Command {
     /// (solve times per robot) and each case's run outputs under `<out>/<case>/`. Prints the table.
     /// Cases run one at a time by default so that their timings compare.
     Zoo(ZooArgs),
+    /// Print the model derived from a robot description, for checking.
+    ///
+    /// FILE is a robot file (`name` and `[robot]`), a scenario (its `[robot]`), or a URDF with
+    /// `--mapping` (a robot file whose `[robot]` says which joints are wheels, how they group into
+    /// spin DOFs, which are casters, and the motor and brake channels; its own `urdf` key is
+    /// replaced by FILE). `[robot]` may be the paper's two-wheel keys, a `[[robot.wheel]]` list or
+    /// `urdf = "…"` (see `scenarios/robots/wheelset/`). Prints the total mass, the yaw inertia about
+    /// the CoM, the CoM, every contact (position from the CoM, radius, heading, spin DOF, static
+    /// load and its share of the weight), the spin DOFs with their inertias, the motor and brake
+    /// channels, and nx/nu with the state and control names. Writes `robot.json`.
+    Robot(RobotArgs),
+}
+
+#[derive(Debug, Args)]
+struct RobotArgs {
+    /// A robot file or scenario (TOML), or a URDF (with --mapping).
+    #[arg(value_name = "FILE")]
+    file: PathBuf,
+    /// The mapping (a robot file) for a URDF given as FILE.
+    #[arg(long, value_name = "TOML")]
+    mapping: Option<PathBuf>,
+    /// Output folder (created if needed) [default: out/robot/<name>/].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    output: Output,
 }
 
 /// The flags every command takes besides `--out`.
@@ -354,6 +380,28 @@ fn out_dir(given: &Option<PathBuf>, command: &str, name: &str) -> PathBuf {
     given
         .clone()
         .unwrap_or_else(|| Path::new("out").join(command).join(name))
+}
+
+fn robot(args: &RobotArgs) -> CliResult {
+    let is_urdf = args.file.extension().is_some_and(|e| e == "urdf");
+    let layout = match (&args.mapping, is_urdf) {
+        (Some(map), _) => slipmpc::scenario::robot::load_urdf(&args.file, map)?,
+        (None, true) => {
+            return Err(format!(
+                "{}: a URDF needs --mapping (a robot file saying which joints are wheels, casters and channels)",
+                args.file.display()
+            )
+            .into())
+        }
+        (None, false) => slipmpc::scenario::robot::load(&args.file)?,
+    };
+    let dir = out_dir(&args.out, "robot", &layout.model.name);
+    let d = slipmpc::jobs::robot::robot(&layout, &dir)?;
+    args.output.print(&d, || {
+        let mut t = slipmpc::jobs::robot::format_description(&d);
+        let _ = writeln!(t, "wrote {}/robot.json", dir.display());
+        t
+    })
 }
 
 fn simulate(args: &SimulateArgs) -> CliResult {
@@ -685,6 +733,7 @@ fn merge(args: &MergeArgs) -> CliResult {
 
 fn compare(args: &CompareArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
+    scenario.require_two_wheeler("compare")?;
     let dir = out_dir(&args.out, "compare", &scenario.name);
     let config = slipmpc::compare::CompareConfig {
         title: scenario.name.clone(),
@@ -820,6 +869,7 @@ fn main() -> ExitCode {
         Command::Report(args) => report(args),
         Command::Bench(args) => bench(args),
         Command::Zoo(args) => zoo(args),
+        Command::Robot(args) => robot(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,11 +3,13 @@
 //! * [`simulate`]: the exact plant alone under a constant input (`slipmpc simulate`);
 //! * [`solve`]: the open-loop problem by the paper's scheme (`slipmpc solve`);
 //! * [`run`]: the closed-loop MPC on the plant, the main job (`slipmpc run`);
+//! * [`robot`]: the derived model of any robot (`slipmpc robot`);
 //! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`).
 //!
 //! The binary only parses arguments and prints; the outputs are written by the library (these jobs,
 //! [`crate::sweep`], [`crate::compare`], [`crate::report`]), atomically.
 
+pub mod robot;
 pub mod run;
 pub mod simulate;
 pub mod solve;

@@ -259,6 +259,7 @@ pub fn run_closed_loop(
     scenario: &Scenario,
     observer: &mut dyn StepObserver,
 ) -> Result<ClosedLoop, JobError> {
+    scenario.require_two_wheeler("run")?;
     Ok(mpc::run(
         &closed_loop_problem(scenario),
         &mpc_settings(scenario),
@@ -485,6 +486,7 @@ pub fn run(
     options: RunOptions,
     observer: &mut dyn StepObserver,
 ) -> Result<RunSummary, JobError> {
+    scenario.require_two_wheeler("run")?;
     create_output_dir(out)?;
     remove_stale(&out.join("summary.json"))?;
     let closed = run_closed_loop(scenario, observer)?;

@@ -107,6 +107,7 @@ pub fn simulate(
     duration: f64,
     out: &Path,
 ) -> Result<SimulationSummary, JobError> {
+    scenario.require_two_wheeler("simulate")?;
     let params = scenario.plant;
     let phase = match input {
         Input::Torque(u) => {

@@ -102,6 +102,7 @@ pub fn solve(
     out: &Path,
     observer: &mut dyn Observer,
 ) -> Result<SolutionSummary, JobError> {
+    scenario.require_two_wheeler("solve")?;
     let config = ocp_config(scenario);
     let settings = planner_settings(scenario);
     let mut planner = Planner::new(config, &settings)?;

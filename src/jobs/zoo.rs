@@ -226,7 +226,9 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            robots.push((name, Scenario::load(&path)?));
+            let scenario = Scenario::load(&path)?;
+            scenario.require_two_wheeler("zoo")?;
+            robots.push((name, scenario));
         }
     }
     if robots.is_empty() {

@@ -5,18 +5,30 @@
 //!   (Eq. 20) and the smooth-friction vector field used inside the optimiser.
 //! * [`contact`]: the four contact modes (RR, RS, SR, SS), their constraint forces and the memoryless
 //!   mode map η(z, u).
+//! * [`robot`]: any wheel layout as data (chassis, contacts, spin DOFs, motor and brake channels),
+//!   [`loads`] its normal loads from statics, [`mechanics`] its contact mechanics (slip, friction laws,
+//!   minimum-norm constraint forces, mode selection), [`linalg`] the small rank-revealing solve,
+//!   [`build`] a robot from a description (wheels with masses, casters, channels), [`urdf`] that
+//!   description read from a URDF.
 //!
 //! Everything that is differentiated later is generic over the scalar type `T: Scalar`, which `f64` and
 //! every `num-dual` number type implement, so exact derivatives come from the same code.
 
+pub mod build;
 pub mod contact;
 pub mod dynamics;
+pub mod linalg;
+pub mod loads;
+pub mod mechanics;
 pub mod params;
+pub mod robot;
 pub mod units;
+pub mod urdf;
 
 pub use contact::{select_modes, ContactForces, Mode, Modes};
 pub use dynamics::*;
 pub use params::{ParamError, Params};
+pub use robot::Robot;
 pub use units::Units;
 
 /// A scalar the model can be evaluated with: `f64` or a `num-dual` dual number over `f64`.

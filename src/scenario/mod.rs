@@ -46,6 +46,7 @@
 
 pub mod disturbance;
 pub mod input;
+pub mod robot;
 pub mod settings;
 
 pub use input::{InputError, Invalid};
@@ -542,8 +543,9 @@ impl MpcTable {
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
     name: Option<String>,
+    /// Parsed by [`robot::parse`] (the paper's keys, a wheel list or a URDF).
     #[serde(default)]
-    robot: Params,
+    robot: toml::Table,
     task: RawTask,
     #[serde(default)]
     cost: RawCost,
@@ -563,8 +565,13 @@ pub struct Scenario {
     pub name: String,
     /// The file it came from.
     pub source: PathBuf,
-    /// The robot the controller believes in (`[robot]`).
+    /// The robot the controller believes in (`[robot]`), as the two-wheeler's parameters (for a
+    /// wheel list or a URDF: the defaults with its floor; see `layout`).
     pub robot: Params,
+    /// How `[robot]` gave the robot and the derived model ([`robot::RobotLayout`]). The commands
+    /// that do not yet support other layouts than the paper's two-wheeler refuse the others
+    /// ([`Scenario::require_two_wheeler`]).
+    pub layout: robot::RobotLayout,
     /// The task.
     pub task: Task,
     /// Cost weights and the predictor's friction model.
@@ -598,12 +605,11 @@ impl Scenario {
         let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
         ok(input::check_name(&name))?;
-        ok(raw.robot.validate().map_err(|e| param_error("robot", e)))?;
+        let (robot, layout) = robot::parse(raw.robot, path)?;
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
-        let cost = raw.cost.resolve(&raw.robot);
+        let cost = raw.cost.resolve(&robot);
         ok(cost.validate())?;
-        let plant =
-            plant_params(&raw.robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
+        let plant = plant_params(&robot, raw.plant).map_err(|m| parse(format!("[plant]: {m}")))?;
         ok(plant.validate().map_err(|e| param_error("plant", e)))?;
         ok(raw.mpc.validate())?;
         ok(load_reference(&mut task, &raw.mpc, path))?;
@@ -614,13 +620,40 @@ impl Scenario {
         Ok(Self {
             name,
             source: path.to_owned(),
-            robot: raw.robot,
+            robot,
+            layout,
             task,
             cost,
             plant,
             mpc: raw.mpc,
             disturbance,
         })
+    }
+}
+
+impl Scenario {
+    /// `Ok` for the paper's two-wheel `[robot]` keys; for a wheel list or a URDF an error naming
+    /// the file, the layout and `command`, which does not support it yet.
+    pub fn require_two_wheeler(&self, command: &str) -> Result<(), InputError> {
+        if self.layout.source == robot::RobotSource::TwoWheel {
+            return Ok(());
+        }
+        let m = &self.layout.model;
+        Err(Invalid::new(
+            "robot",
+            format!(
+                "{} ({} wheels, {} casters, {} spin DOFs)",
+                self.layout.source.describe(),
+                m.wheel_count(),
+                m.contacts.len() - m.wheel_count(),
+                m.dof_count()
+            ),
+            format!(
+                "this layout is not yet supported by `{command}` (the plant and the optimiser \
+                 know the paper's two-wheeler only; `slipmpc robot` prints its model)"
+            ),
+        )
+        .into_error(&self.source))
     }
 }
 
