@@ -351,3 +351,41 @@ fn rti_steps_allocate_nothing() {
         assert_warm_steps_allocate_nothing(&settings, 1);
     }
 }
+
+/// The contact mechanics of any wheel set (`model::mechanics`) write into the caller's buffers: the
+/// smooth field, the Coulomb and constraint forces with a redundant stuck set, the mode map and the
+/// projection allocate nothing (the plant's and the OCP's hot loops will call them), on a 4-wheel
+/// skid-steer and a caster robot.
+#[test]
+fn wheel_set_mechanics_allocate_nothing() {
+    use slipmpc::model::mechanics as mech;
+    use slipmpc::model::Mode;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/wheelset");
+    for name in ["husky.toml", "turtlebot3-waffle.toml"] {
+        let robot = slipmpc::scenario::robot::load(&dir.join(name))
+            .unwrap()
+            .model;
+        let n = robot.contacts.len();
+        let mut z = [0.0, 0.0, 0.2, 0.5, 0.01, 0.1, -3.0, -3.2];
+        let controls = [0.7, 0.4, -0.3];
+        let (mut out, mut tau) = ([0.0; 8], [0.0; 2]);
+        let (mut modes, mut hints, mut forces) = ([Mode::Rolling; 6], [[0.0; 2]; 6], [[0.0; 2]; 6]);
+        let ((), counted) = count(|| {
+            mech::smooth_dynamics(&robot, &z, &controls, 1e-3, &mut out);
+            robot.dof_torques(&z, &controls, &mut tau);
+            mech::project_onto_stuck(&robot, &mut z, &modes[..n]);
+            mech::contact_forces(&robot, &z, &tau, &modes[..n], &hints[..n], &mut forces[..n]);
+            mech::select_modes(
+                &robot,
+                &z,
+                &tau,
+                1e-9,
+                &mut modes[..n],
+                &mut hints[..n],
+                &mut forces[..n],
+            );
+            mech::state_derivative(&robot, &z, &tau, &forces[..n], &mut out);
+        });
+        assert_eq!(counted, 0, "{name}");
+    }
+}

@@ -75,6 +75,10 @@ fn commands(dir: &Path) -> Vec<(Vec<String>, &'static str)> {
             ]),
             "zoo.json",
         ),
+        (
+            s(&["robot", &src("scenarios/robots/wheelset/husky-urdf.toml")]),
+            "robot.json",
+        ),
     ];
     // `bench` measures speed and refuses a debug build.
     if !cfg!(debug_assertions) {
@@ -114,7 +118,7 @@ fn every_command_takes_out_quiet_and_json() {
         assert!(written.is_file(), "{name}: {} missing", written.display());
         // The JSON printed is the summary written (for the commands that write one).
         if [
-            "simulate", "solve", "run", "compare", "sweep", "merge", "bench",
+            "simulate", "solve", "run", "compare", "sweep", "merge", "bench", "robot",
         ]
         .contains(&name.as_str())
         {
@@ -228,6 +232,53 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.starts_with("error: ") && err.contains("99"), "{err}");
+    // A robot the commands do not support yet: an error naming the layout and the command; a
+    // bad robot file: an error naming the file and the element; a URDF without its mapping.
+    let husky =
+        std::fs::read_to_string(root().join("scenarios/robots/wheelset/husky.toml")).unwrap();
+    let wheels = d.join("husky-point.toml");
+    let task = "[task]\ninitial_state = [0, 0, 0, 0, 0, 0, 0, 0]\ntarget = [0, 0, 0, 0, 0, 0, 0, 0]\nhorizon = 2.0\nintervals = 10\n";
+    std::fs::write(&wheels, format!("{husky}\n{task}")).unwrap();
+    for command in ["run", "solve"] {
+        let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
+        assert_eq!(o.status.code(), Some(1), "{command}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with("error: ")
+                && err.contains(&format!("not yet supported by `{command}`")),
+            "{err}"
+        );
+    }
+    let o = slipmpc(&d, &["robot", path(&wheels), "--out", out, "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["contacts"].as_array().unwrap().len(), 4);
+    let bad = d.join("bad-robot.toml");
+    std::fs::write(&bad, husky.replace("radius = 0.1651", "radius = -0.1651")).unwrap();
+    let o = slipmpc(&d, &["robot", path(&bad), "--out", out]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: ")
+            && err.contains("bad-robot.toml")
+            && err.contains("wheel `front_left_wheel`"),
+        "{err}"
+    );
+    let urdf = src("scenarios/robots/wheelset/husky.urdf");
+    assert_eq!(code(&["robot", &urdf, "--out", out]), Some(1));
+    let mapping = src("scenarios/robots/wheelset/husky-urdf.toml");
+    assert_eq!(
+        code(&[
+            "robot",
+            &urdf,
+            "--mapping",
+            &mapping,
+            "--out",
+            out,
+            "--quiet"
+        ]),
+        Some(0)
+    );
     // A run that misses its target is done: exit 0, `success: false` in its summary.
     let hard = d.join("hard.toml");
     let text = std::fs::read_to_string(root().join("sweeps/ci-short.toml"))
