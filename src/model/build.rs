@@ -255,7 +255,7 @@ impl RobotSpec {
     /// `(m, CoM, I, CoM height)` (module docs, step 1).
     fn mass_properties(&self) -> Result<(f64, [f64; 2], f64, Option<f64>), BuildError> {
         let mass: f64 = self.all_bodies().map(|b| b.mass).sum();
-        if !(mass > 0.0) {
+        if mass.is_nan() || mass <= 0.0 {
             return fail(
                 "the robot",
                 format!("total mass {mass} kg must be positive"),

@@ -175,7 +175,7 @@ mod tests {
             }
         }
         let b = [1.0, -2.0, 0.5];
-        let mut x = [0.0; 3];
+        let mut x = [0.0_f64; 3];
         e.solve_min_norm(&b, &mut x);
         for i in 0..3 {
             let gx: f64 = (0..3).map(|j| g[i][j] * x[j]).sum();
@@ -189,7 +189,7 @@ mod tests {
         let g = matrix(&[&[2.0, 0.0, 0.0], &[0.0, 1.0, 1.0], &[0.0, 1.0, 1.0]]);
         let e = SymEigen::new(&g, 3);
         assert_eq!(e.rank(), 2);
-        let mut x = [0.0; 3];
+        let mut x = [0.0_f64; 3];
         e.solve_min_norm(&[2.0, 3.0, 3.0], &mut x);
         assert!((x[0] - 1.0).abs() < 1e-14);
         assert!(

@@ -139,9 +139,8 @@ pub fn accelerations<T: Scalar>(
     out[0] = om * vy * m;
     out[1] = -(om * vx * m);
     out[2] = T::from(0.0);
-    for d in 0..robot.dof_count() {
-        out[3 + d] = torque[d];
-    }
+    let nd = robot.dof_count();
+    out[3..3 + nd].copy_from_slice(&torque[..nd]);
     for (i, f) in forces.iter().enumerate().take(robot.contacts.len()) {
         if let Some(r) = contact_rows(robot, i) {
             for j in 0..3 {

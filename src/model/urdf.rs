@@ -238,7 +238,7 @@ pub fn read(
             })?;
             let axis = apply(&pose.rot, j.axis.xyz.0);
             let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-            if !(norm > 0.0) || (axis[2] / norm).abs() > 1e-3 {
+            if norm.is_nan() || norm <= 0.0 || (axis[2] / norm).abs() > 1e-3 {
                 return fail(element, format!("its axis {axis:?} in the base frame is not horizontal: not a wheel on the ground"));
             }
             let a = axis.map(|x| x / norm);
