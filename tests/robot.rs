@@ -334,6 +334,11 @@ fn a_skid_steer_rolling_straight_has_redundant_constraints_and_splits_equally() 
     for fi in &f {
         assert!((fi[0] - each).abs() < 1e-12 && fi[1].abs() < 1e-12, "{f:?}");
     }
+    // The same with the stuck set built once (as a plant keeps it per mode).
+    assert!(stuck.matches(&r, &modes) && !stuck.matches(&r, &[Mode::Sliding; 4]));
+    let mut g = [[0.0; 2]; 4];
+    mech::constraint_forces_with(&r, &stuck, &z, &tau, &modes, &[[0.0; 2]; 4], &mut g);
+    assert_eq!(f, g);
     // The constraint rows' residual: no slip acceleration.
     let mut dz = [0.0; 8];
     mech::state_derivative(&r, &z, &tau, &f, &mut dz);

@@ -258,6 +258,20 @@ impl StuckSet {
         }
     }
 
+    /// Whether this is the stuck set of `modes` on `robot`.
+    pub fn matches(&self, robot: &Robot, modes: &[Mode]) -> bool {
+        let mut k = 0;
+        for (i, m) in modes.iter().enumerate().take(robot.contacts.len()) {
+            if *m == Mode::Rolling && robot.contacts[i].wheel().is_some() {
+                if k >= self.count || self.rows[k].0 != i {
+                    return false;
+                }
+                k += 2;
+            }
+        }
+        k == self.count
+    }
+
     /// Number of constraint rows, `2 |a|`.
     pub fn row_count(&self) -> usize {
         self.count
@@ -311,7 +325,7 @@ impl StuckSet {
 /// Constraint forces of the stuck contacts for given sliding forces (`sliding[i]`, used where
 /// `modes[i]` is sliding), written with the sliding ones into `out[..contacts]` (casters zero).
 /// Returns the stuck set (its rank says how redundant the constraints were). DOF torques `torque`
-/// include the brake.
+/// include the brake. [`constraint_forces_with`] takes a stuck set built once for the modes.
 pub fn constraint_forces<T: Scalar>(
     robot: &Robot,
     z: &[T],
@@ -321,6 +335,28 @@ pub fn constraint_forces<T: Scalar>(
     out: &mut [Vec2<T>],
 ) -> StuckSet {
     let stuck = StuckSet::new(robot, modes);
+    constraint_forces_with(robot, &stuck, z, torque, modes, sliding, out);
+    stuck
+}
+
+/// [`constraint_forces`] with the stuck set of `modes` given ([`StuckSet::new`] depends on the
+/// robot and the modes only: a plant or an optimiser builds it once per mode, not per call).
+///
+/// # Panics
+/// In debug builds, if `stuck` was built for other modes.
+pub fn constraint_forces_with<T: Scalar>(
+    robot: &Robot,
+    stuck: &StuckSet,
+    z: &[T],
+    torque: &[T],
+    modes: &[Mode],
+    sliding: &[Vec2<T>],
+    out: &mut [Vec2<T>],
+) {
+    debug_assert!(
+        stuck.matches(robot, modes),
+        "stuck set built for other modes"
+    );
     let n = robot.contacts.len();
     for i in 0..n {
         let is_sliding_wheel = modes[i] == Mode::Sliding && robot.contacts[i].wheel().is_some();
@@ -331,7 +367,7 @@ pub fn constraint_forces<T: Scalar>(
         };
     }
     if stuck.count == 0 {
-        return stuck;
+        return;
     }
     let mut a0 = [T::from(0.0); MAX_NV];
     accelerations(robot, velocity(z), torque, &out[..n], &mut a0);
@@ -341,7 +377,6 @@ pub fn constraint_forces<T: Scalar>(
         let (i, row) = stuck.rows[k];
         out[i][row] = lambda[k];
     }
-    stuck
 }
 
 /// Coulomb friction of sliding contact `i` along its free directions (module docs), `hint` the
@@ -396,6 +431,7 @@ fn coulomb_force<T: Scalar>(
 /// Contact forces in the given modes with the Coulomb law of Eq. 4 on the sliding wheels (along
 /// their free directions) and the minimum-norm constraint forces on the stuck ones, into
 /// `out[..contacts]`. `hints[i]`: the friction direction of contact `i` sliding at zero slip.
+/// [`contact_forces_with`] takes a stuck set built once for the modes.
 pub fn contact_forces<T: Scalar>(
     robot: &Robot,
     z: &[T],
@@ -405,13 +441,27 @@ pub fn contact_forces<T: Scalar>(
     out: &mut [Vec2<T>],
 ) -> StuckSet {
     let stuck = StuckSet::new(robot, modes);
+    contact_forces_with(robot, &stuck, z, torque, modes, hints, out);
+    stuck
+}
+
+/// [`contact_forces`] with the stuck set of `modes` given (see [`constraint_forces_with`]).
+pub fn contact_forces_with<T: Scalar>(
+    robot: &Robot,
+    stuck: &StuckSet,
+    z: &[T],
+    torque: &[T],
+    modes: &[Mode],
+    hints: &[Vec2<f64>],
+    out: &mut [Vec2<T>],
+) {
     let mut sliding = [[T::from(0.0); 2]; MAX_CONTACTS];
     for (i, s) in sliding.iter_mut().enumerate().take(robot.contacts.len()) {
         if modes[i] == Mode::Sliding {
-            *s = coulomb_force(robot, &stuck, i, slip_velocity(robot, z, i), hints[i]);
+            *s = coulomb_force(robot, stuck, i, slip_velocity(robot, z, i), hints[i]);
         }
     }
-    constraint_forces(robot, z, torque, modes, &sliding, out)
+    constraint_forces_with(robot, stuck, z, torque, modes, &sliding, out);
 }
 
 /// Cone margins `|F_i| − μ_s N_i` into `out[..contacts]` (a caster's: `−μ_s N_i`, it has no force).
