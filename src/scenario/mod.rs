@@ -605,7 +605,8 @@ impl Scenario {
         let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
         ok(input::check_name(&name))?;
-        let (robot, layout) = robot::parse(raw.robot, path)?;
+        let (robot, mut layout) = robot::parse(raw.robot, path)?;
+        layout.model.name = name.clone();
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
         let cost = raw.cost.resolve(&robot);
         ok(cost.validate())?;

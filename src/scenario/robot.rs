@@ -430,7 +430,10 @@ pub fn load(path: &Path) -> Result<RobotLayout, InputError> {
         });
     }
     let name = match table.remove("name") {
-        Some(toml::Value::String(s)) => Some(s),
+        Some(toml::Value::String(s)) => {
+            super::input::check_name(&s).map_err(|e| e.into_error(path))?;
+            Some(s)
+        }
         Some(v) => return Err(Invalid::new("name", v, "must be a string").into_error(path)),
         None => None,
     };
@@ -468,6 +471,7 @@ pub fn load_urdf(urdf: &Path, mapping: &Path) -> Result<RobotLayout, InputError>
     );
     let (_, mut layout) = parse(robot, mapping)?;
     if let Some(toml::Value::String(n)) = table.remove("name") {
+        super::input::check_name(&n).map_err(|e| e.into_error(mapping))?;
         layout.model.name = n;
     }
     Ok(layout)
