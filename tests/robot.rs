@@ -81,6 +81,7 @@ fn the_paper_robot_is_model_md_section_1() {
     let pos: Vec<[f64; 2]> = r.contacts.iter().map(|c| c.position).collect();
     let l = slipmpc::model::loads::LoadMap::new(&pos, r.mass * 9.8, &["1", "2"]).unwrap();
     assert!(l.statics.iter().all(|n| (n - 9.8).abs() < 1e-12), "{l:?}");
+    assert_eq!(r.load_transfer, l.moment_coefficients);
     // Both rolling: rank 3 of 4 (the lateral rows coincide).
     let stuck = mech::StuckSet::new(&r, &[Mode::Rolling; 2]);
     assert_eq!((stuck.row_count(), stuck.rank()), (4, 3));
@@ -307,6 +308,12 @@ fn a_rectangles_loads_are_model_md_s_formula_with_a_com_offset() {
     assert!((pitch + m * ax * h).abs() < 1e-10 && (roll + m * ay * h).abs() < 1e-10);
     let front = -m * ax * h / (2.0 * l);
     assert!((n[0] - r.loads[0] - front + m * ay * h / (2.0 * b)).abs() < 1e-10);
+    // The robot carries the same map (its CoM height 0.2 m).
+    let mut nr = [0.0; 4];
+    r.loads_under([ax, ay], &mut nr);
+    for i in 0..4 {
+        assert!((nr[i] - n[i]).abs() < 1e-10);
+    }
 }
 
 #[test]

@@ -234,6 +234,7 @@ impl RobotSpec {
             com_height,
             contacts,
             loads: loads.statics,
+            load_transfer: loads.moment_coefficients,
             dofs,
             motors,
             brakes,

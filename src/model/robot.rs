@@ -169,6 +169,9 @@ pub struct Robot {
     pub contacts: Vec<Contact>,
     /// Static normal load of each contact (N), in the order of `contacts`.
     pub loads: Vec<f64>,
+    /// Per contact, how its load changes with the pitch and roll moments of the chassis' inertia
+    /// (`[c_i, d_i]` of [`super::loads::LoadMap`]): [`Robot::loads_under`].
+    pub load_transfer: Vec<[f64; 2]>,
     /// The spin DOFs.
     pub dofs: Vec<SpinDof>,
     /// The motor channels.
@@ -239,6 +242,19 @@ impl Robot {
         }
     }
 
+    /// The normal loads under the chassis acceleration `accel = (a_x, a_y)` (body frame) into
+    /// `out[..contacts]`: the static loads plus the load transfer `m h (−a_x c_i − a_y d_i)` when
+    /// the CoM height `h` is known (MODEL.md §8), else the static loads. A negative entry means that
+    /// contact lifts off.
+    pub fn loads_under<T: super::Scalar>(&self, accel: [T; 2], out: &mut [T]) {
+        let h = self.com_height.unwrap_or(0.0);
+        let pitch = accel[0] * (-self.mass * h);
+        let roll = accel[1] * (-self.mass * h);
+        for ((o, n0), c) in out.iter_mut().zip(&self.loads).zip(&self.load_transfer) {
+            *o = pitch * c[0] + roll * c[1] + *n0;
+        }
+    }
+
     /// State names: `x y theta vx vy omega w_<dof>…` (the paper's robot: `w1 w2`).
     pub fn state_names(&self) -> Vec<String> {
         let mut names: Vec<String> = ["x", "y", "theta", "vx", "vy", "omega"]
@@ -294,6 +310,9 @@ impl From<&Params> for Robot {
             com_height: None,
             contacts: vec![wheel("1", -p.half_track, 0), wheel("2", p.half_track, 1)],
             loads: vec![p.normal_load(); 2],
+            // Two contacts on the lateral axis: roll moments shift load across it; the axle
+            // carries no pitch moment (min-norm coefficients of `LoadMap` for (0, ∓L)).
+            load_transfer: vec![[0.0, -0.5 / p.half_track], [0.0, 0.5 / p.half_track]],
             dofs: vec![dof("1"), dof("2")],
             motors: vec![motor("1", 0), motor("2", 1)],
             brakes: vec![BrakeChannel {
