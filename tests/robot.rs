@@ -809,6 +809,25 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
         "{err}"
     );
     assert!(!out.exists(), "nothing written");
+    // A robot with other than two spin DOFs (one per wheel): the scenario is refused at once,
+    // naming nx; `slipmpc robot` still describes it from the same file.
+    let four = husky
+        .replace("name = \"husky\"", "name = \"husky-four\"")
+        .replace("dof = \"left\"                # its", "# its")
+        .replace("dof = \"right\"                # its", "# its");
+    let four = four.split("[[robot.motor]]").next().unwrap().to_owned()
+        + "[[robot.motor]]\ndof = \"front_left_wheel\"\ntorque_limit = 30.0\n";
+    let path4 = d.join("husky-four.toml");
+    std::fs::write(&path4, four.clone() + task).unwrap();
+    let e = slipmpc::scenario::Scenario::load(&path4)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nx = 10") && e.contains("slipmpc robot"), "{e}");
+    let described = load(&path4).unwrap().model;
+    assert_eq!(
+        (described.nx(), described.nu(), described.name.as_str()),
+        (10, 1, "husky-four")
+    );
     // The paper's keys are the two-wheeler: accepted.
     let p = slipmpc::scenario::Scenario::load(root().join("scenarios/paper-point.toml")).unwrap();
     assert!(p.require_two_wheeler("run").is_ok());

@@ -607,6 +607,23 @@ impl Scenario {
         ok(input::check_name(&name))?;
         let (robot, mut layout) = robot::parse(raw.robot, path)?;
         layout.model.name = name.clone();
+        if layout.model.nx() != NX {
+            let m = &layout.model;
+            return Err(Invalid::new(
+                "robot",
+                format!(
+                    "{} ({} spin DOFs, nx = {})",
+                    layout.source.describe(),
+                    m.dof_count(),
+                    m.nx()
+                ),
+                format!(
+                    "a task is written for nx = {NX} (two spin DOFs) until the plant and the \
+                     optimiser know any wheel set; `slipmpc robot` describes this robot"
+                ),
+            )
+            .into_error(path));
+        }
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
         let cost = raw.cost.resolve(&robot);
         ok(cost.validate())?;

@@ -415,15 +415,17 @@ fn urdf_spec(
     Ok((RobotSource::Urdf(resolved), spec))
 }
 
-/// A robot file (`name` and `[robot]` only) or a scenario's robot, for `slipmpc robot`.
-/// A file with a `[task]` is loaded as a whole scenario (everything validated).
+/// A robot file (`name` and `[robot]` only) or a scenario's robot, for `slipmpc robot`. Of a
+/// scenario (a file with a `[task]`) only `name` and `[robot]` are read: the robot of a scenario
+/// whose task the commands cannot take yet can still be described.
 pub fn load(path: &Path) -> Result<RobotLayout, InputError> {
     let text = super::input::read("robot file", path)?;
     let mut table: toml::Table = super::input::parse_toml(&text, path)?;
-    if table.contains_key("task") {
-        return Ok(super::Scenario::from_toml(&text, path)?.layout);
-    }
-    if let Some(k) = table.keys().find(|k| *k != "name" && *k != "robot") {
+    let scenario = table.contains_key("task");
+    if let Some(k) = table
+        .keys()
+        .find(|k| *k != "name" && *k != "robot" && !scenario)
+    {
         return Err(InputError::Parse {
             path: path.to_owned(),
             message: format!("unknown key `{k}` in a robot file (expected `name` and [robot]; a scenario has a [task])"),
