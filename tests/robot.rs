@@ -835,3 +835,44 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
     let _ = Path::new("");
     let _ = MAX_CONTACTS;
 }
+
+/// The memoryless mode map on a skid-steer with unequal loads (the Husky's CoM sits right of
+/// centre): rolling straight, a torque beyond the grip releases contacts, the lighter-loaded left
+/// wheels first, until every stuck force lies in its cone; a small torque keeps all four stuck.
+#[test]
+fn the_mode_map_releases_the_worst_violators_of_a_skid_steer() {
+    let r = zoo("husky");
+    let rad = r.contacts[0].wheel().unwrap().radius;
+    let v = 0.5;
+    let z = [0.0, 0.0, 0.0, v, 0.0, 0.0, -v / rad, -v / rad];
+    let n = r.contacts.len();
+    let run = |tau: [f64; 2]| {
+        let (mut modes, mut hints, mut forces) = ([Mode::Rolling; 4], [[0.0; 2]; 4], [[0.0; 2]; 4]);
+        mech::select_modes(&r, &z, &tau, 1e-9, &mut modes, &mut hints, &mut forces);
+        let mut margins = [0.0; 4];
+        mech::cone_margins(&r, &forces, &mut margins);
+        (modes, margins)
+    };
+    let (modes, _) = run([2.0, 2.0]);
+    assert_eq!(modes, [Mode::Rolling; 4]);
+    // Full torque on both sides: the total grip μ_s m g r = 0.7 · 554.5 N · 0.1651 m = 64 N m
+    // is below 2 × 60 N m: the wheels cannot all hold.
+    let (modes, margins) = run([60.0, 60.0]);
+    assert!(modes.contains(&Mode::Sliding), "{modes:?}");
+    for i in 0..n {
+        if modes[i] == Mode::Rolling {
+            assert!(
+                margins[i] <= 1e-12,
+                "{i}: stuck outside its cone ({})",
+                margins[i]
+            );
+        }
+    }
+    // The left wheels (contacts 0, 1: 19 % of the weight each) go before the right (31 %).
+    let left_sliding = modes[..2].iter().filter(|m| **m == Mode::Sliding).count();
+    let right_sliding = modes[2..].iter().filter(|m| **m == Mode::Sliding).count();
+    assert!(
+        left_sliding >= right_sliding && left_sliding > 0,
+        "{modes:?}"
+    );
+}
