@@ -362,7 +362,7 @@ fn wheel_set_mechanics_allocate_nothing() {
     use slipmpc::model::Mode;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/wheelset");
     for name in ["husky.toml", "turtlebot3-waffle.toml"] {
-        let robot = slipmpc::scenario::robot::load(&dir.join(name))
+        let robot = slipmpc::scenario::layout::load(&dir.join(name))
             .unwrap()
             .model;
         let n = robot.contacts.len();

@@ -18,7 +18,7 @@ use num_dual::Dual64;
 use slipmpc::model::mechanics as mech;
 use slipmpc::model::robot::{Floor, Robot, MAX_CONTACTS};
 use slipmpc::model::{contact, dynamics, Mode, Params, NX};
-use slipmpc::scenario::robot::{load, RobotSource};
+use slipmpc::scenario::layout::{load, RobotSource};
 use std::path::{Path, PathBuf};
 
 const ZOO: [&str; 6] = [

@@ -385,7 +385,7 @@ fn out_dir(given: &Option<PathBuf>, command: &str, name: &str) -> PathBuf {
 fn robot(args: &RobotArgs) -> CliResult {
     let is_urdf = args.file.extension().is_some_and(|e| e == "urdf");
     let layout = match (&args.mapping, is_urdf) {
-        (Some(map), _) => slipmpc::scenario::robot::load_urdf(&args.file, map)?,
+        (Some(map), _) => slipmpc::scenario::layout::load_urdf(&args.file, map)?,
         (None, true) => {
             return Err(format!(
                 "{}: a URDF needs --mapping (a robot file saying which joints are wheels, casters and channels)",
@@ -393,7 +393,7 @@ fn robot(args: &RobotArgs) -> CliResult {
             )
             .into())
         }
-        (None, false) => slipmpc::scenario::robot::load(&args.file)?,
+        (None, false) => slipmpc::scenario::layout::load(&args.file)?,
     };
     let dir = out_dir(&args.out, "robot", &layout.model.name);
     let d = slipmpc::jobs::robot::robot(&layout, &dir)?;

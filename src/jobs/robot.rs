@@ -6,7 +6,7 @@
 use super::JobError;
 use crate::model::robot::ContactKind;
 use crate::report::{create_output_dir, write_json};
-use crate::scenario::robot::{RobotLayout, RobotSource};
+use crate::scenario::layout::{RobotLayout, RobotSource};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;

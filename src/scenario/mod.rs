@@ -46,7 +46,7 @@
 
 pub mod disturbance;
 pub mod input;
-pub mod robot;
+pub mod layout;
 pub mod settings;
 
 pub use input::{InputError, Invalid};
@@ -543,7 +543,7 @@ impl MpcTable {
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
     name: Option<String>,
-    /// Parsed by [`robot::parse`] (the paper's keys, a wheel list or a URDF).
+    /// Parsed by [`layout::parse`] (the paper's keys, a wheel list or a URDF).
     #[serde(default)]
     robot: toml::Table,
     task: RawTask,
@@ -568,10 +568,10 @@ pub struct Scenario {
     /// The robot the controller believes in (`[robot]`), as the two-wheeler's parameters (for a
     /// wheel list or a URDF: the defaults with its floor; see `layout`).
     pub robot: Params,
-    /// How `[robot]` gave the robot and the derived model ([`robot::RobotLayout`]). The commands
+    /// How `[robot]` gave the robot and the derived model ([`layout::RobotLayout`]). The commands
     /// that do not yet support other layouts than the paper's two-wheeler refuse the others
     /// ([`Scenario::require_two_wheeler`]).
-    pub layout: robot::RobotLayout,
+    pub layout: layout::RobotLayout,
     /// The task.
     pub task: Task,
     /// Cost weights and the predictor's friction model.
@@ -605,7 +605,7 @@ impl Scenario {
         let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
         ok(input::check_name(&name))?;
-        let (robot, mut layout) = robot::parse(raw.robot, path)?;
+        let (robot, mut layout) = layout::parse(raw.robot, path)?;
         layout.model.name = name.clone();
         if layout.model.nx() != NX {
             let m = &layout.model;
@@ -653,7 +653,7 @@ impl Scenario {
     /// `Ok` for the paper's two-wheel `[robot]` keys; for a wheel list or a URDF an error naming
     /// the file, the layout and `command`, which does not support it yet.
     pub fn require_two_wheeler(&self, command: &str) -> Result<(), InputError> {
-        if self.layout.source == robot::RobotSource::TwoWheel {
+        if self.layout.source == layout::RobotSource::TwoWheel {
             return Ok(());
         }
         let m = &self.layout.model;

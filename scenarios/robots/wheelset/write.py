@@ -235,7 +235,7 @@ for R in robots:
         common_tail.append('')
     common_tail += ['[[robot.brake]]', 'name = "brake"            # default "brake"', 'dofs = [%s]   # braked together, with one alpha' % ', '.join('"%s"' % d for d,_ in R['dofs']), 'gain = %s                 # K_b (N m s)' % r17(kb), 'torque_limit = %s         # saturation (N m)' % r17(R['torque']), '']
     # hand-written
-    T=[head + '#\n# The same robot as %s.urdf (the `-urdf` file next to this one reads it): `slipmpc robot` on\n# both prints the same model (tests/robot.rs). A robot file: `name` and [robot] (no task yet).\n# Positions are in the base frame (x forward, y left, m); the CoM and the yaw inertia about it are\n# derived. Keys: src/scenario/robot.rs.' % name]
+    T=[head + '#\n# The same robot as %s.urdf (the `-urdf` file next to this one reads it): `slipmpc robot` on\n# both prints the same model (tests/robot.rs). A robot file: `name` and [robot] (no task yet).\n# Positions are in the base frame (x forward, y left, m); the CoM and the yaw inertia about it are\n# derived. Keys: src/scenario/layout.rs.' % name]
     T += ['name = "%s"' % name, '', '[robot]', 'mu_static = 0.7', 'mu_dynamic = 0.6', '', '[robot.chassis]',
           'mass = %s                # kg: everything but the wheels and casters' % r17(b['mass']), 'yaw_inertia = %s         # kg m^2, about the vertical through its own CoM' % r17(b['I'][5]), 'com = [%s, %s]            # its CoM in the base frame (m)' % (r17(b['xyz'][0]), r17(b['xyz'][1])),
           'com_height = %s          # its CoM above the ground (m); optional (load transfer)' % r17(b['xyz'][2]-ground), '']
@@ -249,7 +249,7 @@ for R in robots:
         T += ['[[robot.caster]]', 'name = "%s"' % n, 'position = [%s, %s]     # its contact point in the base frame (m)' % (r17(x), r17(y)), 'mass = %s               # kg; default 0' % r17(m), 'yaw_inertia = 0.0         # kg m^2; default 0', 'height = %s             # its CoM above the ground (m); optional' % r17(h), '']
     T += common_tail
     open(os.path.join(OUT, name+'.toml'),'w').write('\n'.join(T))
-    U=[head + '#\n# The robot read from %s.urdf: which joints are wheels, how they chain onto spin DOFs, the\n# casters, the channels. Keys: src/scenario/robot.rs.' % name]
+    U=[head + '#\n# The robot read from %s.urdf: which joints are wheels, how they chain onto spin DOFs, the\n# casters, the channels. Keys: src/scenario/layout.rs.' % name]
     U += ['name = "%s"' % name, '', '[robot]', 'urdf = "%s.urdf"     # relative to this file' % name, '# base = "base_link"       # the base link; default the root link', 'mu_static = 0.7           # the floor (of the paper\'s keys only mu_static, mu_dynamic, gravity apply)', 'mu_dynamic = 0.6']
     if R['casters']:
         U.append('casters = [%s]   # joints whose child link touches the ground without friction' % ', '.join('"%s"' % c[0] for c in R['casters']))

@@ -1,4 +1,4 @@
-//! `[robot]`: the three ways to give a robot (MODEL.md §8).
+//! `[robot]`: the three ways to give a robot (MODEL.md §8), and the layout a scenario has.
 //!
 //! 1. **The paper's keys** (`body_mass`, `half_track`, `wheel_radius`, … of [`Params`]): the
 //!    two-wheeler of MODEL.md §1, [`Robot::from`]`(&Params)`. Every command supports it.
