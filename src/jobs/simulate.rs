@@ -122,6 +122,7 @@ pub fn simulate(
     duration: f64,
     out: &Path,
 ) -> Result<SimulationSummary, JobError> {
+    scenario.require_two_wheeler("simulate")?;
     let params = scenario.plant;
     let check = |u: [f64; 2]| match u.iter().find(|x| x.abs() > params.torque_limit) {
         Some(x) => Err(JobError::Invalid {

@@ -148,6 +148,7 @@ pub fn solve(
     out: &Path,
     observer: &mut dyn Observer,
 ) -> Result<SolutionSummary, JobError> {
+    scenario.require_two_wheeler("solve")?;
     let config = ocp_config(scenario);
     let (planner, plan, multi) = plan(scenario, observer)?;
     let mut summary = summarize(scenario, &plan);

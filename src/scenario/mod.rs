@@ -53,6 +53,7 @@
 
 pub mod disturbance;
 pub mod input;
+pub mod layout;
 pub mod robot;
 pub mod settings;
 pub mod solver;
@@ -598,7 +599,8 @@ impl MpcTable {
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
     name: Option<String>,
-    /// `[robot]` as written: [`Params`]' keys and the motor's (see [`robot`]).
+    /// `[robot]` as written: parsed by [`layout::parse`] (the paper's keys with the motor's, see
+    /// [`robot`], a wheel list or a URDF).
     #[serde(default)]
     robot: toml::Table,
     task: RawTask,
@@ -622,8 +624,13 @@ pub struct Scenario {
     pub name: String,
     /// The file it came from.
     pub source: PathBuf,
-    /// The robot the controller believes in (`[robot]`).
+    /// The robot the controller believes in (`[robot]`), as the two-wheeler's parameters (for a
+    /// wheel list or a URDF: the defaults with its floor; see `layout`).
     pub robot: Params,
+    /// How `[robot]` gave the robot and the derived model ([`layout::RobotLayout`]). The commands
+    /// that do not yet support other layouts than the paper's two-wheeler refuse the others
+    /// ([`Scenario::require_two_wheeler`]).
+    pub layout: layout::RobotLayout,
     /// The task.
     pub task: Task,
     /// Cost weights and the predictor's friction model.
@@ -657,7 +664,25 @@ impl Scenario {
         let name = raw.name.unwrap_or_else(|| input::default_name(path));
         let ok = |r: Result<(), Invalid>| r.map_err(|e| e.into_error(path));
         ok(input::check_name(&name))?;
-        let robot_params = robot::resolve(&raw.robot, "robot", path)?;
+        let (robot_params, mut layout) = layout::parse(raw.robot.clone(), path)?;
+        layout.model.name = name.clone();
+        if layout.model.nx() != NX {
+            let m = &layout.model;
+            return Err(Invalid::new(
+                "robot",
+                format!(
+                    "{} ({} spin DOFs, nx = {})",
+                    layout.source.describe(),
+                    m.dof_count(),
+                    m.nx()
+                ),
+                format!(
+                    "a task is written for nx = {NX} (two spin DOFs) until the plant and the \
+                     optimiser know any wheel set; `slipmpc robot` describes this robot"
+                ),
+            )
+            .into_error(path));
+        }
         let mut task = raw.task.validate().map_err(|e| e.into_error(path))?;
         let cost = raw.cost.resolve(&robot_params);
         ok(cost.validate())?;
@@ -668,8 +693,11 @@ impl Scenario {
                 .try_into()
                 .map_err(|e: toml::de::Error| parse(format!("[plant] fast_pwm: {e}")))?,
         };
-        let merged = robot::merge_plant(&raw.robot, &plant_table)
-            .map_err(|m| parse(format!("[plant]: {m}")))?;
+        // A wheel list's or a URDF's [robot] is not a two-wheeler's table: the plant's parameters
+        // start from the floor keys it has (the commands refuse such a robot anyway).
+        let base = layout::plant_base(&raw.robot, &layout);
+        let merged =
+            robot::merge_plant(&base, &plant_table).map_err(|m| parse(format!("[plant]: {m}")))?;
         let plant = robot::resolve(&merged, "plant", path)?;
         ok(raw.mpc.validate())?;
         ok(check_brake_model(&raw.mpc, &cost))?;
@@ -683,6 +711,7 @@ impl Scenario {
             name,
             source: path.to_owned(),
             robot: robot_params,
+            layout,
             task,
             cost,
             plant,
@@ -705,6 +734,32 @@ fn check_brake_model(mpc: &MpcTable, cost: &Cost) -> Result<(), Invalid> {
         ));
     }
     Ok(())
+}
+
+impl Scenario {
+    /// `Ok` for the paper's two-wheel `[robot]` keys; for a wheel list or a URDF an error naming
+    /// the file, the layout and `command`, which does not support it yet.
+    pub fn require_two_wheeler(&self, command: &str) -> Result<(), InputError> {
+        if self.layout.source == layout::RobotSource::TwoWheel {
+            return Ok(());
+        }
+        let m = &self.layout.model;
+        Err(Invalid::new(
+            "robot",
+            format!(
+                "{} ({} wheels, {} casters, {} spin DOFs)",
+                self.layout.source.describe(),
+                m.wheel_count(),
+                m.contacts.len() - m.wheel_count(),
+                m.dof_count()
+            ),
+            format!(
+                "this layout is not yet supported by `{command}` (the plant and the optimiser \
+                 know the paper's two-wheeler only; `slipmpc robot` prints its model)"
+            ),
+        )
+        .into_error(&self.source))
+    }
 }
 
 /// Loads `[task] reference` (a file relative to the scenario, or a shape sampled over the run and
