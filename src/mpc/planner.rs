@@ -33,7 +33,7 @@
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
-    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
+    BrakePoint, ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
     RollingTranscription, SmoothTranscription, Transcription,
 };
 use crate::solver::{
@@ -98,6 +98,14 @@ pub enum BrakeModel {
     /// (fast PWM) makes the blend exact, and a scenario's `auto` resolves to `Blend` under
     /// `realization = "fast_pwm"` (`scenario::planner_settings`).
     Auto,
+    /// The blend with the brake torque at the fitted, L-stable point of each interval
+    /// ([`crate::ocp::stiff_brake`]) when the brake is stiff for the interval (`I_s/K_b < h`, as
+    /// for `Auto`), else the plain [`BrakeModel::Blend`]: for a driver that applies the blend
+    /// (fast PWM) with a stiff brake, where the midpoint rule lets the wheel rates ring. What a
+    /// scenario's `auto` resolves to under `realization = "fast_pwm"`. Smooth friction only (the
+    /// other predictors keep the blend).
+    #[serde(rename = "stiff_blend")]
+    StiffBlend,
 }
 
 impl BrakeModel {
@@ -111,17 +119,17 @@ impl BrakeModel {
     /// warm step time; with the paper's brake (0.4 s against 0.1 s) both succeed and the blend is
     /// 25× faster per step, so `Auto` keeps it there.
     pub fn resolve(self, config: &OcpConfig) -> BrakeModel {
-        match self {
-            BrakeModel::Auto => {
-                let p = &config.params;
-                if p.spin_inertia() < p.brake_gain * config.step() {
-                    BrakeModel::Pulse
-                } else {
-                    BrakeModel::Blend
-                }
-            }
-            other => other,
+        match (self, Self::stiff(config)) {
+            (BrakeModel::Auto, true) => BrakeModel::Pulse,
+            (BrakeModel::Auto | BrakeModel::StiffBlend, false) => BrakeModel::Blend,
+            (other, _) => other,
         }
+    }
+
+    /// Whether the brake is stiff for the interval: its time constant `I_s/K_b` below `h`.
+    pub fn stiff(config: &OcpConfig) -> bool {
+        let p = &config.params;
+        p.spin_inertia() < p.brake_gain * config.step()
     }
 }
 
@@ -173,6 +181,16 @@ impl PlannerSettings {
     pub fn pulse(&self, config: &OcpConfig) -> bool {
         let auto_ok = self.brake_model != BrakeModel::Auto || self.predictor == Predictor::Smooth;
         auto_ok && self.brake_model.resolve(config) == BrakeModel::Pulse
+    }
+
+    /// Where the smooth blend of `config` evaluates the brake torque: the fitted point when
+    /// [`BrakeModel::StiffBlend`] resolves to itself (a stiff brake), else the midpoint.
+    pub fn brake_point(&self, config: &OcpConfig) -> BrakePoint {
+        if self.brake_model.resolve(config) == BrakeModel::StiffBlend {
+            BrakePoint::Fitted
+        } else {
+            BrakePoint::Midpoint
+        }
     }
 }
 
@@ -324,9 +342,13 @@ impl Planner {
                     (Box::new(PulseTranscription::new(config)?), Vec::new())
                 }
                 (_, true) => return Err(PlanError::PulseNeedsSmooth),
-                (Predictor::Smooth, false) => {
-                    (Box::new(SmoothTranscription::new(config)?), Vec::new())
-                }
+                (Predictor::Smooth, false) => (
+                    Box::new(SmoothTranscription::with_brake_point(
+                        config,
+                        settings.brake_point(&config),
+                    )?),
+                    Vec::new(),
+                ),
                 (Predictor::Rolling, _) => {
                     (Box::new(RollingTranscription::new(config)?), Vec::new())
                 }

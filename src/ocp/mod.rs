@@ -75,6 +75,7 @@ pub mod rolling;
 pub mod scaling;
 pub mod sensitivity;
 pub mod smooth;
+pub mod stiff_brake;
 pub(crate) mod stages;
 pub mod transcription;
 
@@ -86,5 +87,6 @@ pub use rolling::RollingTranscription;
 pub use scaling::Scaling;
 pub use sensitivity::InitialStateStep;
 pub use smooth::SmoothTranscription;
+pub use stiff_brake::BrakePoint;
 pub use stages::CostTerms;
 pub use transcription::Transcription;

@@ -15,6 +15,7 @@ use super::curvature::{vector_field_hessian, Friction};
 use super::dual::{first_derivative, is_active, midpoint_inputs, seed_first, state_with_active};
 use super::layout::Layout;
 use super::sensitivity::InitialStateStep;
+use super::stiff_brake::{self, BrakePoint};
 use super::stages::Stages;
 use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
@@ -42,6 +43,9 @@ pub struct SmoothTranscription {
     /// Per-interval bounds `[lower, upper]` of `α_j`, `[0, 1]` unless overridden with
     /// [`set_alpha_bounds`](Self::set_alpha_bounds).
     alpha_bounds: Vec<(f64, f64)>,
+    /// Where the blend evaluates the brake torque ([`BrakePoint`]; the paper's midpoint unless
+    /// built with [`with_brake_point`](Self::with_brake_point)).
+    brake_point: BrakePoint,
 }
 
 /// Bounds of `α_j` that [`SmoothTranscription::set_alpha_bounds`] rejects.
@@ -71,6 +75,15 @@ pub enum AlphaBoundsError {
 impl SmoothTranscription {
     /// Builds the transcription and its sparsity patterns.
     pub fn new(config: OcpConfig) -> Result<Self, ConfigError> {
+        Self::with_brake_point(config, BrakePoint::Midpoint)
+    }
+
+    /// Builds the transcription with the brake torque evaluated at `brake_point`
+    /// ([`BrakePoint::Fitted`]: the L-stable fitted point of [`super::stiff_brake`]).
+    pub fn with_brake_point(
+        config: OcpConfig,
+        brake_point: BrakePoint,
+    ) -> Result<Self, ConfigError> {
         config.validate()?;
         let layout = Layout::new(config.intervals, 0);
         Ok(Self {
@@ -80,6 +93,7 @@ impl SmoothTranscription {
             jacobian_block: LocalBlock::new(NX, LOCALS),
             hessian_block: LocalBlock::new(LOCALS, LOCALS),
             alpha_bounds: vec![(0.0, 1.0); config.intervals],
+            brake_point,
         })
     }
 
@@ -111,6 +125,39 @@ impl SmoothTranscription {
         }
         *slot = (lower, upper);
         Ok(())
+    }
+
+    /// Where the blend evaluates the brake torque.
+    pub fn brake_point(&self) -> BrakePoint {
+        self.brake_point
+    }
+
+    /// Interval `j`'s data for the fitted brake point's correction ([`super::stiff_brake`]).
+    fn fitted_interval<'a>(
+        stages: &'a Stages,
+        x: &[f64],
+        j: usize,
+        nodes: &'a ([f64; NX], [f64; NX]),
+    ) -> stiff_brake::Interval<'a> {
+        stiff_brake::Interval {
+            params: &stages.scaled.params,
+            step: stages.scaled.step(),
+            alpha: stages.control(x, j)[0],
+            start: &nodes.0,
+            end: &nodes.1,
+            alpha_local: NX,
+            next_local: NEXT,
+        }
+    }
+
+    /// Adds the fitted brake point's terms to interval `j`'s Jacobian block (nothing at the
+    /// midpoint).
+    fn add_brake_jacobian(&mut self, x: &[f64], j: usize) {
+        if self.brake_point == BrakePoint::Fitted {
+            let nodes = (self.stages.node(x, j), self.stages.node(x, j + 1));
+            let iv = Self::fitted_interval(&self.stages, x, j, &nodes);
+            stiff_brake::add_jacobian(&iv, &self.stages.scaling.rows, &mut self.jacobian_block);
+        }
     }
 
     /// Restores the default bounds `[0, 1]` of every `α_j`.
@@ -157,7 +204,14 @@ impl SmoothTranscription {
         let f = model::smooth_dynamics(&cfg.params, &zmid, &u, cfg.friction_smoothing);
         let inv_h = 1.0 / cfg.step();
         let rows = &self.stages.scaling.rows;
-        std::array::from_fn(|i| ((zn[i] - zj[i]) * inv_h - f[i]) * rows[i])
+        let mut c: [f64; NX] = std::array::from_fn(|i| ((zn[i] - zj[i]) * inv_h - f[i]) * rows[i]);
+        if self.brake_point == BrakePoint::Fitted {
+            let g = stiff_brake::corrections(&cfg.params, cfg.step(), u[0], &zj, &zn);
+            for (&i, gi) in stiff_brake::WHEELS.iter().zip(g) {
+                c[i] -= gi * rows[i];
+            }
+        }
+        c
     }
 
     /// Sets `z_0` to `z0` (SI) and writes the right-hand side of the solver's sensitivity step for
@@ -188,6 +242,7 @@ impl SmoothTranscription {
             );
             let field = |z: &_, u: &_| model::smooth_dynamics(&p, z, u, eps);
             defect_block(&self.stages, &mut self.jacobian_block, x, 0, &field);
+            self.add_brake_jacobian(x, 0);
             for a in NX..LOCALS {
                 let g = layout
                     .local_to_global(0, a)
@@ -265,11 +320,28 @@ pub(crate) fn assemble_hessian<F>(
     stages: &Stages,
     scatter: &Scatter,
     block: &mut LocalBlock,
-    (x, sigma, lambda): (&[f64], f64, &[f64]),
+    point: (&[f64], f64, &[f64]),
     values: &mut [f64],
     curvature: F,
 ) where
     F: Fn(&[f64; 9], &[f64; NX], &[f64; NU], &[f64; NX]) -> [[f64; 9]; 9],
+{
+    assemble_hessian_with(stages, scatter, block, point, values, curvature, |_, _, _| {});
+}
+
+/// [`assemble_hessian`] with `extra(j, λ̃_j, block)` adding further terms to interval `j`'s block
+/// before it is scattered (the fitted brake point's).
+pub(crate) fn assemble_hessian_with<F, E>(
+    stages: &Stages,
+    scatter: &Scatter,
+    block: &mut LocalBlock,
+    (x, sigma, lambda): (&[f64], f64, &[f64]),
+    values: &mut [f64],
+    curvature: F,
+    mut extra: E,
+) where
+    F: Fn(&[f64; 9], &[f64; NX], &[f64; NU], &[f64; NX]) -> [[f64; 9]; 9],
+    E: FnMut(usize, &[f64; NX], &mut LocalBlock),
 {
     let rows = stages.scaling.rows;
     let map = midpoint_inputs(NEXT);
@@ -288,6 +360,7 @@ pub(crate) fn assemble_hessian<F>(
             block.set(NEXT + i, NEXT + i, 0.0);
         }
         stages.add_cost_hessian(x, j, sigma, NEXT, block);
+        extra(j, &lam, block);
         scatter.assign(j, block, values);
     }
 }
@@ -365,27 +438,45 @@ impl Nlp for SmoothTranscription {
             self.stages.scaled.params,
             self.stages.scaled.friction_smoothing,
         );
-        assemble_jacobian(
-            &self.stages,
-            &self.jacobian,
-            &mut self.jacobian_block,
-            x,
-            values,
-            |z, u| model::smooth_dynamics(&p, z, u, eps),
-        );
+        let field = |z: &_, u: &_| model::smooth_dynamics(&p, z, u, eps);
+        if self.brake_point == BrakePoint::Midpoint {
+            assemble_jacobian(
+                &self.stages,
+                &self.jacobian,
+                &mut self.jacobian_block,
+                x,
+                values,
+                field,
+            );
+            return;
+        }
+        for j in 0..self.layout().intervals() {
+            defect_block(&self.stages, &mut self.jacobian_block, x, j, &field);
+            self.add_brake_jacobian(x, j);
+            self.jacobian.assign(j, &self.jacobian_block, values);
+        }
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
         // `Scatter::assign` over all intervals in order writes every value.
         let cfg = self.stages.scaled;
         let friction = Friction::Smooth(cfg.friction_smoothing);
-        assemble_hessian(
-            &self.stages,
+        let fitted = self.brake_point == BrakePoint::Fitted;
+        let stages = &self.stages;
+        assemble_hessian_with(
+            stages,
             &self.hessian,
             &mut self.hessian_block,
             (x, sigma, lambda),
             values,
             |_, zmid, u, lam| vector_field_hessian(&cfg.params, zmid, u, friction, lam),
+            |j, lam, block| {
+                if fitted {
+                    let nodes = (stages.node(x, j), stages.node(x, j + 1));
+                    let iv = Self::fitted_interval(stages, x, j, &nodes);
+                    stiff_brake::add_hessian(&iv, lam, block);
+                }
+            },
         );
     }
 }

@@ -37,9 +37,10 @@ pub fn planner_settings(s: &Scenario) -> PlannerSettings {
         (_, Friction::Complementarity) => Predictor::complementarity(),
     };
     // `auto` decides by the brake's stiffness for the realisations that switch once per interval;
-    // a driver switching within the interval (fast PWM) applies the blend exactly (MODEL.md §7).
+    // a driver switching within the interval (fast PWM) applies the blend exactly (MODEL.md §7),
+    // integrated at the fitted brake point where the brake is stiff (`ocp::stiff_brake`).
     p.brake_model = match (s.mpc.brake_model, s.mpc.realization) {
-        (BrakeModel::Auto, Realization::FastPwm) => BrakeModel::Blend,
+        (BrakeModel::Auto, Realization::FastPwm) => BrakeModel::StiffBlend,
         (model, _) => model,
     };
     p
