@@ -190,16 +190,22 @@ mod tests {
 
     #[test]
     fn theta_fits_the_free_decay_and_joins_its_series() {
-        for x in [1e-6, 0.05, 0.0999, 0.1, 0.5, 2.0, 18.7, 57.0, 1e3] {
+        for x in [1e-6_f64, 0.05, 0.0999, 0.1, 0.5, 2.0, 18.7, 57.0, 1e3] {
             let t = fitted_theta(x);
             let r = (1.0 - (1.0 - t) * x) / (1.0 + t * x);
             assert!((r - (-x).exp()).abs() < 1e-12, "x = {x}: {r}");
         }
-        // The series and the closed form meet at x = 0.1 (the closed form loses ~1e-15/x² there).
-        let closed = 1.0 / (1.0 - (-0.1f64).exp()) - 10.0;
-        assert!((fitted_theta(0.0999_f64) - closed).abs() < 1e-11);
-        assert_eq!(fitted_theta(0.0), 0.5);
-        assert!((fitted_theta(1e4) - 1.0).abs() < 2e-4);
+        // The series and the closed form agree on both sides of x = 0.1 (the closed form loses
+        // ~1e-16/x² there).
+        for x in [0.0999_f64, 0.1001] {
+            let closed = 1.0 / (1.0 - (-x).exp()) - 1.0 / x;
+            let x2 = x * x;
+            let series = 0.5 + x / 12.0 - x * x2 / 720.0 + x * x2 * x2 / 30240.0;
+            assert!((fitted_theta(x) - closed).abs() < 1e-12);
+            assert!((series - closed).abs() < 1e-12);
+        }
+        assert_eq!(fitted_theta(0.0_f64), 0.5);
+        assert!((fitted_theta(1e4_f64) - 1.0).abs() < 2e-4);
     }
 
     #[test]
