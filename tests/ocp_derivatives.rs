@@ -5,7 +5,7 @@ mod common;
 
 use proptest::prelude::*;
 use slipmpc::ocp::{
-    ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription,
+    BrakePoint, ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription,
 };
 use slipmpc::solver::Nlp;
 use std::collections::HashSet;
@@ -252,6 +252,22 @@ proptest! {
         // The switch node z_a of each interval.
         let alg = |rng: &mut Rng, k: usize| if k >= 6 { rng.uniform(-4.5, 4.5) } else { rng.uniform(-2.0, 2.0) };
         let x = random_point(&mut rng, intervals, &alg, 8);
+        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let sigma = rng.uniform(0.1, 2.0);
+        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+    }
+
+    #[test]
+    fn fitted_brake_point_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
+        // The blend with the brake at the fitted point (ocp::stiff_brake): soft to shorted-winding
+        // brakes (x = h (1 − α) K_b / I_s from ~0.1 to ~100 on both sides of the series switch at
+        // 0.1), wheel speeds on both sides of the brake's saturation.
+        let mut rng = Rng::new(seed);
+        let mut cfg = random_config(&mut rng, intervals);
+        cfg.params.brake_gain = 10f64.powf(rng.uniform(-0.5, 2.7));
+        cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
+        let mut nlp = SmoothTranscription::with_brake_point(cfg, BrakePoint::Fitted).unwrap();
+        let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
         check_derivatives(&mut nlp, &x, sigma, &lambda)?;
