@@ -284,13 +284,19 @@ fn preparation_and_feedback_do_not_allocate() {
 /// Allocations of every warm step (warm plan accepted, no fallback) of the first 30 steps of a
 /// task-1 closed loop with the controller `settings`.
 fn warm_step_allocations(settings: &slipmpc::mpc::ControllerSettings) -> Vec<usize> {
-    use slipmpc::model::Params;
+    warm_step_allocations_of(OcpConfig::default(), settings)
+}
+
+/// [`warm_step_allocations`] for the problem `cfg` (its robot is the plant's).
+fn warm_step_allocations_of(
+    cfg: OcpConfig,
+    settings: &slipmpc::mpc::ControllerSettings,
+) -> Vec<usize> {
     use slipmpc::mpc::Controller;
     use slipmpc::sim::{self, Plant};
-    let cfg = OcpConfig::default();
     let mut controller = Controller::new(&cfg, settings).unwrap();
     let mut plant = Plant::new(
-        Params::default(),
+        cfg.params,
         cfg.initial_state,
         sim::Settings::default(),
     )
@@ -373,4 +379,28 @@ fn pulse_predictor_warm_and_rti_steps_allocate_nothing() {
         ..Default::default()
     };
     assert_warm_steps_allocate_nothing(&rti, 1);
+}
+
+#[test]
+fn stiff_blend_warm_steps_allocate_nothing() {
+    // The blend with the brake at the fitted point (a brake 25 times the paper's: I_s/K_b =
+    // 16 ms against h = 0.1 s, so `stiff_blend` resolves to the fitted form), under fast PWM.
+    let mut cfg = OcpConfig::default();
+    cfg.params.brake_gain = 250.0;
+    let settings = slipmpc::mpc::ControllerSettings {
+        realization: slipmpc::mpc::Realization::FastPwm,
+        planner: slipmpc::mpc::PlannerSettings {
+            brake_model: slipmpc::mpc::BrakeModel::StiffBlend,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    assert_eq!(
+        settings.planner.brake_point(&cfg),
+        slipmpc::ocp::BrakePoint::Fitted
+    );
+    // About half of the 30 steps are cold here (the guard re-runs the scheme): at least 10 warm.
+    let warm = warm_step_allocations_of(cfg, &settings);
+    assert!(warm.len() >= 10, "only {} warm steps", warm.len());
+    assert!(warm.iter().all(|&n| n == 0), "allocations per warm step {warm:?}");
 }

@@ -308,11 +308,38 @@ fn the_brake_model_key_is_parsed_validated_and_auto_follows_the_brakes_stiffness
     ))
     .unwrap();
     assert!(!planner_settings(&fast).pulse(&ocp_config(&fast)));
+    // ... integrated with the brake at the fitted, L-stable point (`ocp::stiff_brake`), and at the
+    // midpoint (the paper's) where the brake is soft.
+    use slipmpc::ocp::BrakePoint;
+    assert_eq!(planner_settings(&fast).brake_model, BrakeModel::StiffBlend);
+    assert_eq!(
+        planner_settings(&fast).brake_point(&ocp_config(&fast)),
+        BrakePoint::Fitted
+    );
+    let soft_fast = parse(&with("[mpc]\nrealization = \"fast_pwm\"")).unwrap();
+    assert_eq!(
+        planner_settings(&soft_fast).brake_point(&ocp_config(&soft_fast)),
+        BrakePoint::Midpoint
+    );
+    assert_eq!(
+        planner_settings(&s).brake_point(&ocp_config(&s)),
+        BrakePoint::Midpoint
+    );
     // The boundary: I_s/K_b = h exactly (K_b = 40) is not stiff, just above it is.
     let at = parse(&with("[robot]\nbrake_gain = 40.0")).unwrap();
     assert!(!planner_settings(&at).pulse(&ocp_config(&at)));
     let above = parse(&with("[robot]\nbrake_gain = 40.5")).unwrap();
     assert!(planner_settings(&above).pulse(&ocp_config(&above)));
+    let sb = parse(&with(
+        "[robot]\nbrake_gain = 1000.0\ntorque_limit = 30.0\n[mpc]\nbrake_model = \"stiff_blend\"",
+    ))
+    .unwrap();
+    assert_eq!(sb.mpc.brake_model, BrakeModel::StiffBlend);
+    assert!(!planner_settings(&sb).pulse(&ocp_config(&sb)));
+    assert_eq!(
+        planner_settings(&sb).brake_point(&ocp_config(&sb)),
+        BrakePoint::Fitted
+    );
     for (value, model) in [("blend", BrakeModel::Blend), ("pulse", BrakeModel::Pulse)] {
         let s = parse(&with(&format!("[mpc]\nbrake_model = \"{value}\""))).unwrap();
         assert_eq!(s.mpc.brake_model, model);

@@ -673,13 +673,19 @@ impl Scenario {
     }
 }
 
-/// `[mpc] brake_model = "pulse"` needs the smooth hybrid predictor (`PulseTranscription`).
+/// `[mpc] brake_model = "pulse"` and `"stiff_blend"` need the smooth hybrid predictor
+/// (`PulseTranscription`, the smooth transcription's fitted brake point).
 fn check_brake_model(mpc: &MpcTable, cost: &Cost) -> Result<(), Invalid> {
-    let pulse = mpc.brake_model == crate::mpc::BrakeModel::Pulse;
-    if pulse && (mpc.predictor != PredictorKind::Hybrid || cost.friction != Friction::Smooth) {
+    use crate::mpc::BrakeModel;
+    let value = match mpc.brake_model {
+        BrakeModel::Pulse => "pulse",
+        BrakeModel::StiffBlend => "stiff_blend",
+        BrakeModel::Blend | BrakeModel::Auto => return Ok(()),
+    };
+    if mpc.predictor != PredictorKind::Hybrid || cost.friction != Friction::Smooth {
         return Err(Invalid::new(
             "mpc.brake_model",
-            "pulse",
+            value,
             "needs [mpc] predictor = \"hybrid\" and [cost] friction = \"smooth\"",
         ));
     }
