@@ -295,12 +295,7 @@ fn warm_step_allocations_of(
     use slipmpc::mpc::Controller;
     use slipmpc::sim::{self, Plant};
     let mut controller = Controller::new(&cfg, settings).unwrap();
-    let mut plant = Plant::new(
-        cfg.params,
-        cfg.initial_state,
-        sim::Settings::default(),
-    )
-    .unwrap();
+    let mut plant = Plant::new(cfg.params, cfg.initial_state, sim::Settings::default()).unwrap();
     let mut warm = Vec::new();
     for _ in 0..30 {
         let z = plant.state();
@@ -402,5 +397,8 @@ fn stiff_blend_warm_steps_allocate_nothing() {
     // About half of the 30 steps are cold here (the guard re-runs the scheme): at least 10 warm.
     let warm = warm_step_allocations_of(cfg, &settings);
     assert!(warm.len() >= 10, "only {} warm steps", warm.len());
-    assert!(warm.iter().all(|&n| n == 0), "allocations per warm step {warm:?}");
+    assert!(
+        warm.iter().all(|&n| n == 0),
+        "allocations per warm step {warm:?}"
+    );
 }

@@ -56,6 +56,7 @@ fn burger(mu: (f64, f64)) -> Params {
 /// Solves the defects of `t` (with `intervals` intervals) for every non-control variable, the
 /// controls of interval `j` fixed to `controls(j)` (robot units), from the guess `x` (robot units);
 /// Newton's method with a dense LU. Returns the solution.
+#[allow(clippy::needless_range_loop)]
 fn solve_states(t: &mut dyn Transcription, mut x: Vec<f64>) -> Vec<f64> {
     let n = t.num_variables();
     let m = t.num_constraints();
@@ -103,6 +104,7 @@ fn solve_states(t: &mut dyn Transcription, mut x: Vec<f64>) -> Vec<f64> {
     x
 }
 
+#[allow(clippy::needless_range_loop)]
 fn lu_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for k in 0..n {
@@ -130,6 +132,7 @@ fn lu_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 
 /// One interval of length `h` from `z0` with `(α, u1, u2)` (SI) as the predictor `t` sees it: the
 /// states at the interval's end (SI), every state variable started at `z0`.
+#[allow(clippy::needless_range_loop)]
 fn predict(mut t: Box<dyn Transcription>, z0: &[f64; NX], controls: &[[f64; 3]]) -> Vec<[f64; NX]> {
     let units = t.scaling().units;
     t.set_initial_state(z0);
@@ -243,7 +246,10 @@ fn rolling_under_a_stiff_brake_the_fitted_blend_is_first_order_on_the_robots_ine
         let x = h * (1.0 - alpha) * kb / is;
         let x_eff = x * is / i_eff;
         let force = p.total_mass() * r * (1.0 - alpha) * kb * f64::abs(w0) / (2.0 * i_eff);
-        assert!(force < p.mu_static * p.normal_load(), "the wheels would slip: {force}");
+        assert!(
+            force < p.mu_static * p.normal_load(),
+            "the wheels would slip: {force}"
+        );
         let z0 = [0.0, 0.0, 0.4, -r * w0, 0.0, 0.0, w0, w0];
         let ctrl = [alpha, 0.0, 0.0];
         let real = plant(p, h, &z0, ctrl);
@@ -271,7 +277,10 @@ fn rolling_under_a_stiff_brake_the_fitted_blend_is_first_order_on_the_robots_ine
         assert!(e_fit <= bound, "fitted {e_fit:e} > {bound:e}");
         if x_eff > 4.0 {
             // The midpoint rule rings on the robot's own decay too.
-            assert!(e_mid > 0.5 * ring && e_mid > 3.0 * e_fit, "midpoint {e_mid:e}, fitted {e_fit:e}");
+            assert!(
+                e_mid > 0.5 * ring && e_mid > 3.0 * e_fit,
+                "midpoint {e_mid:e}, fitted {e_fit:e}"
+            );
         }
     }
 }

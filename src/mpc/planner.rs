@@ -33,8 +33,8 @@
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
-    BrakePoint, ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
-    RollingTranscription, SmoothTranscription, Transcription,
+    BrakePoint, ComplementarityTranscription, ConfigError, CostTerms, OcpConfig,
+    PulseTranscription, RollingTranscription, SmoothTranscription, Transcription,
 };
 use crate::solver::{
     Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,

@@ -27,6 +27,10 @@
 //! * [`SmoothTranscription`] (default): `F_i = −μ_d N v_ri / sqrt(|v_ri|² + ε²)` at `z_mid`, i.e.
 //!   `f =` [`model::smooth_dynamics`](crate::model::smooth_dynamics).
 //!   Variables `x = [u_0, z_1, u_1, z_2, …, u_{N−1}, z_N]`, `n = 11 N`, `m = 8 N`.
+//!   With [`BrakePoint::Fitted`] ([`SmoothTranscription::with_brake_point`], `[mpc] brake_model
+//!   = "stiff_blend"`) the brake torque of each interval is evaluated at a fitted point between
+//!   `w_j` and `w_{j+1}` instead of `w_mid`, which is exact for a free wheel's decay and L-stable
+//!   under a stiff brake (module [`stiff_brake`]); same variables, patterns and sizes.
 //! * [`ComplementarityTranscription`]: the contact forces of each interval are variables, with
 //!   slacks and a relaxed complementarity, per interval `j` and wheel `i`:
 //!
@@ -75,8 +79,8 @@ pub mod rolling;
 pub mod scaling;
 pub mod sensitivity;
 pub mod smooth;
-pub mod stiff_brake;
 pub(crate) mod stages;
+pub mod stiff_brake;
 pub mod transcription;
 
 pub use complementarity::{ComplementarityTranscription, WheelContact};
@@ -87,6 +91,6 @@ pub use rolling::RollingTranscription;
 pub use scaling::Scaling;
 pub use sensitivity::InitialStateStep;
 pub use smooth::SmoothTranscription;
-pub use stiff_brake::BrakePoint;
 pub use stages::CostTerms;
+pub use stiff_brake::BrakePoint;
 pub use transcription::Transcription;

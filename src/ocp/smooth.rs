@@ -15,8 +15,8 @@ use super::curvature::{vector_field_hessian, Friction};
 use super::dual::{first_derivative, is_active, midpoint_inputs, seed_first, state_with_active};
 use super::layout::Layout;
 use super::sensitivity::InitialStateStep;
-use super::stiff_brake::{self, BrakePoint};
 use super::stages::Stages;
+use super::stiff_brake::{self, BrakePoint};
 use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
 use crate::model::{self, NU, NX};
@@ -326,7 +326,15 @@ pub(crate) fn assemble_hessian<F>(
 ) where
     F: Fn(&[f64; 9], &[f64; NX], &[f64; NU], &[f64; NX]) -> [[f64; 9]; 9],
 {
-    assemble_hessian_with(stages, scatter, block, point, values, curvature, |_, _, _| {});
+    assemble_hessian_with(
+        stages,
+        scatter,
+        block,
+        point,
+        values,
+        curvature,
+        |_, _, _| {},
+    );
 }
 
 /// [`assemble_hessian`] with `extra(j, λ̃_j, block)` adding further terms to interval `j`'s block

@@ -161,7 +161,10 @@ pub(crate) struct Interval<'a> {
 pub(crate) fn add_jacobian(iv: &Interval<'_>, rows: &[f64; NX], block: &mut LocalBlock) {
     for i in WHEELS {
         let (_, grad, _) = local_derivatives(iv.params, iv.step, iv.alpha, iv.start[i], iv.end[i]);
-        for (a, col) in locals(iv.alpha_local, iv.next_local, i).into_iter().enumerate() {
+        for (a, col) in locals(iv.alpha_local, iv.next_local, i)
+            .into_iter()
+            .enumerate()
+        {
             block.add(i, col, -grad[a] * rows[i]);
         }
     }
@@ -227,10 +230,18 @@ mod tests {
             let (gh, dh, _) = f(hi);
             let (gl, dl, _) = f(lo);
             let fd = (gh - gl) / (2.0 * e);
-            assert!((fd - grad[a]).abs() < 1e-6 * (1.0 + fd.abs()), "grad {a}: {fd} vs {}", grad[a]);
+            assert!(
+                (fd - grad[a]).abs() < 1e-6 * (1.0 + fd.abs()),
+                "grad {a}: {fd} vs {}",
+                grad[a]
+            );
             for b in 0..3 {
                 let fd2 = (dh[b] - dl[b]) / (2.0 * e);
-                assert!((fd2 - hess[a][b]).abs() < 1e-5 * (1.0 + fd2.abs()), "hess {a}{b}: {fd2} vs {}", hess[a][b]);
+                assert!(
+                    (fd2 - hess[a][b]).abs() < 1e-5 * (1.0 + fd2.abs()),
+                    "hess {a}{b}: {fd2} vs {}",
+                    hess[a][b]
+                );
             }
         }
     }

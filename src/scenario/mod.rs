@@ -493,9 +493,12 @@ pub struct MpcTable {
     /// How the predictor models the brake within an interval: `"blend"` (the paper's: the embedded
     /// torque of Eq. 20 over the whole interval, exact for a fast PWM driver), `"pulse"` (a motor
     /// phase of `α h`, then a brake phase of `(1 − α) h`, as `realization = "pwm"` runs it; smooth
-    /// friction and the hybrid predictor only) or `"auto"` (default: pulse when the brake's time
-    /// constant `I_s/K_b` is shorter than the interval `h`, else blend; the paper's robot and the
-    /// robot files' soft brakes get the blend). See [`crate::mpc::BrakeModel`].
+    /// friction and the hybrid predictor only), `"stiff_blend"` (the blend with each interval's
+    /// brake torque at the fitted, L-stable point of `ocp::stiff_brake` when the brake is stiff for
+    /// the interval, else the plain blend; smooth friction and the hybrid predictor only) or
+    /// `"auto"` (default: pulse when the brake's time constant `I_s/K_b` is shorter than the
+    /// interval `h`, else blend; under `realization = "fast_pwm"` `stiff_blend`, which is the plain
+    /// blend for a soft brake; the paper's robot gets the blend). See [`crate::mpc::BrakeModel`].
     pub brake_model: crate::mpc::BrakeModel,
 }
 
