@@ -38,6 +38,20 @@
 //! it over-predicts the remaining speed by at most `1/(1 + x_eff) − e^{−x_eff}` (≤ 0.16 of the
 //! rate, at `x_eff` ≈ 1.3). The tests bound both cases against the averaged plant.
 //!
+//! # Measured (the choice)
+//!
+//! Over one interval against the averaged fast-PWM plant (`tests/stiff_blend.rs`, the TurtleBot3
+//! Burger's shorted brake, robot units): sliding with `x = 9.3`, 3.8e-7 (the midpoint: 0.55);
+//! rolling to a stop (`x = 18.7`, `x_eff = 7.9`), 9.5e-3 (midpoint 8.5e-2). In the zoo under
+//! `fast_pwm` (`slipmpc zoo --set mpc.realization=fast_pwm`): 42/42 closed loops succeed (35/42
+//! with the midpoint), 22 fallbacks, all in the TurtleBots' point tasks' cold schemes at `α ≈ 1`
+//! (the skid; the brake nearly off); one-step prediction error median over cases 2.5e-4, largest
+//! case median 6.7e-4, largest 1.25 (step 0's stick inside the interval). The brake at the end node
+//! (`θ = 1`) did as well in the loop (19 fallbacks on the TurtleBots, Kobuki and the paper robot,
+//! against 22) but predicts worse (largest case median 9.1e-4) and is first order where the brake is
+//! only moderately stiff; the fitted point is exact for the sliding decay. README, "Stiff brakes
+//! under fast PWM".
+//!
 //! # Derivatives
 //!
 //! The change is a correction of the two wheel rows of the vector field,
