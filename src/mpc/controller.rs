@@ -510,10 +510,29 @@ pub struct Controller {
     worker: Option<background::Worker>,
 }
 
+/// `settings` with the planner's brake model decided once, for the full-horizon problem `ocp`
+/// ([`super::BrakeModel::resolve`]; `Auto` keeps the blend for a predictor other than the smooth
+/// one). Every planner of a shrinking horizon then uses the same form: deciding per planner
+/// compared `I_s` with `K_b h` at each planner's `h = (m h)/m`, whose rounding flipped the decision
+/// at the threshold (`sweeps/ci-short.toml`: `h = 0.4 s = I_s/K_b`) and warm-started a pulse
+/// problem from a blend solution.
+fn with_brake_model_resolved(settings: &ControllerSettings, ocp: &OcpConfig) -> ControllerSettings {
+    use super::{BrakeModel, Predictor};
+    let mut out = settings.clone();
+    let model = settings.planner.brake_model;
+    out.planner.brake_model = match (model, &settings.planner.predictor) {
+        (BrakeModel::Auto, Predictor::Smooth) => model.resolve(ocp),
+        (BrakeModel::Auto, _) => BrakeModel::Blend,
+        (other, _) => other.resolve(ocp),
+    };
+    out
+}
+
 impl Controller {
     /// Builds the controller for the full-horizon problem `ocp` (its `params` are the predictor's
     /// model, its `initial_state` only checked) and allocates every planner.
     pub fn new(ocp: &OcpConfig, settings: &ControllerSettings) -> Result<Self, MpcError> {
+        let settings = &with_brake_model_resolved(settings, ocp);
         let bad = |field, value, reason| MpcError::Settings {
             field,
             value,
