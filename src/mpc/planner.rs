@@ -33,8 +33,8 @@
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
-    ComplementarityTranscription, ConfigError, CostTerms, OcpConfig, PulseTranscription,
-    RollingTranscription, SmoothTranscription, Transcription,
+    BrakePoint, ComplementarityTranscription, ConfigError, CostTerms, OcpConfig,
+    PulseTranscription, RollingTranscription, SmoothTranscription, Transcription,
 };
 use crate::solver::{
     Continuation, ContinuationResult, ContinuationSettings, Deadline, FeedbackInfo, FeedbackPoint,
@@ -97,9 +97,17 @@ pub enum BrakeModel {
     /// (its amplification `(1 − x/2)/(1 + x/2)`, `x = h/t_b`, is negative) while the brake phase of
     /// a `pwm` interval stops the wheel. For
     /// realisations that switch once per interval; a driver that switches within the interval
-    /// (fast PWM) makes the blend exact, and a scenario's `auto` resolves to `Blend` under
-    /// `realization = "fast_pwm"` (`scenario::planner_settings`).
+    /// (fast PWM) makes the blend exact, and a scenario's `auto` resolves to
+    /// [`BrakeModel::StiffBlend`] under `realization = "fast_pwm"` (`scenario::planner_settings`).
     Auto,
+    /// The blend with the brake torque at the fitted, L-stable point of each interval
+    /// ([`crate::ocp::stiff_brake`]) when the brake is stiff for the interval (`I_s/K_b < h/2`, as
+    /// for `Auto`, [`BrakeModel::stiff`]), else the plain [`BrakeModel::Blend`]: for a driver that applies the blend
+    /// (fast PWM) with a stiff brake, where the midpoint rule lets the wheel rates ring. What a
+    /// scenario's `auto` resolves to under `realization = "fast_pwm"`. Smooth friction only (the
+    /// other predictors keep the blend).
+    #[serde(rename = "stiff_blend")]
+    StiffBlend,
 }
 
 impl BrakeModel {
@@ -114,17 +122,19 @@ impl BrakeModel {
     /// warm step time; with the paper's brake (0.4 s against 0.1 s) both succeed and the blend is
     /// 25× faster per step, so `Auto` keeps it there.
     pub fn resolve(self, config: &OcpConfig) -> BrakeModel {
-        match self {
-            BrakeModel::Auto => {
-                let p = &config.params;
-                if 2.0 * p.spin_inertia() < p.brake_gain * config.step() {
-                    BrakeModel::Pulse
-                } else {
-                    BrakeModel::Blend
-                }
-            }
-            other => other,
+        match (self, Self::stiff(config)) {
+            (BrakeModel::Auto, true) => BrakeModel::Pulse,
+            (BrakeModel::Auto | BrakeModel::StiffBlend, false) => BrakeModel::Blend,
+            (other, _) => other,
         }
+    }
+
+    /// Whether the brake is stiff for the interval: its time constant `I_s/K_b` below `h/2`,
+    /// where the blend's midpoint rule turns a braked wheel's decay into ringing (its factor
+    /// `(1 − x/2)/(1 + x/2)`, `x = h K_b/I_s`, is negative for `x > 2`).
+    pub fn stiff(config: &OcpConfig) -> bool {
+        let p = &config.params;
+        2.0 * p.spin_inertia() < p.brake_gain * config.step()
     }
 }
 
@@ -178,17 +188,27 @@ impl PlannerSettings {
         auto_ok && self.brake_model.resolve(config) == BrakeModel::Pulse
     }
 
-    /// These settings with `brake_model` decided for `config` (`Blend` or `Pulse`, never `Auto`):
+    /// These settings with `brake_model` decided for `config` (`Blend`, `Pulse` or `StiffBlend`, never `Auto`):
     /// what a controller gives all its planners, so that every horizon length of one closed loop
     /// uses the same form (their steps `h m / m` may differ in the last bit).
     pub fn resolved(&self, config: &OcpConfig) -> Self {
         Self {
-            brake_model: if self.pulse(config) {
-                BrakeModel::Pulse
-            } else {
-                BrakeModel::Blend
+            brake_model: match (self.pulse(config), self.brake_model.resolve(config)) {
+                (true, _) => BrakeModel::Pulse,
+                (false, BrakeModel::StiffBlend) => BrakeModel::StiffBlend,
+                _ => BrakeModel::Blend,
             },
             ..self.clone()
+        }
+    }
+
+    /// Where the smooth blend of `config` evaluates the brake torque: the fitted point when
+    /// [`BrakeModel::StiffBlend`] resolves to itself (a stiff brake), else the midpoint.
+    pub fn brake_point(&self, config: &OcpConfig) -> BrakePoint {
+        if self.brake_model.resolve(config) == BrakeModel::StiffBlend {
+            BrakePoint::Fitted
+        } else {
+            BrakePoint::Midpoint
         }
     }
 }
@@ -341,9 +361,13 @@ impl Planner {
                     (Box::new(PulseTranscription::new(config)?), Vec::new())
                 }
                 (_, true) => return Err(PlanError::PulseNeedsSmooth),
-                (Predictor::Smooth, false) => {
-                    (Box::new(SmoothTranscription::new(config)?), Vec::new())
-                }
+                (Predictor::Smooth, false) => (
+                    Box::new(SmoothTranscription::with_brake_point(
+                        config,
+                        settings.brake_point(&config),
+                    )?),
+                    Vec::new(),
+                ),
                 (Predictor::Rolling, _) => {
                     (Box::new(RollingTranscription::new(config)?), Vec::new())
                 }
