@@ -5,6 +5,8 @@
 // Each test crate uses its own subset.
 #![allow(dead_code)]
 
+pub mod defects;
+
 use std::path::{Path, PathBuf};
 
 /// The source tree.
