@@ -1,5 +1,6 @@
 """Controller: the Python closed loop (Controller + Plant) is `slipmpc run`, and bad inputs raise."""
 
+import re
 import json
 import subprocess
 
@@ -156,7 +157,9 @@ def test_adaptive_command_reports_its_friction_estimate():
 
 
 def rti_scenario(tmp_path):
-    text = PAPER_PATH.read_text() + '\n[mpc]\nscheme = "rti"\n'
+    # The paper's file has an [mpc] table (brake_model): the key goes into it.
+    text = re.sub(r"^\[mpc\].*$", lambda m: m.group(0) + '\nscheme = "rti"', PAPER_PATH.read_text(),
+                  count=1, flags=re.M)
     path = tmp_path / "paper-point-rti.toml"
     path.write_text(text)
     return slipmpc.Scenario.load(path)

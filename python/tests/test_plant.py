@@ -1,5 +1,6 @@
 """Plant: the analytic anchors of MODEL.md §2 through the binding, and bad inputs."""
 
+import re
 import math
 
 import numpy as np
@@ -119,7 +120,8 @@ def test_fast_pwm_phase_is_the_mean_torque_and_the_controller_emits_it():
         with pytest.raises(ValueError):
             half.apply([bad])
     # The controller's fast-PWM command is one such phase over the interval.
-    text = open(scenario_path("paper-point.toml")).read() + '\n[mpc]\nrealization = "fast_pwm"\n'
+    text = re.sub(r"^\[mpc\].*$", lambda m: m.group(0) + '\nrealization = "fast_pwm"',
+                  open(scenario_path("paper-point.toml")).read(), count=1, flags=re.M)
     s = slipmpc.Scenario.from_toml(text, "fast.toml")
     cmd = slipmpc.Controller(s).step(0.0, s.task["initial_state"])
     ph = cmd.phases
