@@ -21,6 +21,8 @@
 //! `|u − u_b|` of the run. The energy balance `ΔKE = W_torque + W_friction` holds for both plants
 //! to the integrator's tolerance.
 
+mod common;
+
 use slipmpc::model::{Params, Units, NX};
 use slipmpc::sim::{Phase, Plant, PwmIntegration, Settings};
 
@@ -29,19 +31,9 @@ use slipmpc::sim::{Phase, Plant, PwmIntegration, Settings};
 /// time constant I_s/K_b = 1.5 ms, 15 periods of 20 kHz.
 fn burger(mu: f64) -> Params {
     Params {
-        body_mass: 0.826,
-        wheel_mass: 0.0285,
-        half_track: 0.08,
-        wheel_radius: 0.033,
-        body_inertia: 0.00201,
-        wheel_inertia: 2.07e-5,
-        gear_ratio: 258.5,
-        rotor_inertia: 5e-9,
-        torque_limit: 1.4,
-        brake_gain: 1.4 / (57.0 * std::f64::consts::PI / 30.0),
         mu_static: mu + 0.1,
         mu_dynamic: mu,
-        ..Params::default()
+        ..common::burger(common::BURGER_SHORTED_GAIN)
     }
 }
 

@@ -28,29 +28,11 @@
 
 mod common;
 
+use common::burger;
 use common::defects::{dist, predict};
 use slipmpc::model::{Params, Units, NX};
 use slipmpc::ocp::{OcpConfig, PulseTranscription, SmoothTranscription, Transcription};
 use slipmpc::sim::{self, Phase, Plant};
-
-/// The TurtleBot3 Burger (scenarios/robots/turtlebot3-burger.toml) with brake gain `brake_gain`.
-fn burger(brake_gain: f64) -> Params {
-    Params {
-        body_mass: 0.826,
-        wheel_mass: 0.0285,
-        half_track: 0.08,
-        wheel_radius: 0.033,
-        body_inertia: 0.00201,
-        wheel_inertia: 2.07e-5,
-        gear_ratio: 258.5,
-        rotor_inertia: 5e-9,
-        torque_limit: 1.4,
-        brake_gain,
-        mu_static: 0.7,
-        mu_dynamic: 0.6,
-        ..Params::default()
-    }
-}
 
 /// Shorted XL430 winding: stall torque / no-load speed, 1.4 N m / 5.97 rad/s.
 const SHORTED: f64 = 0.2345;

@@ -32,29 +32,18 @@
 mod common;
 
 use common::defects::{dist, predict};
+
+/// The Burger with its shorted XL430 winding on the floor `(μ_s, μ_d)`.
+fn burger(mu: (f64, f64)) -> Params {
+    Params {
+        mu_static: mu.0,
+        mu_dynamic: mu.1,
+        ..common::burger(common::BURGER_SHORTED_GAIN)
+    }
+}
 use slipmpc::model::{Params, Units, NX};
 use slipmpc::ocp::{BrakePoint, OcpConfig, SmoothTranscription};
 use slipmpc::sim::{self, Phase, Plant};
-
-/// The TurtleBot3 Burger (scenarios/robots/turtlebot3-burger.toml) with its shorted XL430 winding
-/// (stall torque / no-load speed, 1.4 N m / 5.97 rad/s) on the floor `(μ_s, μ_d)`.
-fn burger(mu: (f64, f64)) -> Params {
-    Params {
-        body_mass: 0.826,
-        wheel_mass: 0.0285,
-        half_track: 0.08,
-        wheel_radius: 0.033,
-        body_inertia: 0.00201,
-        wheel_inertia: 2.07e-5,
-        gear_ratio: 258.5,
-        rotor_inertia: 5e-9,
-        torque_limit: 1.4,
-        brake_gain: 0.2345,
-        mu_static: mu.0,
-        mu_dynamic: mu.1,
-        ..Params::default()
-    }
-}
 
 /// One interval of the blend predictor with the brake at `point`.
 fn one_interval(point: BrakePoint, p: Params, h: f64, z0: &[f64; NX], u: [f64; 3]) -> [f64; NX] {

@@ -97,3 +97,28 @@ pub fn rolling(
         -(vx - l * om) / r,
     ]
 }
+
+/// The TurtleBot3 Burger of `scenarios/robots/turtlebot3-burger.toml` with the brake gain
+/// `brake_gain` on the paper's floor (μ_s 0.7, μ_d 0.6). Its motor's shorted winding is
+/// [`BURGER_SHORTED_GAIN`].
+pub fn burger(brake_gain: f64) -> slipmpc::model::Params {
+    slipmpc::model::Params {
+        body_mass: 0.826,
+        wheel_mass: 0.0285,
+        half_track: 0.08,
+        wheel_radius: 0.033,
+        body_inertia: 0.00201,
+        wheel_inertia: 2.07e-5,
+        gear_ratio: 258.5,
+        rotor_inertia: 5e-9,
+        torque_limit: 1.4,
+        brake_gain,
+        mu_static: 0.7,
+        mu_dynamic: 0.6,
+        ..slipmpc::model::Params::default()
+    }
+}
+
+/// The XL430-W250's shorted-winding gain, stall torque / no-load speed = 1.4 N m / 57 rpm
+/// (MODEL.md §7): 0.2345 N m s.
+pub const BURGER_SHORTED_GAIN: f64 = 1.4 / (57.0 * std::f64::consts::PI / 30.0);
