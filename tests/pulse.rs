@@ -29,7 +29,7 @@
 mod common;
 
 use common::burger;
-use common::defects::{dist, predict};
+use common::defects::{dist, one_interval_config, predict};
 use slipmpc::model::{Params, Units, NX};
 use slipmpc::ocp::{OcpConfig, PulseTranscription, SmoothTranscription, Transcription};
 use slipmpc::sim::{self, Phase, Plant};
@@ -41,14 +41,7 @@ const SOFT: f64 = 0.003136;
 
 /// The blend (smooth) or pulse predictor of one interval.
 fn one_interval(pulse: bool, p: Params, h: f64, z0: &[f64; NX], u: [f64; 3]) -> [f64; NX] {
-    let cfg = OcpConfig {
-        params: p,
-        horizon: h,
-        intervals: 1,
-        initial_state: *z0,
-        friction_smoothing: 1e-3 * Units::of(&p).velocity(),
-        ..OcpConfig::default()
-    };
+    let cfg = one_interval_config(p, h, z0);
     let t: Box<dyn Transcription> = if pulse {
         Box::new(PulseTranscription::new(cfg).unwrap())
     } else {

@@ -31,7 +31,7 @@
 
 mod common;
 
-use common::defects::{dist, predict};
+use common::defects::{dist, one_interval_config, predict};
 
 /// The Burger with its shorted XL430 winding on the floor `(μ_s, μ_d)`.
 fn burger(mu: (f64, f64)) -> Params {
@@ -42,19 +42,12 @@ fn burger(mu: (f64, f64)) -> Params {
     }
 }
 use slipmpc::model::{Params, Units, NX};
-use slipmpc::ocp::{BrakePoint, OcpConfig, SmoothTranscription};
+use slipmpc::ocp::{BrakePoint, SmoothTranscription};
 use slipmpc::sim::{self, Phase, Plant};
 
 /// One interval of the blend predictor with the brake at `point`.
 fn one_interval(point: BrakePoint, p: Params, h: f64, z0: &[f64; NX], u: [f64; 3]) -> [f64; NX] {
-    let cfg = OcpConfig {
-        params: p,
-        horizon: h,
-        intervals: 1,
-        initial_state: *z0,
-        friction_smoothing: 1e-3 * Units::of(&p).velocity(),
-        ..OcpConfig::default()
-    };
+    let cfg = one_interval_config(p, h, z0);
     let t = SmoothTranscription::with_brake_point(cfg, point).unwrap();
     predict(Box::new(t), z0, &[u])[1]
 }

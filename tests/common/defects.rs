@@ -2,7 +2,8 @@
 //! transcription's defects solved for its states with the controls fixed (the prediction of a
 //! given control sequence), and the distance of two states in the robot's units.
 
-use slipmpc::model::{Units, NX};
+use slipmpc::model::{Params, Units, NX};
+use slipmpc::ocp::OcpConfig;
 use slipmpc::ocp::Transcription;
 
 /// Solves the defects of `t` (with `intervals` intervals) for every non-control variable, the
@@ -112,4 +113,17 @@ pub fn predict(
 pub fn dist(units: &Units, a: &[f64; NX], b: &[f64; NX]) -> f64 {
     let (a, b) = (units.state_to_unit(a), units.state_to_unit(b));
     (0..NX).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+}
+
+/// The one-interval problem of length `h` from `z0` with the default friction smoothing of the
+/// robot's units (1e-3 `ℓ/τ`).
+pub fn one_interval_config(p: Params, h: f64, z0: &[f64; NX]) -> OcpConfig {
+    OcpConfig {
+        params: p,
+        horizon: h,
+        intervals: 1,
+        initial_state: *z0,
+        friction_smoothing: 1e-3 * Units::of(&p).velocity(),
+        ..OcpConfig::default()
+    }
 }
