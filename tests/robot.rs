@@ -836,6 +836,36 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
     let _ = MAX_CONTACTS;
 }
 
+/// Every zoo wheel set has the plant's and optimiser's sizes, so its scenario's `Params` carries
+/// it (`model::wheelset`), and the robot rebuilt from those `Params` is the scenario's model.
+#[test]
+fn every_zoo_wheel_set_travels_inside_params() {
+    for name in ZOO.iter().flat_map(|n| [n.to_string(), format!("{n}-urdf")]) {
+        let path = zoo_file(&format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut table: toml::Table = text.parse().unwrap();
+        let Some(toml::Value::Table(robot)) = table.remove("robot") else {
+            panic!("{name}: no [robot]")
+        };
+        let (params, layout) = slipmpc::scenario::layout::parse(robot, &path).unwrap();
+        let set = params.wheels.unwrap_or_else(|| panic!("{name}: no wheel set in Params"));
+        assert_eq!(set.contacts().len(), layout.model.contacts.len(), "{name}");
+        let mut back = Robot::from(&params);
+        for (c, d) in back.contacts.iter_mut().zip(&layout.model.contacts) {
+            c.name = d.name.clone();
+        }
+        for (c, d) in back.dofs.iter_mut().zip(&layout.model.dofs) {
+            c.name = d.name.clone();
+        }
+        for (c, d) in back.motors.iter_mut().zip(&layout.model.motors) {
+            c.name = d.name.clone();
+        }
+        back.brakes[0].name = layout.model.brakes[0].name.clone();
+        assert_same_model(&back, &layout.model, &name);
+        assert!((params.total_mass() - layout.model.mass).abs() < 1e-12, "{name}");
+    }
+}
+
 /// The memoryless mode map on a skid-steer with unequal loads (the Husky's CoM sits right of
 /// centre): rolling straight, a torque beyond the grip releases contacts, the lighter-loaded left
 /// wheels first, until every stuck force lies in its cone; a small torque keeps all four stuck.

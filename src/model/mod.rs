@@ -26,6 +26,7 @@ pub mod params;
 pub mod robot;
 pub mod units;
 pub mod urdf;
+pub mod wheelset;
 
 pub use contact::{select_modes, ContactForces, Mode, Modes};
 pub use dynamics::*;
@@ -33,6 +34,7 @@ pub use motor::Motor;
 pub use params::{ParamError, Params};
 pub use robot::Robot;
 pub use units::Units;
+pub use wheelset::WheelSet;
 
 /// A scalar the model can be evaluated with: `f64` or a `num-dual` dual number over `f64`.
 pub trait Scalar: num_dual::DualNum<Primitive = f64> + Copy {}

@@ -49,6 +49,12 @@ pub struct Params {
     pub torque_limit: f64,
     /// Regenerative brake gain `K_b` [N m s] (Eq. 8). Default 10.
     pub brake_gain: f64,
+    /// A wheel-set robot of these sizes ([`super::wheelset`]), or `None` for the paper's
+    /// two-wheeler described by the fields above. With a set, the mass, inertia and load
+    /// accessors answer from it, and the scalar fields are its two-wheel equivalents
+    /// ([`Params::of_robot`]). Not part of a scenario's `[robot]` keys.
+    #[serde(skip)]
+    pub wheels: Option<super::wheelset::WheelSet>,
 }
 
 impl Default for Params {
@@ -67,6 +73,7 @@ impl Default for Params {
             gravity: 9.8,
             torque_limit: 30.0,
             brake_gain: 10.0,
+            wheels: None,
         }
     }
 }
@@ -74,23 +81,37 @@ impl Default for Params {
 impl Params {
     /// Total translating mass `m = m_b + 2 m_w`.
     pub fn total_mass(&self) -> f64 {
+        if let Some(w) = &self.wheels {
+            return w.mass;
+        }
         self.body_mass + 2.0 * self.wheel_mass
     }
 
     /// Yaw inertia `I = I_b + 2 I_w`, exactly as printed in Eq. 1 (the rotors turn with the body
     /// about the vertical: their reflected inertia acts on the spin only).
     pub fn yaw_inertia(&self) -> f64 {
+        if let Some(w) = &self.wheels {
+            return w.yaw_inertia;
+        }
         self.body_inertia + 2.0 * self.wheel_inertia
     }
 
     /// Spin inertia of a wheel as the motor drives it, `I_w + G² I_rotor`: the wheel's row of the
     /// mass matrix.
+    /// For a wheel set: the mean of its two DOFs' (see [`mass_diagonal`](Self::mass_diagonal)).
     pub fn spin_inertia(&self) -> f64 {
+        if let Some(w) = &self.wheels {
+            return 0.5 * (w.spin_inertia[0] + w.spin_inertia[1]);
+        }
         self.wheel_inertia + self.gear_ratio * self.gear_ratio * self.rotor_inertia
     }
 
-    /// Normal load per wheel `N = (m_b/2 + m_w) g`.
+    /// Normal load per wheel `N = (m_b/2 + m_w) g`. For a wheel set: the mean static load of
+    /// its wheels (the two-wheel equivalent; the contact mechanics use each contact's own).
     pub fn normal_load(&self) -> f64 {
+        if let Some(w) = &self.wheels {
+            return w.wheel_load();
+        }
         (0.5 * self.body_mass + self.wheel_mass) * self.gravity
     }
 
@@ -113,13 +134,11 @@ impl Params {
     /// [`spin_inertia`](Self::spin_inertia).
     pub fn mass_diagonal(&self) -> [f64; 5] {
         let m = self.total_mass();
-        [
-            m,
-            m,
-            self.yaw_inertia(),
-            self.spin_inertia(),
-            self.spin_inertia(),
-        ]
+        let spin = match &self.wheels {
+            Some(w) => w.spin_inertia,
+            None => [self.spin_inertia(); 2],
+        };
+        [m, m, self.yaw_inertia(), spin[0], spin[1]]
     }
 
     /// Checks that every value describes a physical robot: finite, positive masses, lengths,

@@ -282,7 +282,12 @@ impl From<&Params> for Robot {
     /// printed in Eq. 1), wheel 1 at `(0, −L)` and wheel 2 at `(0, +L)` with `β = 0`, each on its
     /// own DOF of inertia `I_w + G² I_rotor`, one motor per DOF (limit `u_max`, gear `G`), one
     /// brake channel over both (`K_b`, saturation `u_max`), `N = (m_b/2 + m_w) g` each.
+    ///
+    /// With a wheel set ([`Params::wheels`]), its robot ([`super::wheelset`]).
     fn from(p: &Params) -> Self {
+        if let Some(set) = &p.wheels {
+            return super::wheelset::robot_of(p, set);
+        }
         let wheel = |name: &str, b: f64, dof: usize| Contact {
             name: name.to_owned(),
             position: [0.0, b],

@@ -147,6 +147,7 @@ impl Units {
             gravity: p.gravity / (self.length / (self.time * self.time)),
             torque_limit: p.torque_limit / self.torque(),
             brake_gain: p.brake_gain / (self.torque() * self.time),
+            wheels: p.wheels.map(|w| w.to_unit(self)),
             ..*p
         }
     }

@@ -257,6 +257,9 @@ pub fn parse(table: toml::Table, path: &Path) -> Result<(Params, RobotLayout), I
         };
         Invalid::new(key, e.element, e.message).into_error(path)
     })?;
+    // A robot of the plant's and optimiser's sizes travels inside `Params` (`model::wheelset`);
+    // another shape keeps the floor-only `Params` and is refused by the commands that run it.
+    let params = Params::of_robot(&model).unwrap_or(params);
     Ok((params, RobotLayout { source, model }))
 }
 
