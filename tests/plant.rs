@@ -538,12 +538,12 @@ fn simulate_command_writes_the_documented_outputs() {
     let mut lines = traj.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,x,y,theta,vx,vy,omega,w1,w2,mode1,mode2,u1,u2,brake"
+        "t,x,y,theta,vx,vy,omega,w1,w2,mode1,mode2,u1,u2,brake,slip1,slip2"
     );
     assert!(lines.count() >= 101);
     let ev = std::fs::read_to_string(dir.join("events.csv")).unwrap();
     assert_eq!(ev.lines().count(), 3);
-    assert!(ev.starts_with("t,wheel,from,to\n"));
+    assert!(ev.starts_with("t,wheel,from,to,contact\n"));
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())

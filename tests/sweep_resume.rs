@@ -42,7 +42,8 @@ fn journal_runs(dir: &Path) -> (Vec<usize>, bool) {
     let header = lines.remove(0);
     assert!(header.ends_with(b"\n"), "the header is always whole");
     let header: serde_json::Value = serde_json::from_slice(header).unwrap();
-    assert_eq!(header["format"], "slipmpc-sweep-journal/1");
+    assert_eq!(header["format"], "slipmpc-sweep-journal");
+    assert_eq!(header["schema"], slipmpc::report::schema::SCHEMA);
     let mut torn = false;
     let mut runs = Vec::new();
     let last = lines.len().saturating_sub(1);

@@ -5,6 +5,7 @@
 //! * [`run`]: the closed-loop MPC on the plant, the main job (`slipmpc run`);
 //! * [`best`]: the best-known objective of every shipped problem, `docs/best-known.csv` (`slipmpc best`);
 //! * [`robot`]: the derived model of any robot (`slipmpc robot`);
+//! * [`trajectory`]: the plant's log as `trajectory.csv` / `simulation.csv` (per-contact columns);
 //! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`).
 //!
 //! The binary only parses arguments and prints; the outputs are written by the library (these jobs,
@@ -15,6 +16,7 @@ pub mod robot;
 pub mod run;
 pub mod simulate;
 pub mod solve;
+pub mod trajectory;
 pub mod zoo;
 
 // The scenario's settings (`scenario::settings`), the jobs' inputs, also reachable from here.
@@ -67,35 +69,69 @@ pub enum JobError {
 pub struct EventRecord {
     /// Time (s).
     pub t: f64,
-    /// Wheel 1 or 2.
+    /// The contact's number, from 1 in the robot's contact order (the paper's wheel 1 or 2).
     pub wheel: usize,
+    /// The contact's name (`slipmpc robot`'s; the paper's robot: `1`, `2`).
+    pub contact: String,
     /// `"rolling"` or `"sliding"`.
     pub from: &'static str,
     /// `"rolling"` or `"sliding"`.
     pub to: &'static str,
 }
 
-impl From<&Event> for EventRecord {
-    fn from(e: &Event) -> Self {
+impl EventRecord {
+    /// The record of `e`; `contacts` names the robot's contacts in order (an index beyond them
+    /// is named by its number).
+    pub fn of(e: &Event, contacts: &[String]) -> Self {
         Self {
             t: e.t,
             wheel: e.wheel,
+            contact: contact_name(contacts, e.wheel),
             from: e.from.name(),
             to: e.to.name(),
         }
     }
 }
 
-/// Writes a plant's mode changes as `events.csv` (`t`, `wheel` (1 or 2), `from`, `to`), the same
-/// schema for `simulate` and `run`.
-pub fn write_events(path: &Path, events: &[Event]) -> Result<(), ReportError> {
+/// The name of contact number `wheel` (from 1).
+fn contact_name(contacts: &[String], wheel: usize) -> String {
+    wheel
+        .checked_sub(1)
+        .and_then(|i| contacts.get(i))
+        .cloned()
+        .unwrap_or_else(|| wheel.to_string())
+}
+
+/// The columns of `events.csv`.
+pub const EVENT_COLUMNS: [&str; 5] = ["t", "wheel", "from", "to", "contact"];
+
+/// The contact names of a scenario's robot, in its contact order.
+pub fn contact_names(scenario: &crate::scenario::Scenario) -> Vec<String> {
+    scenario
+        .layout
+        .model
+        .contacts
+        .iter()
+        .map(|c| c.name.clone())
+        .collect()
+}
+
+/// The entry of `events.csv` in a summary's `files`.
+pub fn events_schema() -> crate::report::schema::FileSchema {
+    crate::report::schema::FileSchema::of(&EVENT_COLUMNS.map(String::from))
+}
+
+/// Writes a plant's mode changes as `events.csv` ([`EVENT_COLUMNS`]: `t`, `wheel` (the contact's
+/// number from 1), `from`, `to`, `contact` (its name)), the same schema for `simulate` and `run`.
+pub fn write_events(path: &Path, events: &[Event], contacts: &[String]) -> Result<(), ReportError> {
     let rows = events.iter().map(|e| {
         [
             format!("{}", e.t),
             e.wheel.to_string(),
             e.from.name().to_owned(),
             e.to.name().to_owned(),
+            contact_name(contacts, e.wheel),
         ]
     });
-    write_csv(path, &["t", "wheel", "from", "to"], rows)
+    write_csv(path, &EVENT_COLUMNS, rows)
 }

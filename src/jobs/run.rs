@@ -1,12 +1,20 @@
 //! `slipmpc run`: the shrinking-horizon MPC on the exact plant (the main job), written to
 //! `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path,
-//! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`.
+//! columns `k,t,j,x,y,theta`) and `figure.png` / `figure.svg`. `summary.json` carries the output
+//! schema, the robot's layout and the CSV files' columns ([`crate::report::schema`]);
+//! `trajectory.csv` has a mode and a slip column per wheel contact ([`super::trajectory`]).
 
-use super::{closed_loop_problem, mpc_settings, ocp_config, write_events, EventRecord, JobError};
-use crate::model::{slip_velocities, Mode, STATE_NAMES};
+use super::robot::{describe, RobotDescription};
+use super::trajectory::TrajectoryTable;
+use super::{
+    closed_loop_problem, contact_names, events_schema, mpc_settings, ocp_config, write_events,
+    EventRecord, JobError,
+};
+use crate::model::{slip_velocities, Mode};
 use crate::mpc::{
     self, ClosedLoop, FaultCounts, LoopMetrics, SolveTimes, StepObserver, StepRecord,
 };
+use crate::report::schema::{FileSchema, SCHEMA};
 use crate::report::{
     create_output_dir, write_csv, write_figure, write_json, FigureData, LineTarget,
 };
@@ -14,6 +22,7 @@ use crate::scenario::Scenario;
 use crate::sim::disturbance::DisturbanceLog;
 use crate::sim::{PatchCrossing, Sample};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Options of a run besides the scenario.
@@ -84,8 +93,18 @@ impl From<&StepRecord> for StepSummary {
 /// The contents of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
+    /// The output files' version ([`crate::report::schema::SCHEMA`]).
+    pub schema: u32,
     /// Scenario name.
     pub scenario: String,
+    /// The robot the controller plans with (`slipmpc robot`'s document: contacts with names,
+    /// positions, radii, headings, casters, spin DOFs, channels); `slipmpc report` draws it.
+    pub layout: RobotDescription,
+    /// The CSV files of the folder (`trajectory.csv`, `events.csv`): each one's schema and
+    /// columns.
+    pub files: BTreeMap<String, FileSchema>,
+    /// Per wheel contact (in the robot's contact order): its name and when it first rolls.
+    pub contacts: Vec<ContactSummary>,
     /// The plant's parameters (the robot the trajectory was simulated with; `slipmpc report` draws
     /// it to scale from `half_track` and `wheel_radius`).
     pub plant: crate::model::Params,
@@ -149,6 +168,44 @@ pub struct RunSummary {
     /// The real-time iteration's preparations (`[mpc] scheme = "rti"` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub prepare_ms: Option<SolveTimes>,
+}
+
+/// One wheel contact in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactSummary {
+    /// The contact's name.
+    pub name: String,
+    /// First time it rolls (s) (`null`: never).
+    pub first_rolling_time: Option<f64>,
+}
+
+/// The wheel contacts' records from per-contact first rolling times (`first_rolling[i]` for
+/// contact `i` of the robot; casters are left out).
+pub fn contact_summaries(
+    robot: &crate::model::Robot,
+    first_rolling: &[Option<f64>],
+) -> Vec<ContactSummary> {
+    robot
+        .contacts
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.wheel().is_some())
+        .map(|(i, c)| ContactSummary {
+            name: c.name.clone(),
+            first_rolling_time: first_rolling.get(i).copied().flatten(),
+        })
+        .collect()
+}
+
+/// The CSV files of a run folder with their schemas.
+pub fn run_files(scenario: &Scenario) -> BTreeMap<String, FileSchema> {
+    BTreeMap::from([
+        (
+            "trajectory.csv".to_owned(),
+            TrajectoryTable::of(scenario, true).schema(),
+        ),
+        ("events.csv".to_owned(), events_schema()),
+    ])
 }
 
 /// How well a run tracked its reference, from the plant's log (time-weighted, trapezoid rule
@@ -243,8 +300,13 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
             scenario.task.tolerance,
         ),
     };
+    let names = contact_names(scenario);
     RunSummary {
+        schema: SCHEMA,
         scenario: scenario.name.clone(),
+        layout: describe(&scenario.layout),
+        files: run_files(scenario),
+        contacts: contact_summaries(&scenario.layout.model, &m.first_rolling_time),
         plant: scenario.plant,
         final_state: plant.state(),
         final_error,
@@ -268,7 +330,11 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         faults: run.faults,
         disturbance: run.disturbance.clone(),
         patch_crossings: plant.patch_crossings().to_vec(),
-        events: plant.events().iter().map(EventRecord::from).collect(),
+        events: plant
+            .events()
+            .iter()
+            .map(|e| EventRecord::of(e, &names))
+            .collect(),
         pulse_mode_changes: plant.pulse_mode_changes(),
         energy_residual: plant.energy_residual(),
         friction_estimate: (!run.friction.is_empty()).then(|| run.friction.clone()),
@@ -456,23 +522,15 @@ pub fn write_run(
     remove_stale(&out.join("summary.json"))?;
     let h = scenario.task.step();
     let steps = &run.steps;
-    let mut header: Vec<&str> = vec!["t"];
-    header.extend(STATE_NAMES);
-    header.extend(["mode1", "mode2", "u1", "u2", "alpha", "brake"]);
+    let table = TrajectoryTable::of(scenario, true);
+    let header = table.header();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let samples = monotone_samples(run);
     let rows = samples.iter().map(|s| {
         // The step whose interval holds t (a sample on a boundary belongs to the step it starts).
         let k = ((s.t / h + 1e-9).floor() as usize).min(steps.len().saturating_sub(1));
         let alpha = steps.get(k).map(|r| r.alpha).unwrap_or(f64::NAN);
-        let mut row: Vec<String> = vec![format!("{}", s.t)];
-        row.extend(s.z.iter().map(|v| format!("{v}")));
-        row.push(s.modes[0].name().to_string());
-        row.push(s.modes[1].name().to_string());
-        row.push(format!("{}", s.torque[0]));
-        row.push(format!("{}", s.torque[1]));
-        row.push(format!("{alpha}"));
-        row.push(if s.brake_on { "1".into() } else { "0".into() });
-        row
+        table.row(s, alpha)
     });
     write_csv(&out.join("trajectory.csv"), &header, rows)?;
     // Each step's predicted path: node j of step k's plan is predicted for t + j h.
@@ -495,7 +553,11 @@ pub fn write_run(
         });
         write_csv(&out.join("reference.csv"), &["t", "x", "y", "theta"], rows)?;
     }
-    write_events(&out.join("events.csv"), run.plant.events())?;
+    write_events(
+        &out.join("events.csv"),
+        run.plant.events(),
+        &contact_names(scenario),
+    )?;
     if options.plots {
         write_figure(out, &figure_data(scenario, run))?;
     }

@@ -1,14 +1,20 @@
 //! `slipmpc simulate`: the exact plant alone, from the scenario's initial state with the `[plant]`
 //! parameters, under constant motor torques or the regenerative brake for a given time; written to
-//! `simulation.csv` (t, the 8 states, each wheel's mode, the applied torques, the brake flag),
-//! `events.csv` (t, wheel, from, to) and `simulation.json` ([`SimulationSummary`], last).
+//! `simulation.csv` (t, the states, each wheel's mode, the applied torques, the brake flag, each
+//! wheel's slip speed; [`super::trajectory`]), `events.csv` (t, wheel, from, to, contact) and
+//! `simulation.json` ([`SimulationSummary`], last; with the output schema and the robot's layout,
+//! [`crate::report::schema`]).
 
-use super::{write_events, EventRecord, JobError};
-use crate::model::{Mode, NX, STATE_NAMES};
+use super::robot::{describe, RobotDescription};
+use super::trajectory::TrajectoryTable;
+use super::{contact_names, events_schema, write_events, EventRecord, JobError};
+use crate::model::{Mode, NX};
+use crate::report::schema::{FileSchema, SCHEMA};
 use crate::report::{create_output_dir, write_csv, write_json};
 use crate::scenario::Scenario;
-use crate::sim::{Phase, Plant, Quadratures, Sample, Settings};
+use crate::sim::{Phase, Plant, Quadratures, Settings};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The constant input of a simulation.
@@ -57,14 +63,21 @@ pub struct StepCounts {
 /// The contents of `simulation.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SimulationSummary {
+    /// The output files' version ([`crate::report::schema::SCHEMA`]).
+    pub schema: u32,
     /// Scenario name.
     pub scenario: String,
+    /// The robot (`slipmpc robot`'s document): contacts with names, positions, radii, headings,
+    /// casters, spin DOFs, channels.
+    pub layout: RobotDescription,
+    /// The CSV files of the folder: each one's schema and columns.
+    pub files: BTreeMap<String, FileSchema>,
     /// Description of the input (e.g. `"torque 0,0"` or `"brake"`).
     pub input: String,
     /// Final time (s).
     pub final_time: f64,
     /// Names of the state components, in the order of `final_state`.
-    pub state_names: [&'static str; NX],
+    pub state_names: Vec<String>,
     /// Final state.
     pub final_state: [f64; NX],
     /// Modes of wheels 1 and 2 at the start.
@@ -88,18 +101,31 @@ pub struct SimulationSummary {
 
 impl SimulationSummary {
     /// Summarises a plant's run so far.
-    pub fn of(plant: &Plant, scenario: &str, input: &str) -> Self {
+    pub fn of(plant: &Plant, scenario: &Scenario, input: &str) -> Self {
         let (st, restarts) = plant.stats();
         let initial: [Mode; 2] = plant.samples().first().map_or(plant.modes(), |s| s.modes);
+        let table = TrajectoryTable::of(scenario, false);
+        let names = contact_names(scenario);
+        let files = BTreeMap::from([
+            ("simulation.csv".to_owned(), table.schema()),
+            ("events.csv".to_owned(), events_schema()),
+        ]);
         Self {
-            scenario: scenario.to_owned(),
+            schema: SCHEMA,
+            scenario: scenario.name.clone(),
+            layout: describe(&scenario.layout),
+            files,
             input: input.to_owned(),
             final_time: plant.time(),
-            state_names: STATE_NAMES,
+            state_names: table.names().states.clone(),
             final_state: plant.state(),
             initial_modes: initial.map(Mode::name),
             final_modes: plant.modes().map(Mode::name),
-            events: plant.events().iter().map(EventRecord::from).collect(),
+            events: plant
+                .events()
+                .iter()
+                .map(|e| EventRecord::of(e, &names))
+                .collect(),
             pulse_mode_changes: plant.pulse_mode_changes(),
             energy_residual: plant.energy_residual(),
             kinetic_energy: [plant.initial_kinetic_energy(), plant.kinetic_energy()],
@@ -157,25 +183,17 @@ pub fn simulate(
     };
     let mut plant = Plant::new(params, scenario.task.initial_state, settings)?;
     plant.advance(&phase)?;
-    let summary = SimulationSummary::of(&plant, &scenario.name, &input.describe());
-    write_trajectory(&out.join("simulation.csv"), plant.samples())?;
-    write_events(&out.join("events.csv"), plant.events())?;
+    let summary = SimulationSummary::of(&plant, scenario, &input.describe());
+    let table = TrajectoryTable::of(scenario, false);
+    let header = table.header();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let rows = plant.samples().iter().map(|s| table.row(s, f64::NAN));
+    write_csv(&out.join("simulation.csv"), &header, rows)?;
+    write_events(
+        &out.join("events.csv"),
+        plant.events(),
+        &contact_names(scenario),
+    )?;
     write_json(&out.join("simulation.json"), &summary)?;
     Ok(summary)
-}
-
-/// `simulation.csv`: `t`, the 8 states, `mode1`, `mode2`, `u1`, `u2`, `brake` (0/1).
-fn write_trajectory(path: &Path, samples: &[Sample]) -> Result<(), JobError> {
-    let mut header: Vec<&str> = vec!["t"];
-    header.extend(STATE_NAMES);
-    header.extend(["mode1", "mode2", "u1", "u2", "brake"]);
-    let rows = samples.iter().map(|s| {
-        let mut row: Vec<String> = vec![format!("{}", s.t)];
-        row.extend(s.z.iter().map(|v| format!("{v}")));
-        row.extend([s.modes[0].name().to_owned(), s.modes[1].name().to_owned()]);
-        row.extend([format!("{}", s.torque[0]), format!("{}", s.torque[1])]);
-        row.push(u8::from(s.brake_on).to_string());
-        row
-    });
-    Ok(write_csv(path, &header, rows)?)
 }

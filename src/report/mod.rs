@@ -15,6 +15,8 @@
 //!   for the embedded and combinatorial methods.
 //! * [`html`]: `report.html`, one self-contained interactive page of a run (animated top view,
 //!   plots, summary) or of a sweep or zoo (sortable table, scatter plots, links to the runs).
+//! * [`schema`]: the output files' version [`schema::SCHEMA`] and the names of their per-contact
+//!   columns.
 //! * [`error`]: [`ReportError`], every failure naming the file or folder involved.
 
 pub mod compare_plot;
@@ -23,6 +25,7 @@ pub mod figure;
 pub mod grid_plot;
 pub mod html;
 pub mod io;
+pub mod schema;
 mod style;
 pub mod sweep_plot;
 pub mod zoo_plot;

@@ -1,6 +1,7 @@
 //! The sweep journal `journal.jsonl`: what makes a sweep resumable after a crash.
 //!
-//! **Format.** JSON lines. Line 1 is a [`JournalHeader`]: the format tag, the shard, and the
+//! **Format.** JSON lines. Line 1 is a [`JournalHeader`]: the format tag, the output schema
+//! ([`crate::report::schema::SCHEMA`]), the shard, and the
 //! sweep's identity (a copy of everything that determines the runs, see
 //! [`SweepSpec::identity`](super::SweepSpec::identity), with its FNV-1a hash). Every further line
 //! is one [`RunRow`], in the order the runs finished. Floats are written by `serde_json` as the
@@ -18,6 +19,11 @@
 //! line anywhere else is corruption and an error (each earlier line was synced before the next
 //! was written, so a crash cannot produce it).
 //!
+//! **Versions.** A journal of another schema (a journal of schema 1 has the format tag
+//! `slipmpc-sweep-journal/1` and no `schema` key) is refused before anything else is read, with a
+//! message naming the file, the version found and the one expected, and the way on: rerun without
+//! `--resume` (or into another folder), or finish the sweep with the slipmpc that wrote it.
+//!
 //! **Consistency checks on resume.** The header must carry the same sweep identity and the same
 //! shard (else a clear error naming the first differing key); every recorded run must belong to the
 //! shard and appear once. A lock file (`.sweep.lock`, an advisory `flock` held while the sweep runs
@@ -29,6 +35,7 @@
 //! row in memory either.
 
 use super::{RunRow, Shard, SweepError};
+use crate::report::schema::SCHEMA;
 use crate::scenario::InputError;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -43,8 +50,8 @@ pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// The lock file's name inside a sweep's output folder.
 pub const LOCK_FILE: &str = ".sweep.lock";
 
-/// The format tag of line 1.
-pub const JOURNAL_FORMAT: &str = "slipmpc-sweep-journal/1";
+/// The format tag of line 1 (the version is `schema`; schema 1 had `slipmpc-sweep-journal/1`).
+pub const JOURNAL_FORMAT: &str = "slipmpc-sweep-journal";
 
 /// Line 1 of a journal.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +59,8 @@ pub const JOURNAL_FORMAT: &str = "slipmpc-sweep-journal/1";
 pub struct JournalHeader {
     /// [`JOURNAL_FORMAT`].
     pub format: String,
+    /// The output schema ([`crate::report::schema::SCHEMA`]).
+    pub schema: u32,
     /// The shard the journal records.
     pub shard: Shard,
     /// FNV-1a (64 bit, hex) of the compact JSON text of `spec`.
@@ -65,6 +74,7 @@ impl JournalHeader {
     pub fn new(spec: Value, shard: Shard) -> Self {
         Self {
             format: JOURNAL_FORMAT.to_owned(),
+            schema: SCHEMA,
             shard,
             spec_hash: spec_hash(&spec),
             spec,
@@ -273,9 +283,8 @@ fn scan(path: &Path, expected: &JournalHeader, runs: usize) -> Result<Scan, Swee
     let mut r = BufReader::new(File::open(path).map_err(io_err(path))?);
     let mut line = Vec::new();
     let n = r.read_until(b'\n', &mut line).map_err(io_err(path))?;
-    let header: JournalHeader = match line.last() {
-        Some(b'\n') => serde_json::from_slice(&line)
-            .map_err(|e| journal_err(path, format!("line 1 is not a sweep journal header: {e}")))?,
+    let header = match line.last() {
+        Some(b'\n') => read_header(path, &line)?,
         _ => return Err(journal_err(path, "no header line: not a sweep journal")),
     };
     check_header(path, &header, expected)?;
@@ -328,6 +337,42 @@ fn recover(path: &Path, expected: &JournalHeader, runs: usize) -> Result<Vec<Ent
         file.sync_all().map_err(io_err(path))?;
     }
     Ok(scan.entries)
+}
+
+/// Line 1 of a journal: its version checked first (a journal of another schema is refused with
+/// the versions and the way on), then the whole header.
+fn read_header(path: &Path, line: &[u8]) -> Result<JournalHeader, SweepError> {
+    let not_header = |e: &dyn std::fmt::Display| {
+        journal_err(path, format!("line 1 is not a sweep journal header: {e}"))
+    };
+    let value: Value = serde_json::from_slice(line).map_err(|e| not_header(&e))?;
+    let format = value.get("format").and_then(Value::as_str).unwrap_or("");
+    if !format.starts_with(JOURNAL_FORMAT) {
+        return Err(not_header(&format!(
+            "format `{format}`, expected `{JOURNAL_FORMAT}`"
+        )));
+    }
+    // Schema 1 had no `schema` key; its version was the format tag's suffix.
+    let found = match value.get("schema") {
+        Some(v) => v.as_u64().map_or_else(|| v.to_string(), |n| n.to_string()),
+        None => format
+            .strip_prefix(JOURNAL_FORMAT)
+            .and_then(|s| s.strip_prefix('/'))
+            .unwrap_or("1")
+            .to_owned(),
+    };
+    if found != SCHEMA.to_string() {
+        return Err(journal_err(
+            path,
+            format!(
+                "is of schema {found}, this slipmpc reads schema {SCHEMA}: refusing to resume \
+                 (the rows' columns differ). Rerun the sweep without --resume or into another \
+                 output folder (its finished runs are rerun), or finish it with the slipmpc \
+                 version that wrote it"
+            ),
+        ));
+    }
+    serde_json::from_value(value).map_err(|e| not_header(&e))
 }
 
 fn check_header(
@@ -421,6 +466,64 @@ mod tests {
             let same = v.iter().zip(&back).all(|(a, b)| a.to_bits() == b.to_bits());
             proptest::prop_assert!(same && v.len() == back.len(), "{text}");
         }
+    }
+
+    /// A fresh folder under the system's temporary directory.
+    fn folder(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("slipmpc-journal-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_journal_of_schema_1_is_refused_with_the_versions_and_the_way_on() {
+        let dir = folder("schema1");
+        let shard = Shard { index: 0, count: 1 };
+        let spec = json!({"runs": 3});
+        // A journal as schema 1 wrote it: the versioned format tag, no `schema` key.
+        let old = json!({"format": "slipmpc-sweep-journal/1", "shard": shard, "spec_hash": spec_hash(&spec), "spec": spec});
+        std::fs::write(dir.join(JOURNAL_FILE), format!("{old}\n")).unwrap();
+        let e = Journal::open(&dir, spec.clone(), shard, 3, true).unwrap_err();
+        let text = e.to_string();
+        assert!(matches!(e, SweepError::Journal(_)), "{text}");
+        for part in [
+            dir.join(JOURNAL_FILE).display().to_string(),
+            "schema 1".to_owned(),
+            format!("schema {SCHEMA}"),
+            "without --resume".to_owned(),
+        ] {
+            assert!(text.contains(&part), "`{part}` missing from: {text}");
+        }
+        // Left as it was; without `resume` a fresh journal of this schema replaces it.
+        let kept = std::fs::read_to_string(dir.join(JOURNAL_FILE)).unwrap();
+        assert_eq!(kept, format!("{old}\n"));
+        drop(Journal::open(&dir, spec.clone(), shard, 3, false).unwrap());
+        let fresh: Value = serde_json::from_str(
+            std::fs::read_to_string(dir.join(JOURNAL_FILE))
+                .unwrap()
+                .lines()
+                .next()
+                .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(fresh["schema"], json!(SCHEMA));
+        assert_eq!(fresh["format"], json!(JOURNAL_FORMAT));
+        // ... which resumes (no runs yet), and a future schema is refused the same way.
+        assert_eq!(
+            Journal::open(&dir, spec.clone(), shard, 3, true)
+                .unwrap()
+                .resumed(),
+            0
+        );
+        let mut future = fresh.clone();
+        future["schema"] = json!(SCHEMA + 1);
+        std::fs::write(dir.join(JOURNAL_FILE), format!("{future}\n")).unwrap();
+        let e = Journal::open(&dir, spec, shard, 3, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("schema {}", SCHEMA + 1)), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
