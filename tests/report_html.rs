@@ -154,6 +154,67 @@ fn a_real_run_reports_its_plant_and_a_hostile_name_cannot_close_the_script() {
         data["page"]["trajectory"]["t"].as_array().unwrap().len(),
         rows
     );
+    // Schema 2: the summary's layout draws the paper's wheels at (0, ∓L) with radius r, and its
+    // `files` holds trajectory.csv's header.
+    let (l, r) = (scenario.plant.half_track, scenario.plant.wheel_radius);
+    let g = &data["page"]["geometry"]["contacts"];
+    assert_eq!(g.as_array().unwrap().len(), 2);
+    for (k, b) in [-l, l].into_iter().enumerate() {
+        assert_eq!(g[k]["position"], serde_json::json!([0.0, b]));
+        assert_eq!(g[k]["radius"], serde_json::json!(r));
+        assert_eq!(g[k]["dof"], serde_json::json!(k));
+        assert_eq!(g[k]["caster"], serde_json::json!(false));
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["schema"], slipmpc::report::schema::SCHEMA);
+    let header = fs::read_to_string(d.join("trajectory.csv")).unwrap();
+    let header: Vec<&str> = header.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        summary["files"]["trajectory.csv"]["columns"],
+        serde_json::json!(header)
+    );
+}
+
+/// A wheel set's layout in `summary.json` (a Burger: two wheels and a ball caster) reaches the
+/// page's geometry contact by contact; a malformed contact is an error naming the key.
+#[test]
+fn the_layout_draws_every_wheel_and_caster() {
+    let burger = slipmpc::scenario::layout::load(Path::new(
+        "scenarios/robots/wheelset/turtlebot3-burger.toml",
+    ))
+    .unwrap();
+    let layout = slipmpc::jobs::robot::describe(&burger);
+    let d = hand_made("layout");
+    let mut summary: serde_json::Value = serde_json::from_str(SUMMARY).unwrap();
+    summary["layout"] = serde_json::to_value(&layout).unwrap();
+    fs::write(d.join("summary.json"), summary.to_string()).unwrap();
+    let data = page_data(&run_report_html(&d).unwrap());
+    let g = data["page"]["geometry"]["contacts"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert_eq!(g.len(), layout.contacts.len());
+    assert!(
+        g.iter().any(|c| c["caster"] == true),
+        "the Burger has a caster"
+    );
+    for (c, want) in g.iter().zip(&layout.contacts) {
+        assert_eq!(c["name"], serde_json::json!(want.name));
+        assert_eq!(c["position"], serde_json::json!(want.position));
+        assert_eq!(c["caster"], serde_json::json!(want.kind == "caster"));
+        if let Some(r) = want.radius {
+            assert_eq!(c["radius"], serde_json::json!(r));
+            let dof = layout
+                .dofs
+                .iter()
+                .position(|x| Some(&x.name) == want.dof.as_ref());
+            assert_eq!(c["dof"], serde_json::json!(dof.unwrap()));
+        }
+    }
+    summary["layout"]["contacts"][0]["position"] = serde_json::json!([0.1]);
+    fs::write(d.join("summary.json"), summary.to_string()).unwrap();
+    assert_fails(&d, "summary.json", "`layout.contacts[0].position` = [0.1]");
 }
 
 #[test]

@@ -182,6 +182,30 @@ pub fn describe(layout: &RobotLayout) -> RobotDescription {
     }
 }
 
+/// The plant's robot (`[robot]` overridden by `[plant]`: the one a trajectory is simulated on),
+/// with the names the scenario's layout gives its contacts, DOFs and channels.
+pub fn plant_layout(scenario: &crate::scenario::Scenario) -> RobotLayout {
+    let named = &scenario.layout.model;
+    let mut model = crate::model::Robot::from(&scenario.plant);
+    model.name.clone_from(&named.name);
+    for (c, n) in model.contacts.iter_mut().zip(&named.contacts) {
+        c.name.clone_from(&n.name);
+    }
+    for (d, n) in model.dofs.iter_mut().zip(&named.dofs) {
+        d.name.clone_from(&n.name);
+    }
+    for (m, n) in model.motors.iter_mut().zip(&named.motors) {
+        m.name.clone_from(&n.name);
+    }
+    for (b, n) in model.brakes.iter_mut().zip(&named.brakes) {
+        b.name.clone_from(&n.name);
+    }
+    RobotLayout {
+        source: scenario.layout.source.clone(),
+        model,
+    }
+}
+
 /// Describes the robot and writes `robot.json` under `out`.
 pub fn robot(layout: &RobotLayout, out: &Path) -> Result<RobotDescription, JobError> {
     let d = describe(layout);

@@ -4,7 +4,7 @@
 //! schema, the robot's layout and the CSV files' columns ([`crate::report::schema`]);
 //! `trajectory.csv` has a mode and a slip column per wheel contact ([`super::trajectory`]).
 
-use super::robot::{describe, RobotDescription};
+use super::robot::{describe, plant_layout, RobotDescription};
 use super::trajectory::TrajectoryTable;
 use super::{
     closed_loop_problem, contact_names, events_schema, mpc_settings, ocp_config, write_events,
@@ -97,8 +97,9 @@ pub struct RunSummary {
     pub schema: u32,
     /// Scenario name.
     pub scenario: String,
-    /// The robot the controller plans with (`slipmpc robot`'s document: contacts with names,
-    /// positions, radii, headings, casters, spin DOFs, channels); `slipmpc report` draws it.
+    /// The plant's robot (`slipmpc robot`'s document of `[robot]` overridden by `[plant]`, named
+    /// as `[robot]` names it: contacts with names, positions, radii, headings, casters, spin
+    /// DOFs, channels); `slipmpc report` draws it.
     pub layout: RobotDescription,
     /// The CSV files of the folder (`trajectory.csv`, `events.csv`): each one's schema and
     /// columns.
@@ -304,7 +305,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
     RunSummary {
         schema: SCHEMA,
         scenario: scenario.name.clone(),
-        layout: describe(&scenario.layout),
+        layout: describe(&plant_layout(scenario)),
         files: run_files(scenario),
         contacts: contact_summaries(&scenario.layout.model, &m.first_rolling_time),
         plant: scenario.plant,

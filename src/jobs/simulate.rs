@@ -5,7 +5,7 @@
 //! `simulation.json` ([`SimulationSummary`], last; with the output schema and the robot's layout,
 //! [`crate::report::schema`]).
 
-use super::robot::{describe, RobotDescription};
+use super::robot::{describe, plant_layout, RobotDescription};
 use super::trajectory::TrajectoryTable;
 use super::{contact_names, events_schema, write_events, EventRecord, JobError};
 use crate::model::{Mode, NX};
@@ -67,8 +67,8 @@ pub struct SimulationSummary {
     pub schema: u32,
     /// Scenario name.
     pub scenario: String,
-    /// The robot (`slipmpc robot`'s document): contacts with names, positions, radii, headings,
-    /// casters, spin DOFs, channels.
+    /// The plant's robot (`slipmpc robot`'s document of `[robot]` overridden by `[plant]`):
+    /// contacts with names, positions, radii, headings, casters, spin DOFs, channels.
     pub layout: RobotDescription,
     /// The CSV files of the folder: each one's schema and columns.
     pub files: BTreeMap<String, FileSchema>,
@@ -113,7 +113,7 @@ impl SimulationSummary {
         Self {
             schema: SCHEMA,
             scenario: scenario.name.clone(),
-            layout: describe(&scenario.layout),
+            layout: describe(&plant_layout(scenario)),
             files,
             input: input.to_owned(),
             final_time: plant.time(),

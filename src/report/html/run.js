@@ -3,6 +3,9 @@ const P = DATA.page, S = DATA.summary || {}, TR = P.trajectory, G = P.geometry;
 const N = TR.t.length, T0 = TR.t[0], T1 = TR.t[N - 1];
 const TDOM = T1 > T0 ? [T0, T1] : [T0, T0 + 1]; // the plots' time axis (one sample: 1 s wide)
 const L = G.half_track, R = G.wheel_radius;
+// The contacts (summary.json's layout): wheels with position (a, b) from the CoM, radius, heading
+// and spin DOF; casters. The wheels' modes are the columns mode1, mode2, … in contact order.
+const WHEELS = G.contacts.filter((c) => !c.caster), CASTERS = G.contacts.filter((c) => c.caster);
 const ROLL = "#2a9d8f", SLIDE = "#e4572e", BRAKE = "#222", SLIP = "#7b2cbf";
 const app = document.getElementById("app");
 
@@ -24,8 +27,12 @@ function stateAt(t) {
   s.u1 = TR.u1[i]; s.u2 = TR.u2[i];
   return s;
 }
-// Slip velocities at the contacts, body frame (MODEL.md §1).
-const slipOf = (s) => [[s.vx + L * s.omega + R * s.w1, s.vy], [s.vx - L * s.omega + R * s.w2, s.vy]];
+// Slip velocities of the wheels, body frame (MODEL.md §8: R(β)ᵀ[vx − ω b, vy + ω a] + [r w, 0],
+// here rotated back to the body frame; the paper's wheels at (0, ∓L): [vx ± L ω + r w, vy]).
+const slipOf = (s) => WHEELS.map((c) => {
+  const [a, b] = c.position, w = s["w" + (c.dof + 1)];
+  return [s.vx - s.omega * b + Math.cos(c.heading) * c.radius * w, s.vy + s.omega * a + Math.sin(c.heading) * c.radius * w];
+});
 const slipSpeed = (i, w) => {
   const s = { vx: TR.vx[i], vy: TR.vy[i], omega: TR.omega[i], w1: TR.w1[i], w2: TR.w2[i] };
   const v = slipOf(s)[w];
@@ -71,7 +78,7 @@ const right = htmlEl("div", { class: "plots" }, grid);
 
 // --- the top view -------------------------------------------------------------------------
 const TW = 0.3 * L; // wheel width (drawn; not a model parameter)
-const reach = Math.hypot(R, L + TW) * 1.15;
+const reach = Math.max(...G.contacts.map((c) => Math.hypot(Math.abs(c.position[0]) + c.radius, Math.abs(c.position[1]) + TW))) * 1.15;
 const xs = [TR.x], ys = [TR.y];
 if (P.reference) { xs.push(P.reference.x); ys.push(P.reference.y); }
 for (const p of plans) { xs.push(p.x); ys.push(p.y); }
@@ -120,17 +127,24 @@ svgEl("circle", { cx: TR.x[N - 1], cy: TR.y[N - 1], r: 5 / SC, class: "end" }, w
 const refPoint = P.reference ? svgEl("circle", { id: "refpoint", r: 5 / SC, class: "refpoint" }, world) : null;
 
 const robot = svgEl("g", { id: "robot" }, world);
-const wheels = [-1, 1].map((side, w) =>
-  svgEl("rect", { id: `wheel${w + 1}`, x: -R, y: side * L - TW / 2, width: 2 * R, height: TW, rx: TW / 3, class: "wheel" }, robot));
-svgEl("rect", { x: -0.8 * L, y: -L + TW / 2, width: 1.6 * L, height: 2 * L - TW, rx: 0.15 * L, class: "body" }, robot);
-svgEl("line", Object.assign({ x1: 0, y1: -L, x2: 0, y2: L, class: "axle" }, NS), robot);
+// Each wheel a rectangle 2r long at its position, turned by its heading; each caster a circle.
+const at = (c) => `translate(${c.position[0]} ${c.position[1]}) rotate(${(c.heading * 180) / Math.PI})`;
+const wheels = WHEELS.map((c, w) =>
+  svgEl("rect", { id: `wheel${w + 1}`, x: -c.radius, y: -TW / 2, width: 2 * c.radius, height: TW, rx: TW / 3, class: "wheel", transform: at(c), "data-contact": c.name }, robot));
+// The body spans the wheels' sides (the paper's robot: 1.6 L by 2 L − TW about the axle).
+const bs = WHEELS.map((c) => c.position[1]), as = G.contacts.map((c) => c.position[0]);
+const bLo = Math.min(...bs), bHi = Math.max(...bs), margin = Math.min(0.8 * L, Math.max(...WHEELS.map((c) => c.radius)));
+svgEl("rect", { x: Math.min(...as) - margin, y: bLo + TW / 2, width: Math.max(...as) - Math.min(...as) + 2 * margin, height: bHi - bLo - TW, rx: 0.15 * L, class: "body" }, robot);
+if (WHEELS.every((c) => c.position[0] === 0)) svgEl("line", Object.assign({ x1: 0, y1: bLo, x2: 0, y2: bHi, class: "axle" }, NS), robot);
+const casters = CASTERS.map((c, k) =>
+  svgEl("circle", { id: `caster${k + 1}`, cx: c.position[0], cy: c.position[1], r: TW / 2, class: "caster", "data-contact": c.name }, robot));
 svgEl("line", Object.assign({ id: "heading", x1: 0, y1: 0, x2: Math.max(R, L) * 1.3, y2: 0, class: "heading", "marker-end": "url(#arrow)" }, NS), robot);
-const pads = [-1, 1].map((side) =>
-  svgEl("rect", { x: -TW * 0.7, y: side * L - TW * 0.7, width: TW * 1.4, height: TW * 1.4, class: "pad" }, robot));
+const pads = WHEELS.map((c) =>
+  svgEl("rect", { x: -TW * 0.7, y: -TW * 0.7, width: TW * 1.4, height: TW * 1.4, class: "pad", transform: at(c) }, robot));
 // Slip arrows: the largest slip speed of the run is drawn one wheel diameter long.
 const slipMax = Math.max(1e-9, ...slip1, ...slip2), K = (2 * R) / slipMax;
-const slipArrows = [-1, 1].map((side, w) =>
-  svgEl("line", Object.assign({ id: `slip${w + 1}`, x1: 0, y1: side * L, class: "slip", "marker-end": "url(#arrow-slip)" }, NS), robot));
+const slipArrows = WHEELS.map((c, w) =>
+  svgEl("line", Object.assign({ id: `slip${w + 1}`, x1: c.position[0], y1: c.position[1], class: "slip", "marker-end": "url(#arrow-slip)" }, NS), robot));
 
 const legend = htmlEl("div", { class: "legend" }, left);
 const chip = (c, text, cls) => { const s = htmlEl("span", { class: "chip " + (cls || "") }, legend); s.style.background = c; htmlEl("span", {}, legend, text); };
@@ -139,7 +153,7 @@ htmlEl("span", { class: "key slip" }, legend, `slip velocity (${fmt(slipMax)} m/
 htmlEl("span", { class: "key trail" }, legend, "path so far");
 if (plans.length) htmlEl("span", { class: "key plan" }, legend, "plan in force");
 if (P.reference) htmlEl("span", { class: "key reference" }, legend, "reference");
-htmlEl("p", { class: "note" }, left, "Wheels to scale (2r long, at ±L); body and wheel width drawn schematically.");
+htmlEl("p", { class: "note" }, left, "Wheels to scale (2r long, at their positions and headings)" + (CASTERS.length ? ", casters as circles" : "") + "; body, wheel width and casters' size drawn schematically.");
 const stateOut = htmlEl("pre", { id: "state" }, left);
 
 // --- plots ----------------------------------------------------------------------------------
@@ -248,12 +262,13 @@ function setTime(t) {
   const s = stateAt(now), deg = (s.theta * 180) / Math.PI;
   robot.setAttribute("transform", `translate(${s.x} ${s.y}) rotate(${deg})`);
   const v = slipOf(s);
-  [s.mode1, s.mode2].forEach((m, w) => {
-    wheels[w].setAttribute("fill", m ? ROLL : SLIDE);
+  WHEELS.forEach((c, w) => {
+    const m = (TR["mode" + (w + 1)] || [])[s.i];
+    wheels[w].setAttribute("fill", m === undefined ? "#9e9e9e" : m ? ROLL : SLIDE);
     wheels[w].setAttribute("class", "wheel" + (s.brake ? " braking" : ""));
-    const sp = Math.hypot(v[w][0], v[w][1]), y0 = w ? L : -L;
-    slipArrows[w].setAttribute("x2", K * v[w][0]);
-    slipArrows[w].setAttribute("y2", y0 + K * v[w][1]);
+    const sp = Math.hypot(v[w][0], v[w][1]);
+    slipArrows[w].setAttribute("x2", c.position[0] + K * v[w][0]);
+    slipArrows[w].setAttribute("y2", c.position[1] + K * v[w][1]);
     slipArrows[w].style.display = sp * K * SC > 3 ? "" : "none";
   });
   pads.forEach((p) => (p.style.display = s.brake ? "" : "none"));

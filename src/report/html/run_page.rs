@@ -1,21 +1,43 @@
 //! A run's outputs, read and checked for the run page: `summary.json` and `trajectory.csv`
 //! (required), `events.csv`, `plans.csv` and `reference.csv` (each drawn when present).
 //!
-//! Geometry comes from `summary.json`'s `plant` (`half_track`, `wheel_radius`). Series go to the
-//! page column by column; non-finite numbers become `null`.
+//! Geometry comes from `summary.json`: the contacts of its `layout` (schema 2: each wheel drawn
+//! at its position with its radius and heading, each caster as a circle), else two wheels at
+//! `y = ∓half_track` of radius `wheel_radius` from its `plant` (schema 1, the paper's robot).
+//! Series go to the page column by column; non-finite numbers become `null`.
 
 use super::input::{input_err, read_json, CsvTable};
 use crate::report::ReportError;
 use serde::Serialize;
 use std::path::Path;
 
-/// The robot's geometry (m): wheels at body `y = ±half_track`, each `2 wheel_radius` long.
-#[derive(Debug, Clone, Copy, Serialize)]
+/// The robot's geometry (m): its contacts (for the paper's robot, wheels at body
+/// `y = ∓half_track`, each `2 wheel_radius` long).
+#[derive(Debug, Clone, Serialize)]
 pub struct Geometry {
     /// `L`: half the wheel track (m).
     pub half_track: f64,
     /// `r`: the wheel radius (m).
     pub wheel_radius: f64,
+    /// The contacts, in the robot's order.
+    pub contacts: Vec<ContactShape>,
+}
+
+/// One contact as the top view draws it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactShape {
+    /// Its name.
+    pub name: String,
+    /// A caster (a circle; load, no tangential force) rather than a wheel (a rectangle).
+    pub caster: bool,
+    /// `(a, b)` from the CoM, body frame (m).
+    pub position: [f64; 2],
+    /// The wheel's radius (m; casters: 0, drawn schematically).
+    pub radius: f64,
+    /// The wheel plane's heading (rad).
+    pub heading: f64,
+    /// Index of the wheel's spin DOF (its state `w1`, `w2`, …).
+    pub dof: usize,
 }
 
 /// `trajectory.csv` by columns; modes as 1 (rolling) / 0 (sliding), the brake as 1 (on) / 0.
@@ -282,10 +304,88 @@ fn geometry(path: &Path, summary: &serde_json::Value) -> Result<Geometry, Report
             )),
         }
     };
+    let (half_track, wheel_radius) = (field("half_track")?, field("wheel_radius")?);
+    let contacts = match summary.get("layout") {
+        Some(layout) => layout_contacts(path, layout)?,
+        None => [(-half_track, "1", 0), (half_track, "2", 1)]
+            .map(|(b, name, dof)| ContactShape {
+                name: name.to_owned(),
+                caster: false,
+                position: [0.0, b],
+                radius: wheel_radius,
+                heading: 0.0,
+                dof,
+            })
+            .to_vec(),
+    };
     Ok(Geometry {
-        half_track: field("half_track")?,
-        wheel_radius: field("wheel_radius")?,
+        half_track,
+        wheel_radius,
+        contacts,
     })
+}
+
+/// The contacts of `summary.json`'s `layout` (the `slipmpc robot` document).
+fn layout_contacts(
+    path: &Path,
+    layout: &serde_json::Value,
+) -> Result<Vec<ContactShape>, ReportError> {
+    let bad = |what: String, v: &serde_json::Value| {
+        input_err(
+            path,
+            format!("`layout.{what}` = {v}: not a contact of `slipmpc robot`"),
+        )
+    };
+    let dofs: Vec<&str> = layout["dofs"]
+        .as_array()
+        .map(|d| d.iter().filter_map(|x| x["name"].as_str()).collect())
+        .unwrap_or_default();
+    let contacts = layout["contacts"]
+        .as_array()
+        .ok_or_else(|| bad("contacts".into(), &layout["contacts"]))?;
+    let number = |c: &serde_json::Value, i: usize, key: &str| -> Result<f64, ReportError> {
+        c[key]
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| bad(format!("contacts[{i}].{key}"), &c[key]))
+    };
+    let mut out = Vec::with_capacity(contacts.len());
+    for (i, c) in contacts.iter().enumerate() {
+        let caster = match c["kind"].as_str() {
+            Some("wheel") => false,
+            Some("caster") => true,
+            _ => return Err(bad(format!("contacts[{i}].kind"), &c["kind"])),
+        };
+        let position = match c["position"].as_array().map(|p| p.as_slice()) {
+            Some([a, b]) => match (a.as_f64(), b.as_f64()) {
+                (Some(a), Some(b)) if a.is_finite() && b.is_finite() => [a, b],
+                _ => return Err(bad(format!("contacts[{i}].position"), &c["position"])),
+            },
+            _ => return Err(bad(format!("contacts[{i}].position"), &c["position"])),
+        };
+        let (radius, heading, dof) = if caster {
+            (0.0, 0.0, 0)
+        } else {
+            let dof = c["dof"]
+                .as_str()
+                .and_then(|d| dofs.iter().position(|x| *x == d))
+                .ok_or_else(|| bad(format!("contacts[{i}].dof"), &c["dof"]))?;
+            let radius = number(c, i, "radius")?;
+            if radius <= 0.0 {
+                return Err(bad(format!("contacts[{i}].radius"), &c["radius"]));
+            }
+            (radius, number(c, i, "heading")?, dof)
+        };
+        out.push(ContactShape {
+            name: c["name"].as_str().unwrap_or_default().to_owned(),
+            caster,
+            position,
+            radius,
+            heading,
+            dof,
+        });
+    }
+    Ok(out)
 }
 
 /// Reads `path` with `read` if the file exists.
