@@ -20,7 +20,8 @@ Phase = Union[
     Tuple[float, bool, Tuple[float, float]],
     Tuple[float, bool, Tuple[float, float], float, float],
 ]
-#: A state ``[x, y, theta, vx, vy, omega, w1, w2]``: a float64 array or a sequence of 8 numbers.
+#: A state: a float64 array or a sequence of ``nx`` numbers named by ``Scenario.state_names``
+#: (the paper's robot: ``[x, y, theta, vx, vy, omega, w1, w2]``).
 StateLike = Union[npt.NDArray[np.float64], Sequence[float]]
 PathLike = Union[str, os.PathLike[str]]
 
@@ -65,11 +66,39 @@ class Scenario:
     def terminal_error_units(self, state: StateLike) -> float:
         """``|(z - z_f)/s|`` in the robot's units: what ``tolerance`` bounds (``success``)."""
     def to_dict(self) -> dict[str, Any]: ...
+    @property
+    def state_names(self) -> list[str]:
+        """The robot's ``nx`` state names (the paper's: ``x y theta vx vy omega w1 w2``; a wheel
+        set: ``w_<dof>`` for its spin rates)."""
+    @property
+    def control_names(self) -> list[str]:
+        """The robot's ``nu`` control names (the paper's: ``alpha u1 u2``; a wheel set:
+        ``alpha_<brake>`` then ``u_<motor>``)."""
+    @property
+    def wheel_names(self) -> list[str]:
+        """The wheel contacts' names, in the robot's contact order (the paper's: ``1``, ``2``)."""
+    @property
+    def contact_names(self) -> list[str]:
+        """Every contact's name (wheels and casters), in the robot's order."""
+    @property
+    def nx(self) -> int: ...
+    @property
+    def nu(self) -> int: ...
+    @property
+    def layout(self) -> dict[str, Any]:
+        """The plant's robot as ``slipmpc robot`` writes ``robot.json`` (mass, yaw inertia, CoM,
+        contacts with positions, radii, headings and static loads, spin DOFs, motors, brakes,
+        floor)."""
 
 class Plant:
     """The exact event-driven hybrid plant of a scenario (its ``plant`` robot)."""
 
-    def __init__(self, scenario: Scenario, state: StateLike | None = None) -> None: ...
+    def __init__(self, scenario: Scenario, state: StateLike | None = None) -> None:
+        """ValueError for a robot the plant does not support yet (a wheel list or a URDF)."""
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def wheel_names(self) -> list[str]: ...
     def apply(self, phases: Sequence[Phase]) -> None:
         """Applies the phases in order (GIL released). ValueError / TypeError on bad phases."""
     @property
@@ -137,7 +166,18 @@ class Command:
 class Controller:
     """The shrinking-horizon hybrid MPC of a scenario, as ``slipmpc run`` builds it."""
 
-    def __init__(self, scenario: Scenario) -> None: ...
+    def __init__(self, scenario: Scenario) -> None:
+        """ValueError for a robot the optimiser does not support yet (a wheel list or a URDF)."""
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def control_names(self) -> list[str]: ...
+    @property
+    def wheel_names(self) -> list[str]: ...
+    @property
+    def nx(self) -> int: ...
+    @property
+    def nu(self) -> int: ...
     def step(self, t: float, state: StateLike) -> Command:
         """Plans from ``state`` measured at ``t`` (GIL released); RuntimeError after the last step."""
     def reset(self) -> None:

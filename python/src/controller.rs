@@ -13,7 +13,7 @@
 //! `Plant.apply` reproduces `slipmpc run`. A [`PyCommand`] is a copy of the Rust command: its
 //! arrays are made when they are read.
 
-use crate::convert::{finite, state_from, to_py};
+use crate::convert::{finite, to_py, Sizes};
 use crate::scenario::PyScenario;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -141,8 +141,9 @@ impl PyCommand {
         PyList::new(py, items)
     }
 
-    /// The predicted plan: `states` (M + 1, 8), node 0 the measured state, and `controls` (M, 3),
-    /// `(α, u1, u2)` per interval; empty arrays when no plan exists (a failed first step).
+    /// The predicted plan: `states` (M + 1, nx), node 0 the measured state, and `controls`
+    /// (M, nu), `(α, u1, u2)` per interval (the columns named by `Controller.state_names` and
+    /// `control_names`); empty arrays when no plan exists (a failed first step).
     #[getter]
     fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let states = Array2::from_shape_fn((self.states.len(), NX), |(i, j)| self.states[i][j]);
@@ -179,7 +180,7 @@ impl PyCommand {
 /// The shrinking-horizon hybrid MPC controller of a scenario, stepped by the caller.
 ///
 /// `Controller(scenario)` builds every planner once (as `slipmpc run` does). `step(t, state)` plans
-/// from the measured `state` (float64 array of 8) at time `t` and returns a `Command`; the GIL is
+/// from the measured `state` (float64 array of `nx`, named by `state_names`) at time `t` and returns a `Command`; the GIL is
 /// released while it plans. After the horizon's last step, `step` raises `RuntimeError` until
 /// `reset()`.
 #[pyclass(name = "Controller", module = "slipmpc")]
@@ -187,6 +188,7 @@ pub struct PyController {
     /// In a mutex only to make the class `Sync` as Python objects must be (the planners' boxed
     /// transcriptions are `Send` only); the methods take `&mut self`, so it is never locked.
     inner: Mutex<Controller>,
+    sizes: Sizes,
 }
 
 impl PyController {
@@ -200,7 +202,7 @@ impl PyController {
         tick: for<'a> fn(&'a mut Controller, f64, &[f64; NX]) -> Result<&'a Command, MpcError>,
     ) -> PyResult<PyCommand> {
         finite(t, "t")?;
-        let z = state_from(state, "state")?;
+        let z = self.sizes.state(state, "state")?;
         let ctrl = self.controller();
         py.detach(|| {
             let start = Instant::now();
@@ -223,13 +225,47 @@ impl PyController {
     #[new]
     fn new(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Self> {
         let s = &scenario.inner;
+        crate::scenario::require_two_wheeler(s, "the Python Controller")?;
         let (ocp, settings) = (jobs::ocp_config(s), jobs::controller_settings(s));
         let inner = py
             .detach(|| Controller::new(&ocp, &settings))
             .map_err(mpc_err)?;
         Ok(Self {
             inner: Mutex::new(inner),
+            sizes: scenario.sizes.clone(),
         })
+    }
+
+    /// The state names (`nx` of them; `Scenario.state_names`): the columns of `step`'s state
+    /// and of `Command.plan["states"]`.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.sizes.states.clone()
+    }
+
+    /// The control names (`nu` of them; `Scenario.control_names`): the columns of
+    /// `Command.plan["controls"]`.
+    #[getter]
+    fn control_names(&self) -> Vec<String> {
+        self.sizes.controls.clone()
+    }
+
+    /// The wheel contacts' names (`Scenario.wheel_names`).
+    #[getter]
+    fn wheel_names(&self) -> Vec<String> {
+        self.sizes.wheels.clone()
+    }
+
+    /// The number of states.
+    #[getter]
+    fn nx(&self) -> usize {
+        self.sizes.nx()
+    }
+
+    /// The number of controls.
+    #[getter]
+    fn nu(&self) -> usize {
+        self.sizes.nu()
     }
 
     /// One control tick: plans from `state` (measured at time `t`) and returns the interval's

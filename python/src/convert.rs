@@ -2,8 +2,8 @@
 //! Python exceptions.
 //!
 //! * JSON values (what the summaries serialise to) ⇄ Python `dict` / `list` / scalars;
-//! * states: a float64 array (or any sequence) of 8 finite numbers → `[f64; 8]`, with errors that
-//!   name the component;
+//! * states: a float64 array (or any sequence) of `nx` finite numbers → `[f64; NX]`, with errors
+//!   that name the expected length, the robot's state names and the component ([`Sizes`]);
 //! * errors: bad input → `ValueError` carrying the Rust error's `Display` (the CLI's message);
 //!   a missing or unreadable file → `OSError`; a plant that cannot continue → `RuntimeError`.
 
@@ -13,7 +13,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 use slipmpc::jobs::JobError;
-use slipmpc::model::{NX, STATE_NAMES};
+use slipmpc::model::NX;
+use slipmpc::scenario::layout::RobotSource;
+use slipmpc::scenario::Scenario;
 use slipmpc::scenario::InputError;
 use slipmpc::sim::SimError;
 
@@ -114,58 +116,123 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Value> {
     )))
 }
 
-/// A state: a float64 array or a sequence of 8 finite numbers.
-pub fn state_from(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; NX]> {
-    let mut z = [0.0; NX];
-    if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        // Fast path: no intermediate list.
-        if a.len() != NX {
-            return Err(state_length(what, a.len()));
-        }
-        let ro = a.try_readonly()?;
-        match ro.as_slice() {
-            Ok(s) => z.copy_from_slice(s),
-            Err(_) => {
-                for (zi, v) in z.iter_mut().zip(ro.as_array().iter()) {
-                    *zi = *v;
-                }
-            }
-        }
-    } else {
-        if obj.is_instance_of::<PyString>() {
-            return Err(PyTypeError::new_err(format!(
-                "{what} must be 8 numbers, not a string"
-            )));
-        }
-        let v: Vec<f64> = obj.extract().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "{what} must be a float64 array or a sequence of 8 numbers ({}), got {}",
-                STATE_NAMES.join(" "),
-                obj.get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
-            ))
-        })?;
-        if v.len() != NX {
-            return Err(state_length(what, v.len()));
-        }
-        z.copy_from_slice(&v);
-    }
-    if let Some(i) = z.iter().position(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "{what}[{i}] ({}) = {} is not finite",
-            STATE_NAMES[i], z[i]
-        )));
-    }
-    Ok(z)
+/// The sizes and names of a scenario's robot: its states, controls, motors and contacts (the
+/// paper's robot keeps the names `x … w1 w2`, `alpha u1 u2`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Sizes {
+    /// One per state component (`nx` of them).
+    pub states: Vec<String>,
+    /// One per control (`nu` of them): the brake channels' `alpha`, then the motors' torques.
+    pub controls: Vec<String>,
+    /// The motors (one torque each in a phase).
+    pub motors: Vec<String>,
+    /// The wheel contacts, in the robot's contact order.
+    pub wheels: Vec<String>,
+    /// Every contact (wheels and casters), in the robot's order.
+    pub contacts: Vec<String>,
 }
 
-fn state_length(what: &str, n: usize) -> PyErr {
-    PyValueError::new_err(format!(
-        "{what} must have {NX} components ({}), got {n}",
-        STATE_NAMES.join(" ")
-    ))
+impl Sizes {
+    /// The sizes of `scenario`'s robot (`[robot]`, its layout's names).
+    pub fn of(scenario: &Scenario) -> Self {
+        let r = &scenario.layout.model;
+        let names = slipmpc::report::schema::ColumnNames::of(
+            r,
+            scenario.layout.source == RobotSource::TwoWheel,
+        );
+        let paper = scenario.layout.source == RobotSource::TwoWheel;
+        let controls = if paper {
+            let mut c = vec!["alpha".to_owned()];
+            c.extend(names.torques.iter().cloned());
+            c
+        } else {
+            r.control_names()
+        };
+        Self {
+            states: names.states,
+            controls,
+            motors: r.motors.iter().map(|m| m.name.clone()).collect(),
+            wheels: names
+                .wheels
+                .iter()
+                .map(|&i| r.contacts[i].name.clone())
+                .collect(),
+            contacts: r.contacts.iter().map(|c| c.name.clone()).collect(),
+        }
+    }
+
+    /// `nx`.
+    pub fn nx(&self) -> usize {
+        self.states.len()
+    }
+
+    /// `nu`.
+    pub fn nu(&self) -> usize {
+        self.controls.len()
+    }
+
+    /// A state: a float64 array or a sequence of `nx` finite numbers; `what` names it in errors.
+    pub fn state(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; NX]> {
+        let nx = self.nx();
+        let expected = || format!("{nx} numbers ({})", self.states.join(" "));
+        let mut z = [0.0; NX];
+        if nx != NX {
+            return Err(PyValueError::new_err(format!(
+                "{what}: a robot of {nx} states is not supported yet (the package's states have {NX})"
+            )));
+        }
+        if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+            // Fast path: no intermediate list.
+            if a.len() != nx {
+                return Err(self.length_err(what, a.len()));
+            }
+            let ro = a.try_readonly()?;
+            match ro.as_slice() {
+                Ok(s) => z.copy_from_slice(s),
+                Err(_) => {
+                    for (zi, v) in z.iter_mut().zip(ro.as_array().iter()) {
+                        *zi = *v;
+                    }
+                }
+            }
+        } else {
+            if obj.is_instance_of::<PyString>() {
+                return Err(PyTypeError::new_err(format!(
+                    "{what} must be {}, not a string",
+                    expected()
+                )));
+            }
+            let v: Vec<f64> = obj.extract().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "{what} must be a float64 array or a sequence of {}, got {}",
+                    expected(),
+                    obj.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })?;
+            if v.len() != nx {
+                return Err(self.length_err(what, v.len()));
+            }
+            z.copy_from_slice(&v);
+        }
+        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{what}[{i}] ({}) = {} is not finite",
+                self.states[i], z[i]
+            )));
+        }
+        Ok(z)
+    }
+
+    fn length_err(&self, what: &str, n: usize) -> PyErr {
+        PyValueError::new_err(format!(
+            "{what} must have {} components ({}), got {n}",
+            self.nx(),
+            self.states.join(" ")
+        ))
+    }
 }
 
 /// A finite float argument.

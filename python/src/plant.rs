@@ -8,7 +8,7 @@
 //! rest; integrated as the scenario's `[plant] fast_pwm` says), exactly those `Command.phases`
 //! holds. The GIL is released while the plant integrates.
 
-use crate::convert::{finite, sim_err, state_from, to_py};
+use crate::convert::{finite, sim_err, to_py, Sizes};
 use crate::scenario::PyScenario;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -25,12 +25,15 @@ use slipmpc::sim::{Phase, Plant, Settings};
 #[pyclass(name = "Plant", module = "slipmpc")]
 pub struct PyPlant {
     inner: Plant,
+    sizes: Sizes,
 }
 
 /// One phase from a Python `(duration, brake_on, torque)` or `(duration, brake_on, torque, duty,
 /// frequency)` (fast PWM), or a list of the same.
-fn phase_from(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<Phase> {
+fn phase_from(obj: &Bound<'_, PyAny>, i: usize, motors: &[String]) -> PyResult<Phase> {
     let what = format!("phases[{i}]");
+    let m = motors.len();
+    let names = motors.join(", ");
     let items: Vec<Bound<'_, PyAny>> = if let Ok(t) = obj.cast::<PyTuple>() {
         t.iter().collect()
     } else if let Ok(l) = obj.cast::<PyList>() {
@@ -55,10 +58,14 @@ fn phase_from(obj: &Bound<'_, PyAny>, i: usize) -> PyResult<Phase> {
         .map_err(|_| PyTypeError::new_err(format!("{what}: brake_on must be a bool")))?;
     let torque: Vec<f64> = items[2]
         .extract()
-        .map_err(|_| PyTypeError::new_err(format!("{what}: torque must be two numbers")))?;
-    if torque.len() != 2 {
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{what}: torque must be {m} numbers (motors {names})"
+            ))
+        })?;
+    if torque.len() != m || m != 2 {
         return Err(PyValueError::new_err(format!(
-            "{what}: torque must have 2 components, got {}",
+            "{what}: torque must have {m} components (motors {names}), got {}",
             torque.len()
         )));
     }
@@ -109,8 +116,9 @@ impl PyPlant {
     #[pyo3(signature = (scenario, state = None))]
     fn new(scenario: PyRef<'_, PyScenario>, state: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let s = &scenario.inner;
+        crate::scenario::require_two_wheeler(s, "the Python Plant")?;
         let z0 = match state {
-            Some(z) => state_from(z, "state")?,
+            Some(z) => scenario.sizes.state(z, "state")?,
             None => s.task.initial_state,
         };
         let settings = Settings {
@@ -123,7 +131,22 @@ impl PyPlant {
                 .set_friction_patch(s.disturbance.patch)
                 .map_err(sim_err)?;
         }
-        Ok(Self { inner })
+        Ok(Self {
+            inner,
+            sizes: scenario.sizes.clone(),
+        })
+    }
+
+    /// The state names (`Scenario.state_names`).
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.sizes.states.clone()
+    }
+
+    /// The wheel contacts' names (`Scenario.wheel_names`), the order of `modes`.
+    #[getter]
+    fn wheel_names(&self) -> Vec<String> {
+        self.sizes.wheels.clone()
     }
 
     /// Applies the phases in order: a list of `(duration, brake_on, (u1, u2))` (durations ≥ 0 s;
@@ -146,7 +169,7 @@ impl PyPlant {
         let parsed = list
             .iter()
             .enumerate()
-            .map(|(i, p)| phase_from(p, i))
+            .map(|(i, p)| phase_from(p, i, &self.sizes.motors))
             .collect::<PyResult<Vec<Phase>>>()?;
         let plant = &mut self.inner;
         py.detach(|| plant.run(&parsed)).map_err(sim_err)
@@ -171,7 +194,8 @@ impl PyPlant {
         (m[0].name(), m[1].name())
     }
 
-    /// The mode changes so far: dicts `{t, wheel, from, to}` as in `summary.json`.
+    /// The mode changes so far: dicts `{t, wheel, contact, from, to}` as in `summary.json`
+    /// (`wheel` the contact's number from 1, `contact` its name).
     #[getter]
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let items = self
@@ -182,6 +206,8 @@ impl PyPlant {
                 let d = PyDict::new(py);
                 d.set_item("t", e.t)?;
                 d.set_item("wheel", e.wheel)?;
+                let name = e.wheel.checked_sub(1).and_then(|i| self.sizes.contacts.get(i));
+                d.set_item("contact", name)?;
                 d.set_item("from", e.from.name())?;
                 d.set_item("to", e.to.name())?;
                 Ok(d)

@@ -5,7 +5,7 @@
 //! `ValueError` with the CLI's message (file, dotted key, value, reason). The tables are readable
 //! as dicts of the validated values (SI units; `[cost]` defaults resolved for the robot).
 
-use crate::convert::{py_to_json, scenario_err, to_py};
+use crate::convert::{py_to_json, scenario_err, to_py, Sizes};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -21,6 +21,19 @@ use std::path::{Path, PathBuf};
 #[derive(Clone)]
 pub struct PyScenario {
     pub inner: Scenario,
+    /// The robot's sizes and names.
+    pub sizes: Sizes,
+}
+
+impl PyScenario {
+    /// The scenario `loaded`, or its error as the CLI reports it.
+    fn of(loaded: Result<Scenario, slipmpc::scenario::InputError>) -> PyResult<Self> {
+        let inner = loaded.map_err(scenario_err)?;
+        Ok(Self {
+            sizes: Sizes::of(&inner),
+            inner,
+        })
+    }
 }
 
 #[pymethods]
@@ -30,9 +43,7 @@ impl PyScenario {
     /// Raises `OSError` if the file cannot be read and `ValueError` if it is invalid.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        Ok(Self {
-            inner: two_wheeler(Scenario::load(&path))?,
-        })
+        Self::of(Scenario::load(&path))
     }
 
     /// Parses and validates scenario text (TOML). `path` names the text in error messages and
@@ -40,9 +51,7 @@ impl PyScenario {
     #[staticmethod]
     #[pyo3(signature = (text, path = "scenario.toml"))]
     fn from_toml(text: &str, path: &str) -> PyResult<Self> {
-        Ok(Self {
-            inner: two_wheeler(Scenario::from_toml(text, Path::new(path)))?,
-        })
+        Self::of(Scenario::from_toml(text, Path::new(path)))
     }
 
     /// Validates a scenario given as a nested dict shaped like the file, e.g. what
@@ -68,6 +77,53 @@ impl PyScenario {
     #[getter]
     fn source(&self) -> String {
         self.inner.source.display().to_string()
+    }
+
+    /// The robot's state names (`nx` of them): `x y theta vx vy omega` and a spin rate per spin
+    /// DOF (the paper's robot: `w1 w2`; a wheel set: `w_<dof>`).
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.sizes.states.clone()
+    }
+
+    /// The robot's control names (`nu` of them): the brake channels' duty, then the motors'
+    /// torques (the paper's robot: `alpha u1 u2`; a wheel set: `alpha_<brake> u_<motor>…`).
+    #[getter]
+    fn control_names(&self) -> Vec<String> {
+        self.sizes.controls.clone()
+    }
+
+    /// The names of the robot's wheel contacts, in its contact order (the paper's: `1`, `2`).
+    #[getter]
+    fn wheel_names(&self) -> Vec<String> {
+        self.sizes.wheels.clone()
+    }
+
+    /// The names of every contact (wheels and casters), in the robot's order.
+    #[getter]
+    fn contact_names(&self) -> Vec<String> {
+        self.sizes.contacts.clone()
+    }
+
+    /// The number of states.
+    #[getter]
+    fn nx(&self) -> usize {
+        self.sizes.nx()
+    }
+
+    /// The number of controls.
+    #[getter]
+    fn nu(&self) -> usize {
+        self.sizes.nu()
+    }
+
+    /// The plant's robot as `slipmpc robot` describes it (`robot.json`'s dict: mass, yaw inertia,
+    /// CoM, contacts with names, positions, radii, headings, static loads, spin DOFs, motors,
+    /// brakes, floor), `[robot]` overridden by `[plant]`.
+    #[getter]
+    fn layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let layout = slipmpc::jobs::robot::plant_layout(&self.inner);
+        to_py(py, &slipmpc::jobs::robot::describe(&layout))
     }
 
     /// `[robot]`: the model the controller plans with (dict, SI).
@@ -114,14 +170,14 @@ impl PyScenario {
 
     /// `|z − z_f|` over the task's non-free components (SI).
     fn terminal_error(&self, state: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let z = crate::convert::state_from(state, "state")?;
+        let z = self.sizes.state(state, "state")?;
         Ok(self.inner.task.terminal_error(&z))
     }
 
     /// The same in the robot's own units, `|(z − z_f)/s|` (the success measure: `tolerance`
     /// bounds it; equal to `terminal_error` for the paper's robot).
     fn terminal_error_units(&self, state: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let z = crate::convert::state_from(state, "state")?;
+        let z = self.sizes.state(state, "state")?;
         Ok(self.inner.task.terminal_error_units(&z, &self.inner.robot))
     }
 
@@ -139,13 +195,10 @@ impl PyScenario {
     }
 }
 
-/// A loaded scenario whose robot the package supports: the paper's two-wheel `[robot]` keys
-/// (a wheel list or a URDF is refused with a `ValueError` naming the layout, until the plant
-/// and the optimiser are generalised).
-fn two_wheeler(loaded: Result<Scenario, slipmpc::scenario::InputError>) -> PyResult<Scenario> {
-    let scenario = loaded.map_err(scenario_err)?;
-    scenario
-        .require_two_wheeler("the Python package")
-        .map_err(scenario_err)?;
-    Ok(scenario)
+/// `Ok` for a scenario whose robot `what` (a controller, a plant) supports: the paper's two-wheel
+/// `[robot]` keys; a wheel list or a URDF is refused with a `ValueError` naming the layout, until
+/// the plant and the optimiser are generalised (a `Scenario` of any layout loads, and tells its
+/// sizes and names).
+pub fn require_two_wheeler(scenario: &Scenario, what: &str) -> PyResult<()> {
+    scenario.require_two_wheeler(what).map_err(scenario_err)
 }

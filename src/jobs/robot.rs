@@ -184,8 +184,14 @@ pub fn describe(layout: &RobotLayout) -> RobotDescription {
 
 /// The plant's robot (`[robot]` overridden by `[plant]`: the one a trajectory is simulated on),
 /// with the names the scenario's layout gives its contacts, DOFs and channels.
+///
+/// A wheel set whose plant parameters carry no wheel set (`[plant]` overrides of a wheel list
+/// or a URDF are not read yet: the scenario's plant is its floor) is the layout's robot itself.
 pub fn plant_layout(scenario: &crate::scenario::Scenario) -> RobotLayout {
     let named = &scenario.layout.model;
+    if scenario.layout.source != RobotSource::TwoWheel && scenario.plant.wheels.is_none() {
+        return scenario.layout.clone();
+    }
     let mut model = crate::model::Robot::from(&scenario.plant);
     model.name.clone_from(&named.name);
     for (c, n) in model.contacts.iter_mut().zip(&named.contacts) {

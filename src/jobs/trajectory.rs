@@ -30,7 +30,7 @@ impl TrajectoryTable {
         let paper = scenario.layout.source == RobotSource::TwoWheel;
         Self {
             names: ColumnNames::of(&scenario.layout.model, paper),
-            plant: Robot::from(&scenario.plant),
+            plant: super::robot::plant_layout(scenario).model,
             alpha,
         }
     }
