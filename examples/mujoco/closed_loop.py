@@ -1,6 +1,13 @@
 """slipmpc's controller driving a robot simulated by MuJoCo, side by side with slipmpc's own plant.
 
-    python examples/mujoco/closed_loop.py scenarios/paper-point.toml [--seconds S] [--out DIR]
+    python examples/mujoco/closed_loop.py scenarios/paper-point.toml [--seconds S] [--out DIR] [--mjcf]
+
+Any scenario: the paper's two-wheel ``[robot]`` keys get `robot.py`'s model, a wheel list or a URDF
+(``[[robot.wheel]]``, ``urdf = …``) the model `wheelset.py` builds from the scenario's robot
+(``slipmpc.Scenario.layout``, the document ``slipmpc robot`` writes). ``--mjcf`` only writes the
+MuJoCo model (``model.xml``) and prints its mass and static loads. A wheel set's closed loop needs
+the wheel-set optimiser: until it lands, ``slipmpc.Controller`` refuses such a scenario and this
+script says so (exit status 2).
 
 Both loops use the same `slipmpc.Controller` (built from the scenario with ``[mpc] adapt_friction =
 true``: MuJoCo's contact model is not slipmpc's, so the controller learns the friction it meets) at
@@ -32,7 +39,8 @@ import numpy as np
 import slipmpc
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from robot import MujocoRobot, physics_step  # noqa: E402
+from robot import MujocoRobot, mjcf as two_wheel_mjcf, physics_step  # noqa: E402
+from wheelset import WheelSetRobot, mjcf as wheel_set_mjcf  # noqa: E402
 
 try:  # Python >= 3.11
     import tomllib
@@ -56,10 +64,37 @@ def load(path, adapt_friction: bool = True) -> slipmpc.Scenario:
     threshold; the loops here add no noise)."""
     table = tomllib.loads(pathlib.Path(path).read_text())
     table.setdefault("mpc", {})["adapt_friction"] = adapt_friction
-    robot = slipmpc.Scenario.from_dict(table, str(path)).robot
-    sigma = SLIP_RESOLUTION * math.sqrt(robot["gravity"] * robot["half_track"])
-    table.setdefault("disturbance", {})["noise"] = [0, 0, 0, sigma, sigma, 0, 0, 0]
+    scenario = slipmpc.Scenario.from_dict(table, str(path))
+    lay = scenario.layout
+    sigma = SLIP_RESOLUTION * math.sqrt(lay["floor"]["gravity"] * half_track(lay))
+    table.setdefault("disturbance", {})["noise"] = [0, 0, 0, sigma, sigma, 0] + [0] * (scenario.nx - 6)
     return slipmpc.Scenario.from_dict(table, str(path))
+
+
+def half_track(layout: dict) -> float:
+    """Half the wheels' lateral extent (m): the paper's robot's L."""
+    bs = [c["position"][1] for c in layout["contacts"] if c["kind"] == "wheel"]
+    return 0.5 * (max(bs) - min(bs))
+
+
+def is_two_wheeler(scenario: slipmpc.Scenario) -> bool:
+    """The paper's two-wheel [robot] keys (robot.py's model) rather than a wheel set."""
+    return scenario.layout["source"]["kind"] == "two_wheel"
+
+
+def mujoco_robot(scenario: slipmpc.Scenario, dt: float):
+    """The MuJoCo robot of the scenario's plant: robot.py's for the paper's keys, wheelset.py's
+    for any other layout."""
+    if is_two_wheeler(scenario):
+        return MujocoRobot(scenario.plant, dt)
+    return WheelSetRobot(scenario.layout, dt)
+
+
+def mjcf_text(scenario: slipmpc.Scenario, dt: float) -> str:
+    """The MJCF of the scenario's plant (see `mujoco_robot`)."""
+    if is_two_wheeler(scenario):
+        return two_wheel_mjcf(scenario.plant, dt)
+    return wheel_set_mjcf(scenario.layout, dt)
 
 
 def _steps(scenario: slipmpc.Scenario, seconds: float | None) -> int:
@@ -88,7 +123,7 @@ def _summary(scenario, z, grip, motor_energy, solve_ms, wall, path, cmd) -> dict
 def run_mujoco(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict:
     """The closed loop on MuJoCo for the whole horizon (or its first ``seconds``)."""
     h = scenario.step
-    robot = MujocoRobot(scenario.plant, physics_step(h))
+    robot = mujoco_robot(scenario, physics_step(h))
     robot.reset(scenario.task["initial_state"])
     ctrl = slipmpc.Controller(scenario)
     solve_ms, path = [], [(0.0, *robot.state()[:3])]
@@ -115,8 +150,8 @@ def run_ours(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict:
         plant.apply(cmd.phases)
     wall = time.perf_counter() - start
     grip = []
-    for wheel in (1, 2):
-        rolls = [e["t"] for e in plant.events if e["wheel"] == wheel and e["to"] == "rolling"]
+    for wheel in scenario.wheel_names:
+        rolls = [e["t"] for e in plant.events if e["contact"] == wheel and e["to"] == "rolling"]
         grip.append(rolls[0] if rolls else None)
     traj = plant.trajectory()
     path = [(float(t), *map(float, z[:3])) for t, z in zip(traj["t"], traj["state"])]
@@ -182,11 +217,28 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=None, help="simulate only this long")
     ap.add_argument("--out", type=pathlib.Path, default=None,
                     help="output folder [default: out/mujoco/<scenario name>]")
+    ap.add_argument("--mjcf", action="store_true",
+                    help="only write the MuJoCo model (model.xml) and print its mass and static loads")
     args = ap.parse_args(argv)
     scenario = load(args.scenario)
+    out = args.out or pathlib.Path("out") / "mujoco" / scenario.name
+    if args.mjcf:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "model.xml").write_text(mjcf_text(scenario, physics_step(scenario.step)))
+        robot = mujoco_robot(scenario, physics_step(scenario.step))
+        robot.reset(scenario.task["initial_state"])
+        loads = ", ".join(f"{c['name']} {c['load']:.4f} N" for c in scenario.layout["contacts"])
+        print(f"{scenario.name}: mass {scenario.layout['mass']:.6g} kg; static loads {loads}")
+        print(f"wrote {out}/model.xml")
+        return 0
+    try:
+        slipmpc.Controller(scenario)
+    except ValueError as e:
+        print(f"{args.scenario}: {e}\nThe MuJoCo model of this robot builds (--mjcf writes it); its closed "
+              "loop needs the wheel-set optimiser, which the controller does not have yet.", file=sys.stderr)
+        return 2
     mj, ours = run_mujoco(scenario, args.seconds), run_ours(scenario, args.seconds)
     print(table(scenario.name, mj, ours, scenario.task["tolerance"]))
-    out = args.out or pathlib.Path("out") / "mujoco" / scenario.name
     write_outputs(out, scenario, mj, ours)
     print(f"wrote {out}/{{results.json, paths.csv, paths.png}}")
     return 0

@@ -124,3 +124,24 @@ def test_a_skid_steer_turning_in_place_needs_the_anchors_torque():
     predicted = r * rows[:, 6].mean() / (chi * c)
     assert rows[:, 5].mean() == pytest.approx(predicted, rel=0.15)
     assert -rows[:, 7].mean() == pytest.approx(rows[:, 6].mean(), rel=1e-9)
+
+
+def test_closed_loop_takes_a_wheel_set_scenario(tmp_path, capsys):
+    # examples/mujoco/closed_loop.py on a skid-steer: --mjcf writes a model MuJoCo loads with the
+    # robot's mass; the loop itself is refused with a message (the controller has no wheel-set
+    # optimiser yet), exit status 2.
+    from closed_loop import main
+
+    paper = scenario_path("paper-point.toml").read_text().splitlines(keepends=True)
+    task = "".join(paper[paper.index(next(l for l in paper if l.startswith("[task]"))):])
+    task = task[: task.index("[cost]")]
+    path = tmp_path / "husky-point.toml"
+    path.write_text((ROOT / "scenarios/robots/wheelset/husky.toml").read_text() + "\n" + task)
+    out = tmp_path / "out"
+    assert main([str(path), "--mjcf", "--out", str(out)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(out / "model.xml"))
+    lay = layout_of("husky")
+    assert model.body_subtreemass[model.body("chassis").id] == pytest.approx(lay["mass"], rel=1e-12)
+    assert model.nu == len(lay["dofs"]) and model.ntendon == len(lay["dofs"])
+    assert main([str(path), "--out", str(out)]) == 2
+    assert "not yet supported" in capsys.readouterr().err
