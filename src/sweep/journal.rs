@@ -21,8 +21,8 @@
 //!
 //! **Versions.** A journal of another schema (a journal of schema 1 has the format tag
 //! `slipmpc-sweep-journal/1` and no `schema` key) is refused before anything else is read, with a
-//! message naming the file, the version found and the one expected, and the way on: rerun without
-//! `--resume` (or into another folder), or finish the sweep with the slipmpc that wrote it.
+//! message naming the file, the version found and the one expected, and the way on: start afresh
+//! (not resuming) or in another folder, or finish the sweep with the slipmpc that wrote it.
 //!
 //! **Consistency checks on resume.** The header must carry the same sweep identity and the same
 //! shard (else a clear error naming the first differing key); every recorded run must belong to the
@@ -365,10 +365,10 @@ fn read_header(path: &Path, line: &[u8]) -> Result<JournalHeader, SweepError> {
         return Err(journal_err(
             path,
             format!(
-                "is of schema {found}, this slipmpc reads schema {SCHEMA}: refusing to resume \
-                 (the rows' columns differ). Rerun the sweep without --resume or into another \
-                 output folder (its finished runs are rerun), or finish it with the slipmpc \
-                 version that wrote it"
+                "is of schema {found}, this slipmpc reads and writes schema {SCHEMA} only: \
+                 refusing to resume. Start the sweep afresh (not resuming) or in another output \
+                 folder (its finished runs are run again), or finish it with the slipmpc version \
+                 that wrote it"
             ),
         ));
     }
@@ -491,7 +491,7 @@ mod tests {
             dir.join(JOURNAL_FILE).display().to_string(),
             "schema 1".to_owned(),
             format!("schema {SCHEMA}"),
-            "without --resume".to_owned(),
+            "afresh (not resuming)".to_owned(),
         ] {
             assert!(text.contains(&part), "`{part}` missing from: {text}");
         }

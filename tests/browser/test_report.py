@@ -204,6 +204,47 @@ class RunReport(unittest.TestCase):
                 scales.append(math.hypot(*a) / math.hypot(*v))
             self.assertLess(abs(scales[0] / scales[1] - 1), 1e-6)  # SVG lengths are single precision
 
+    def test_the_layout_draws_each_wheel_at_its_pose_and_the_casters(self):
+        # Task 1's outputs with a hand-made layout (schema 2): wheel 2 turned by 0.3 rad and moved
+        # forward, a caster behind the axle. Each wheel is drawn at (a, b) with its heading, the
+        # caster as a circle, and wheel 2's slip arrow starts at its contact and points along
+        # MODEL.md §8's slip (body frame: [vx - ω b + cos β r w, vy + ω a + sin β r w]).
+        d = os.path.join(self.tmp, "layout")
+        shutil.copytree(self.task1, d)
+        path = os.path.join(d, "summary.json")
+        with open(path) as f:
+            summary = json.load(f)
+        lay = summary["layout"]
+        lay["contacts"][1]["position"] = [0.5, lay["contacts"][1]["position"][1]]
+        lay["contacts"][1]["heading"] = 0.3
+        lay["contacts"].append({"name": "ball", "kind": "caster", "position": [-1.5, 0.0], "radius": None,
+                                "heading": None, "dof": None, "load": 0.0, "load_share": 0.0})
+        with open(path, "w") as f:
+            json.dump(summary, f)
+        slipmpc("report", d)
+        with Browser(CHROMIUM) as b:
+            self.open(b, d)
+            self.set_time(b, 0.05)
+            got = b.eval("""(() => {
+              const w = (id) => { const e = document.getElementById(id); return [e.getAttribute('transform'), e.width.baseVal.value]; };
+              const c = document.getElementById('caster1'), l = document.getElementById('slip2');
+              return { w1: w('wheel1'), w2: w('wheel2'), caster: [c.cx.baseVal.value, c.cy.baseVal.value],
+                       slip: [l.x1.baseVal.value, l.y1.baseVal.value, l.x2.baseVal.value, l.y2.baseVal.value] };
+            })()""")
+            self.assertEqual(b.problems(), [])
+        L, R = summary["plant"]["half_track"], summary["plant"]["wheel_radius"]
+        self.assertEqual(got["w1"][0], f"translate(0 {-L}) rotate(0)")
+        self.assertTrue(got["w2"][0].startswith(f"translate(0.5 {L}) rotate(17.18"), got["w2"][0])
+        self.assertAlmostEqual(got["w2"][1], 2 * R, places=5)
+        self.assertEqual(got["caster"], [-1.5, 0.0])
+        x1, y1, x2, y2 = got["slip"]
+        self.assertAlmostEqual(x1, 0.5, places=6)
+        self.assertAlmostEqual(y1, L, places=6)
+        s = {k: interp(self.rows, 0.05, k) for k in ("vx", "vy", "omega", "w2")}
+        v = (s["vx"] - s["omega"] * L + math.cos(0.3) * R * s["w2"], s["vy"] + s["omega"] * 0.5 + math.sin(0.3) * R * s["w2"])
+        cos = ((x2 - x1) * v[0] + (y2 - y1) * v[1]) / (math.hypot(x2 - x1, y2 - y1) * math.hypot(*v))
+        self.assertGreater(cos, 1 - 1e-6)
+
     def test_play_advances_time_and_pause_stops_it(self):
         with Browser(CHROMIUM) as b:
             self.open(b, self.task1)
