@@ -12,6 +12,7 @@ asserted (timings are measurements, not tests).
 import csv
 import json
 import math
+import re
 import os
 import shutil
 import subprocess
@@ -233,8 +234,11 @@ class RunReport(unittest.TestCase):
             })()""")
             self.assertEqual(b.problems(), [])
         L, R = summary["plant"]["half_track"], summary["plant"]["wheel_radius"]
-        self.assertEqual(got["w1"][0], f"translate(0 {-L}) rotate(0)")
-        self.assertTrue(got["w2"][0].startswith(f"translate(0.5 {L}) rotate(17.18"), got["w2"][0])
+        pose = lambda t: [float(v) for v in re.findall(r"-?[0-9.]+(?:e-?[0-9]+)?", t)]
+        self.assertEqual(pose(got["w1"][0]), [0.0, -L, 0.0])
+        x, y, deg = pose(got["w2"][0])
+        self.assertEqual([x, y], [0.5, L])
+        self.assertAlmostEqual(deg, math.degrees(0.3), places=9)
         self.assertAlmostEqual(got["w2"][1], 2 * R, places=5)
         self.assertEqual(got["caster"], [-1.5, 0.0])
         x1, y1, x2, y2 = got["slip"]
