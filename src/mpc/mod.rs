@@ -20,4 +20,6 @@ pub use controller::{
     Tracking, DEFAULT_PWM_HZ,
 };
 pub use metrics::{LoopMetrics, SolveTimes};
-pub use planner::{BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};
+pub use planner::{
+    BrakeContinuation, BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart,
+};

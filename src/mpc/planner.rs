@@ -30,6 +30,10 @@
 //! tightly is a worse warm start for the next step. So the tolerance is not what keeps the small
 //! robots' warm steps at 20–30 iterations against the paper robot's 4; that gap is open.
 
+mod brake_continuation;
+
+pub use brake_continuation::BrakeContinuation;
+
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
 use crate::ocp::{
@@ -160,6 +164,9 @@ pub struct PlannerSettings {
     /// scenario's default is `Auto`, see `[mpc] brake_model`). With `Auto`, a predictor other
     /// than the smooth one keeps the blend.
     pub brake_model: BrakeModel,
+    /// The brake-gain continuation, the first rescue of a cold plan when the brake is stiff
+    /// ([`BrakeContinuation`], module `brake_continuation`). Default on; `None`: off.
+    pub brake_continuation: Option<BrakeContinuation>,
 }
 
 impl Default for PlannerSettings {
@@ -176,6 +183,7 @@ impl Default for PlannerSettings {
             rescue: default_rescue(),
             defect_tol: 1e-9,
             brake_model: BrakeModel::Blend,
+            brake_continuation: Some(BrakeContinuation::default()),
         }
     }
 }
@@ -493,15 +501,22 @@ impl Planner {
         })
     }
 
-    /// The rescue schemes of `settings` in turn from the zero guess, until one converges: its plan,
-    /// or the last attempt's, with the iterations and time of every attempt added up; `None` when
-    /// there are no rescue schemes.
+    /// The rescues of `settings` in turn, until one converges: the brake-gain continuation (when
+    /// it applies, [`Planner::solve_brake_continuation`]), then the rescue schemes from the zero
+    /// guess. Its plan, or the last attempt's, with the iterations and time of every attempt added
+    /// up; `None` when there is nothing to try.
     pub fn solve_rescue(
         &mut self,
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Option<Plan>, PlanError> {
-        let mut last: Option<Plan> = None;
+        let mut last = self.solve_brake_continuation(settings, observer)?;
+        if last
+            .as_ref()
+            .is_some_and(|p| p.status() == SolverStatus::Converged)
+        {
+            return Ok(last);
+        }
         for scheme in &settings.rescue {
             let mut plan = self.solve_scheme(scheme, observer)?;
             if let Some(prev) = &last {
