@@ -41,6 +41,31 @@ fn main() {
                 _ => {}
             }
         }
+        if let Ok(spec) = std::env::var("FROM") {
+            // FROM=dir:k  the plant's state at step k of a recorded run (trajectory.csv)
+            let (dir, k) = spec.split_once(':').unwrap();
+            let k: usize = k.parse().unwrap();
+            let h = s.task.horizon / s.task.intervals as f64;
+            let t = k as f64 * h;
+            let text =
+                std::fs::read_to_string(format!("{dir}/{}/trajectory.csv", case.name())).unwrap();
+            let mut best = (f64::INFINITY, [0.0; 8]);
+            for line in text.lines().skip(1) {
+                let v: Vec<&str> = line.split(',').collect();
+                let tt: f64 = v[0].parse().unwrap();
+                if (tt - t).abs() < best.0 {
+                    let mut z = [0.0; 8];
+                    for i in 0..8 {
+                        z[i] = v[1 + i].parse().unwrap();
+                    }
+                    best = ((tt - t).abs(), z);
+                }
+            }
+            println!("state at t = {t:.4} (dt {:.1e}): {:?}", best.0, best.1);
+            s.task.initial_state = best.1;
+            s.task.horizon -= t;
+            s.task.intervals -= k;
+        }
         let s = &s;
         let mut settings = planner_settings(s);
         for kv in var.split(',').filter(|v| !v.is_empty()) {
