@@ -35,6 +35,8 @@ fn the_turtlebot_skid_that_stalls_the_papers_scheme_converges_by_continuation() 
     // The paper's scheme from the zero guess: measured stalled after 380 iterations (and its rescue
     // schemes after 1701 in all, before the continuation existed).
     let mut planner = Planner::new(config, &settings).unwrap();
+    // Stiffer than `first_above` (10): the cold plans run the continuation before the paper's scheme.
+    assert!(planner.brake_continuation_first(&settings));
     let paper = planner.solve_scheme(&settings.scheme, &mut Silent).unwrap();
 
     // The continuation: the scheme with the brake softened to h K_0/I_s = 2, α lifted, the hard
@@ -95,6 +97,7 @@ fn the_continuation_leaves_a_soft_brake_alone() {
         .solve_brake_continuation(&settings, &mut Silent)
         .unwrap();
     assert!(none.is_none());
+    assert!(!planner.brake_continuation_first(&settings));
     // Off when the settings say so, on the stiff Burger too.
     let c = case("turtlebot3-burger-dry-point");
     let mut off = planner_settings(&c.scenario);

@@ -490,7 +490,15 @@ impl Planner {
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Plan, PlanError> {
-        let plan = self.solve_scheme(&settings.scheme, observer)?;
+        let first = self.brake_continuation_first(settings);
+        let plan = match first {
+            true => self.solve_brake_continuation(settings, observer)?,
+            false => None,
+        };
+        let plan = match plan {
+            Some(plan) => plan,
+            None => self.solve_scheme(&settings.scheme, observer)?,
+        };
         if plan.status() == SolverStatus::Converged {
             return Ok(plan);
         }
@@ -513,7 +521,10 @@ impl Planner {
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Option<Plan>, PlanError> {
-        let mut last = self.solve_brake_continuation(settings, observer)?;
+        let mut last = match self.brake_continuation_first(settings) {
+            true => None, // it ran before the paper's scheme
+            false => self.solve_brake_continuation(settings, observer)?,
+        };
         if last
             .as_ref()
             .is_some_and(|p| p.status() == SolverStatus::Converged)

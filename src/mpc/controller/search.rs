@@ -248,6 +248,18 @@ impl StepSolves<'_> {
     fn cold_schemes(&mut self) -> Result<(), MpcError> {
         let guard = self.controller.guard_ratio;
         let settings = self.settings;
+        // A very stiff brake: the brake-gain continuation first (`mpc::planner`'s rescue).
+        if self.planner.brake_continuation_first(settings) {
+            if let Some(plan) = self
+                .planner
+                .solve_brake_continuation(settings, &mut Silent)?
+            {
+                self.search.offer(plan, self.failed);
+            }
+            if !self.search.above_guard(guard, self.memory.prev.as_ref()) {
+                return Ok(());
+            }
+        }
         let alternative = background::alternative_scheme(&settings.scheme);
         for (attempt, scheme) in [&settings.scheme, &alternative].into_iter().enumerate() {
             let plan = self.planner.solve_scheme(scheme, &mut Silent)?;

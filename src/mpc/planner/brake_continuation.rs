@@ -40,6 +40,11 @@ pub struct BrakeContinuation {
     /// The hard solve with the real brake from the lifted soft plan. Default: [`Settings::default`]
     /// with `μ₀ = 1e-4`, a bound push of 1e-6 (the warm solve's) and 300 iterations.
     pub final_solve: Settings,
+    /// Brakes stiffer than this (`h K_b / I_s`) run the continuation before the paper's scheme
+    /// instead of after it ([`Planner::brake_continuation_first`]). Default 10: the TurtleBot3s
+    /// (19, 57), whose paper scheme fails in most skid cases; the other robots of the zoo (2–7)
+    /// converge with the paper's scheme.
+    pub first_above: f64,
 }
 
 impl Default for BrakeContinuation {
@@ -52,11 +57,23 @@ impl Default for BrakeContinuation {
                 max_iterations: 300,
                 ..Settings::default()
             },
+            first_above: 10.0,
         }
     }
 }
 
 impl Planner {
+    /// Whether the cold plan runs the continuation first (before the paper's scheme): it applies
+    /// and the brake is stiffer than [`BrakeContinuation::first_above`].
+    pub fn brake_continuation_first(&self, settings: &PlannerSettings) -> bool {
+        let config = self.transcription.config();
+        settings.brake_continuation.as_ref().is_some_and(|c| {
+            self.taus.is_empty()
+                && !settings.pulse(config)
+                && stiffness(config) > c.first_above.max(c.start_stiffness)
+        })
+    }
+
     /// The brake-gain continuation of the [module docs](self): `None` when it does not apply (no
     /// settings, a brake not stiffer than `start_stiffness`, another predictor); else its plan,
     /// with the iterations and time of every solve it ran added up.
@@ -70,7 +87,7 @@ impl Planner {
         };
         let config = *self.transcription.config();
         let real = config.params;
-        let stiffness = config.step() * real.brake_gain / real.spin_inertia();
+        let stiffness = stiffness(&config);
         let smooth_blend = self.taus.is_empty() && !settings.pulse(&config);
         if !(smooth_blend && cont.start_stiffness > 0.0 && stiffness > cont.start_stiffness) {
             return Ok(None);
@@ -107,6 +124,11 @@ impl Planner {
         }
         Ok(Some(plan))
     }
+}
+
+/// The brake's stiffness for the interval, `h K_b / I_s`.
+fn stiffness(config: &crate::ocp::OcpConfig) -> f64 {
+    config.step() * config.params.brake_gain / config.params.spin_inertia()
 }
 
 /// Adds the iterations and time of `earlier` to `plan`'s.
