@@ -4,7 +4,8 @@
 //! stage); a warm plan is the hard stage alone from a given guess (the shifted previous solution).
 //!
 //! **Rescue.** When the paper's scheme ends without a converged hard stage, [`Planner::solve_cold`]
-//! runs the brake-gain continuation where the brake is stiff for the interval
+//! runs the brake-gain continuation where the brake is stiff for the interval (before the paper's
+//! scheme where [`Planner::brake_continuation_first`])
 //! ([`Planner::solve_brake_continuation`], module `brake_continuation`: the scheme with the brake
 //! softened to `h K_0/I_s = 2`, `α` lifted to the same brake torque, the hard stage with the real
 //! brake), then the schemes of [`PlannerSettings::rescue`] in turn from the zero guess, until one
