@@ -27,7 +27,7 @@ pub fn multistart_row(name: &str, cfg: OcpConfig, repeat: usize) -> Result<CaseR
     });
     match error {
         Some(MultiStartError::Plan(e)) => return Err(e.into()),
-        Some(e @ MultiStartError::Settings { .. }) => {
+        Some(e @ (MultiStartError::Settings { .. } | MultiStartError::AlphaBounds(_))) => {
             return Err(BenchError::Scenario(e.to_string()))
         }
         None => {}

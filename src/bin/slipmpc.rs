@@ -324,6 +324,12 @@ struct CompareArgs {
     /// Worker threads for the enumeration, at least 1 [default: all cores].
     #[arg(long, value_name = "N")]
     jobs: Option<NonZeroUsize>,
+    /// Starts of each branch-and-bound node's relaxation: with K > 1, every node is also solved
+    /// by a K-start multi-start (its fixed α bounded, every start projected into the bounds), the
+    /// lower converged objective is the node's bound, and the report lists the nodes whose bound
+    /// the multi-start lowered. 1: the node's single solve alone (K + 1 NLPs per node otherwise).
+    #[arg(long, value_name = "K", default_value = "1")]
+    bnb_starts: NonZeroUsize,
     /// Output folder (created if needed) [default: out/compare/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -847,6 +853,7 @@ fn compare(args: &CompareArgs) -> CliResult {
         planner: slipmpc::jobs::planner_settings(&scenario),
         threads: args.jobs,
         max_enumeration_intervals: args.max_enumeration,
+        bnb_starts: args.bnb_starts.get(),
         ..slipmpc::compare::CompareConfig::default()
     };
     let report = slipmpc::compare::run_compare_with(&config, &mut |row| {

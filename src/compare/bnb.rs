@@ -1,14 +1,22 @@
 //! Best-first branch and bound over the brake schedule, with the embedded (relaxed) solve of each
 //! node as its bound. The algorithm, and how non-converged nodes are handled, is written out in
-//! the [module docs](super).
+//! the [module docs](super), and so are the multi-start relaxations at the nodes
+//! ([`CompareConfig::bnb_starts`]): the node's single solve, then a multi-start of the node's
+//! problem (`α` bounded by its schedule), the lower converged objective being the node's bound;
+//! the nodes where the multi-start was lower are listed ([`ImprovedNode`]).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::rc::Rc;
 use std::time::Instant;
 
-use super::worker::{Schedule, StatusTally, Worker};
-use super::{ms, BnbStats, CompareConfig, CompareError, Method, MethodOutcome};
+use super::worker::{fixed_alpha_bounds, Attempt, Plan, Schedule, StatusTally, Worker};
+use super::{
+    ms, BnbMultiStart, BnbStats, CompareConfig, CompareError, ImprovedNode, Method, MethodOutcome,
+};
+use crate::mpc::multistart::{self, MultiStartSettings};
+use crate::mpc::{BrakeModel, PlannerSettings};
+use crate::solver::SolverStatus;
 
 /// A node waiting in the queue.
 #[derive(Debug)]
@@ -70,11 +78,97 @@ fn most_fractional(worker: &Worker, schedule: Schedule, x: &[f64]) -> Option<(us
         })
 }
 
-/// Runs branch and bound on `worker`'s horizon (`N ≤ 64`).
+/// The node's schedule as text, interval by interval: `1` fixed motor, `0` fixed brake, `-` free.
+fn schedule_text(schedule: Schedule, n: usize) -> String {
+    (0..n)
+        .map(|j| match (schedule.is_fixed(j), schedule.is_on(j)) {
+            (false, _) => '-',
+            (true, true) => '1',
+            (true, false) => '0',
+        })
+        .collect()
+}
+
+/// The node's relaxation by multi-start ([`CompareConfig::bnb_starts`] starts, `α` bounded by the
+/// schedule), merged with the node's single solve `single`: the lower converged plan is kept, its
+/// NLPs, statuses and iterations are added up, and a node where the multi-start was lower by more
+/// than [`CompareConfig::bnb_relative_tolerance`] (or converged where the single solve did not) is
+/// recorded in `report`. `single` unchanged for one start.
+fn node_multistart(
+    config: &CompareConfig,
+    worker: &Worker,
+    node: &Node,
+    single: Attempt,
+    report: &mut BnbMultiStart,
+) -> Result<Attempt, CompareError> {
+    if config.bnb_starts <= 1 {
+        return Ok(single);
+    }
+    let n = worker.intervals();
+    let bounds: Vec<(f64, f64)> = (0..n)
+        .map(|j| match node.schedule.is_fixed(j) {
+            true => fixed_alpha_bounds(node.schedule.is_on(j)),
+            false => (0.0, 1.0),
+        })
+        .collect();
+    // The worker's transcription is the plain smooth blend (midpoint brake): the same problem.
+    let planner = PlannerSettings {
+        brake_model: BrakeModel::Blend,
+        ..config.planner.clone()
+    };
+    let multi = MultiStartSettings {
+        starts: config.bnb_starts,
+        ..MultiStartSettings::default()
+    };
+    let m = multistart::solve_bounded(*worker.ocp(), &planner, &multi, &bounds)
+        .map_err(super::from_multistart)?;
+    let mut merged = Attempt {
+        nlps: single.nlps,
+        statuses: single.statuses,
+        iterations: single.iterations,
+        plan: single.plan,
+    };
+    for c in m.candidates.iter().filter(|c| !c.skipped) {
+        merged.nlps += 1;
+        merged.iterations += c.iterations;
+        merged
+            .statuses
+            .add(c.status.unwrap_or(SolverStatus::TimeLimit));
+    }
+    let winner = &m.candidates[m.winner];
+    let ms_ok = winner.status == Some(SolverStatus::Converged) && winner.objective.is_finite();
+    let single_ok =
+        merged.plan.status == SolverStatus::Converged && merged.plan.objective.is_finite();
+    let j = merged.plan.objective;
+    let lower = !single_ok || winner.objective < j - config.bnb_relative_tolerance * j.abs();
+    if ms_ok && lower {
+        report.improved.push(ImprovedNode {
+            schedule: schedule_text(node.schedule, n),
+            depth: node.depth,
+            single: single_ok.then_some(j),
+            multistart: winner.objective,
+            start: winner.name.clone(),
+        });
+        merged.plan = Plan {
+            x: m.plan.x,
+            objective: m.plan.objective,
+            status: SolverStatus::Converged,
+            iterations: merged.iterations,
+        };
+    }
+    if node.depth == 0 {
+        report.root_bound =
+            (merged.plan.status == SolverStatus::Converged).then_some(merged.plan.objective);
+    }
+    Ok(merged)
+}
+
+/// Runs branch and bound on `worker`'s horizon (`N ≤ 64`); the multi-start's report is `None`
+/// for one start per node.
 pub(crate) fn branch_and_bound(
     config: &CompareConfig,
     worker: &mut Worker,
-) -> Result<(MethodOutcome, BnbStats), CompareError> {
+) -> Result<(MethodOutcome, BnbStats, Option<BnbMultiStart>), CompareError> {
     let n = worker.intervals();
     let t = Instant::now();
     let mut stats = BnbStats {
@@ -82,6 +176,11 @@ pub(crate) fn branch_and_bound(
         ..BnbStats::default()
     };
     let mut statuses = StatusTally::default();
+    let mut report = BnbMultiStart {
+        starts: config.bnb_starts,
+        root_bound: None,
+        improved: Vec::new(),
+    };
     let (mut nlps, mut iterations, mut seq) = (0, 0, 0);
     let mut incumbent: Option<(f64, u64)> = None;
     let prunes = |bound: f64, incumbent: Option<(f64, u64)>| {
@@ -111,6 +210,7 @@ pub(crate) fn branch_and_bound(
             node.warm.as_deref().map(|x| x.as_slice()),
             &config.planner,
         )?;
+        let attempt = node_multistart(config, worker, &node, attempt, &mut report)?;
         stats.nodes += 1;
         nlps += attempt.nlps;
         iterations += attempt.iterations;
@@ -119,6 +219,9 @@ pub(crate) fn branch_and_bound(
         let fractional = most_fractional(worker, node.schedule, &attempt.plan.x);
         let (bound, warm, branch) = if converged {
             let bound = attempt.plan.objective;
+            if bound < node.bound - config.bnb_relative_tolerance * node.bound.abs() {
+                stats.below_parent += 1;
+            }
             if prunes(bound, incumbent) {
                 stats.pruned += 1;
                 continue;
@@ -185,5 +288,6 @@ pub(crate) fn branch_and_bound(
             .map(|(_, ones)| (0..n).map(|j| (ones >> j & 1) as f64).collect())
             .unwrap_or_default(),
     };
-    Ok((outcome, stats))
+    let report = (config.bnb_starts > 1).then_some(report);
+    Ok((outcome, stats, report))
 }

@@ -39,6 +39,16 @@
 //!    are counted ([`BnbStats::unconverged_nodes`]). The search stops at
 //!    [`CompareConfig::max_bnb_nodes`] node solves ([`BnbStats::complete`] is then `false`).
 //!
+//!    **Multi-start nodes** ([`CompareConfig::bnb_starts`] `= K > 1`). After the node's single
+//!    solve, the node's problem (its fixed `α_j` bounded to `[0, δ]` or `[1 − δ, 1]`, the free
+//!    ones `[0, 1]`) is solved by a `K`-start multi-start
+//!    ([`multistart::solve_bounded`](crate::mpc::multistart::solve_bounded), every start's `α`
+//!    projected into the bounds). The lower converged objective of the two is the node's bound,
+//!    its solution the children's warm start and the point the node branches on. A lower bound
+//!    makes fewer prunes wrong: a local solve above the node's true relaxed optimum can prune
+//!    the subtree of a better schedule. The nodes where the multi-start was lower are listed
+//!    ([`BnbMultiStart::improved`]): where the single solve's bound was only local.
+//!
 //! # Local optima
 //!
 //! Every NLP here is nonconvex and an interior-point solve returns a *local* optimum. The
@@ -95,6 +105,9 @@ use worker::{Schedule, Worker};
 pub const FIX_WIDTH: f64 = 1e-7;
 
 /// What the outputs say about local optima.
+///
+/// (With [`CompareConfig::bnb_starts`] `> 1` the bounds are the best of several local solves: still
+/// local, less often above the node's relaxed optimum.)
 pub const LOCAL_OPTIMA_NOTE: &str = "Every NLP is nonconvex and solved to a local optimum. The \
 enumeration's optimum is the best over all brake schedules of local solves (not a certified global \
 optimum); the relaxed objective bounds it from below only up to that caveat; branch and bound uses \
@@ -165,16 +178,23 @@ pub struct CompareConfig {
     pub bnb_relative_tolerance: f64,
     /// A relaxed `α` within this distance of 0 or 1 counts as binary. Default 1e-6.
     pub integrality_tolerance: f64,
-    /// Rebuild the solver memory before every NLP. Default `true`: measured on task 1 (N = 12),
-    /// consecutive identical cold solves on one reused solver alternate between two local optima
-    /// (J = 315.456 in 99 iterations, 310.089 in 81), so some state survives a solve; with reuse,
-    /// the enumeration's results would depend on the order in which rayon hands schedules to the
-    /// workers. A rebuild costs one allocation of the solver's workspace (small against a solve);
-    /// `false` reuses it (allocation once per worker, results order-dependent).
+    /// Rebuild the solver memory before every NLP. Default `true`. Since the solver carries
+    /// nothing from one solve to the next (the inertia correction's `δw`, the filter and the stall
+    /// counter start afresh; `tests/determinism.rs`), a reused solver gives bit-identical results
+    /// (`worker::tests::reused_solves_repeat`), so the enumeration's results do not depend on the
+    /// order in which rayon hands schedules to the workers either way. (Before that fix, task 1 at
+    /// N = 12 alternated between J = 315.456 and 310.089 on one reused solver.) A rebuild costs one
+    /// allocation of the solver's workspace (small against a solve); `false` reuses it
+    /// (allocation once per worker).
     pub fresh_solver: bool,
     /// Starts of the multi-start relaxation ([`IntervalsReport::multistart`],
     /// [`crate::mpc::multistart`]); 1 for none. Default 32 (the scenarios' `[solver] starts`).
     pub relaxed_starts: usize,
+    /// Starts of each branch-and-bound node's multi-start relaxation (module docs, *multi-start
+    /// nodes*; `compare --bnb-starts K`); 1 for the node's single solve alone. Default 1: a node
+    /// then costs one NLP instead of `K + 1` (task 1 with `K = 8`: see the README's multi-start
+    /// section for the measured gain and cost).
+    pub bnb_starts: usize,
 }
 
 impl Default for CompareConfig {
@@ -196,6 +216,7 @@ impl Default for CompareConfig {
             integrality_tolerance: 1e-6,
             fresh_solver: true,
             relaxed_starts: crate::scenario::solver::DEFAULT_STARTS,
+            bnb_starts: 1,
         }
     }
 }
@@ -351,8 +372,40 @@ pub struct BnbStats {
     pub integral: usize,
     /// Nodes whose relaxed solve did not converge (branched on the inherited bound).
     pub unconverged_nodes: usize,
+    /// Nodes whose converged relaxed objective lies below the bound they inherited by more than
+    /// [`CompareConfig::bnb_relative_tolerance`]: the node's problem is a restriction of its
+    /// parent's, so this proves the parent's bound was only a local solve's.
+    pub below_parent: usize,
     /// Whether the search finished (did not hit the node limit).
     pub complete: bool,
+}
+
+/// Branch and bound's multi-start nodes ([`CompareConfig::bnb_starts`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BnbMultiStart {
+    /// Starts per node.
+    pub starts: usize,
+    /// The root's bound (the lower of its single solve and its multi-start; `None` if neither
+    /// converged).
+    pub root_bound: Option<f64>,
+    /// The nodes whose multi-start relaxation was lower than their single solve (by more than
+    /// [`CompareConfig::bnb_relative_tolerance`], or converged where it did not), in solve order.
+    pub improved: Vec<ImprovedNode>,
+}
+
+/// A branch-and-bound node whose relaxation the multi-start improved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImprovedNode {
+    /// Its schedule, interval by interval: `1` motor, `0` brake (fixed), `-` free.
+    pub schedule: String,
+    /// Its depth (fixed intervals).
+    pub depth: usize,
+    /// The single solve's objective (`None` if it did not converge).
+    pub single: Option<f64>,
+    /// The multi-start's.
+    pub multistart: f64,
+    /// The start that found it.
+    pub start: String,
 }
 
 /// Everything measured at one `N`.
@@ -383,6 +436,8 @@ pub struct IntervalsReport {
     pub branch_and_bound: MethodOutcome,
     /// Branch-and-bound statistics.
     pub bnb: BnbStats,
+    /// Its multi-start nodes (`None` with one start per node).
+    pub bnb_multistart: Option<BnbMultiStart>,
     /// Diagnostic of the relaxation's local optima (not a method, not timed): the relaxed NLP
     /// (`α ∈ [0, 1]`) solved by the warm hard stage from the solution of the enumeration's best
     /// schedule. A local solve of the relaxation started at the best binary point; when it is below
@@ -410,9 +465,10 @@ pub struct MultiStartRelaxation {
     /// `(J_relaxed − J_ms)/|J_ms|`: how far above the multi-start relaxation the paper's scheme
     /// ends.
     pub relaxed_gap: Option<f64>,
-    /// Whether branch and bound's root bound (the cold relaxed objective) lies above the
-    /// multi-start relaxation by more than [`CompareConfig::bnb_relative_tolerance`]: the bound is
-    /// then only a local solve's, and branch and bound may have pruned better schedules.
+    /// Whether branch and bound's root bound (the cold relaxed objective, or
+    /// [`BnbMultiStart::root_bound`] with multi-start nodes) lies above this multi-start
+    /// relaxation by more than [`CompareConfig::bnb_relative_tolerance`]: the bound is then only a
+    /// local solve's, and branch and bound may have pruned better schedules.
     pub bnb_bound_is_local: bool,
 }
 
@@ -478,6 +534,12 @@ fn validate(config: &CompareConfig) -> Result<(), CompareError> {
         return Err(CompareError::Setting {
             field: "planner.predictor",
             reason: "the comparison fixes α through the smooth transcription's bounds: use the smooth predictor",
+        });
+    }
+    if config.bnb_starts == 0 {
+        return Err(CompareError::Setting {
+            field: "bnb_starts",
+            reason: "must be at least 1 (1: the node's single solve alone)",
         });
     }
     if config.max_bnb_nodes == 0 {
@@ -630,7 +692,7 @@ fn compare_one(
     };
 
     // 4. Branch and bound.
-    let (branch_and_bound, bnb) = if n > config.max_bnb_intervals.min(64) {
+    let (branch_and_bound, bnb, bnb_multistart) = if n > config.max_bnb_intervals.min(64) {
         (
             MethodOutcome::skipped(
                 Method::BranchAndBound,
@@ -640,9 +702,11 @@ fn compare_one(
                 ),
             ),
             BnbStats::default(),
+            None,
         )
     } else {
-        bnb::branch_and_bound(config, &mut worker)?
+        // The nodes' multi-starts run on the comparison's pool.
+        pool.install(|| bnb::branch_and_bound(config, &mut worker))?
     };
 
     let mut row = IntervalsReport {
@@ -658,6 +722,7 @@ fn compare_one(
         unsolved_schedules,
         branch_and_bound,
         bnb,
+        bnb_multistart,
         relaxed_from_reference: None,
         multistart: None,
     };
@@ -700,14 +765,7 @@ fn multistart_relaxation(
         starts: config.relaxed_starts,
         ..Default::default()
     };
-    use crate::mpc::multistart::MultiStartError;
-    let m = crate::mpc::multistart::solve(ocp, &config.planner, &multi).map_err(|e| match e {
-        MultiStartError::Plan(p) => CompareError::Plan(p),
-        MultiStartError::Settings { .. } => CompareError::Setting {
-            field: "relaxed_starts",
-            reason: "must be at least 1",
-        },
-    })?;
+    let m = crate::mpc::multistart::solve(ocp, &config.planner, &multi).map_err(from_multistart)?;
     let winner = &m.candidates[m.winner];
     let objective =
         (winner.status == Some(crate::solver::SolverStatus::Converged)).then_some(winner.objective);
@@ -716,6 +774,11 @@ fn multistart_relaxation(
         _ => None,
     };
     let relaxed_gap = rel(row.relaxed.objective, objective);
+    let root = match &row.bnb_multistart {
+        Some(b) => b.root_bound,
+        None => row.relaxed.objective,
+    };
+    let root_gap = rel(root, objective);
     Ok(Some(MultiStartRelaxation {
         objective,
         start: winner.name.clone(),
@@ -723,8 +786,22 @@ fn multistart_relaxation(
         wall_ms: m.ms,
         gap: rel(objective, row.reference),
         relaxed_gap,
-        bnb_bound_is_local: relaxed_gap.is_some_and(|g| g > config.bnb_relative_tolerance),
+        bnb_bound_is_local: root_gap.is_some_and(|g| g > config.bnb_relative_tolerance),
     }))
+}
+
+/// A multi-start's error as the comparison's (its settings are `relaxed_starts` or `bnb_starts`,
+/// checked by [`validate`] first).
+pub(crate) fn from_multistart(e: crate::mpc::multistart::MultiStartError) -> CompareError {
+    use crate::mpc::multistart::MultiStartError;
+    match e {
+        MultiStartError::Plan(p) => CompareError::Plan(p),
+        MultiStartError::AlphaBounds(b) => CompareError::AlphaBounds(b),
+        MultiStartError::Settings { .. } => CompareError::Setting {
+            field: "relaxed_starts / bnb_starts",
+            reason: "must be at least 1",
+        },
+    }
 }
 
 /// Chooses the reference optimum and fills in every method's gaps.

@@ -148,6 +148,37 @@ pub fn write_compare(dir: &Path, report: &CompareReport) -> Result<(), ReportErr
     Ok(())
 }
 
+/// The lines of branch and bound's multi-start nodes: how many node relaxations the multi-start
+/// lowered, then the first few of them (schedule `1` motor, `0` brake, `-` free).
+fn bnb_multistart_text(n: usize, b: &super::BnbMultiStart, below_parent: usize) -> String {
+    const SHOWN: usize = 6;
+    let mut s = format!(
+        "{n:>3}  {:<18} {} starts per node; {} node relaxation(s) lower by multi-start (the single solve's bound was only local there); {} node(s) below their parent's bound (that bound only local)\n",
+        "",
+        b.starts,
+        b.improved.len(),
+        below_parent
+    );
+    for node in b.improved.iter().take(SHOWN) {
+        let single = node
+            .single
+            .map_or_else(|| "not converged".to_string(), |j| format!("{j:.4}"));
+        s.push_str(&format!(
+            "{:>3}  {:<18}   node {}: {} -> {:.4} ({})\n",
+            "", "", node.schedule, single, node.multistart, node.start
+        ));
+    }
+    if b.improved.len() > SHOWN {
+        s.push_str(&format!(
+            "{:>3}  {:<18}   … {} more in compare.json\n",
+            "",
+            "",
+            b.improved.len() - SHOWN
+        ));
+    }
+    s
+}
+
 /// The report as a plain-text table, one line per `N` and method: objective, relative gap, wall
 /// time, NLPs and non-converged NLPs (for terminals and closing notes).
 pub fn format_table(report: &CompareReport) -> String {
@@ -176,6 +207,9 @@ pub fn format_table(report: &CompareReport) -> String {
                 o.nlps,
                 o.statuses.failed(),
             ));
+        }
+        if let Some(b) = &row.bnb_multistart {
+            s.push_str(&bnb_multistart_text(row.intervals, b, row.bnb.below_parent));
         }
         if let Some(m) = &row.multistart {
             s.push_str(&format!(

@@ -202,6 +202,11 @@ impl Worker {
         self.transcription.config().intervals
     }
 
+    /// The problem (its `α` bounds aside).
+    pub fn ocp(&self) -> &OcpConfig {
+        self.transcription.config()
+    }
+
     /// Offset of `α_j` in the NLP vector.
     pub fn alpha_offset(&self, j: usize) -> usize {
         self.transcription.layout().control(j)
@@ -371,5 +376,32 @@ mod tests {
         assert_eq!(a.plan.objective, b.plan.objective);
         assert_eq!(a.plan.objective, c.plan.objective);
         assert_eq!(a.iterations, c.iterations);
+    }
+
+    /// A reused solver (no rebuild) carries nothing between solves either: the same cold and warm
+    /// solves, bit for bit, whatever came before (task 1, N = 12, where a reused solver used to
+    /// alternate between two local optima).
+    #[test]
+    fn reused_solves_repeat() {
+        let s = PlannerSettings::default();
+        let ocp = OcpConfig {
+            intervals: 12,
+            ..OcpConfig::default()
+        };
+        let bits = |p: &Plan| p.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut w = Worker::new(ocp, &s, false).unwrap();
+        let a = w.solve(Schedule::default(), Start::Cold, None, &s).unwrap();
+        let fixed = Schedule::complete(12, 0b1010_0110_1101);
+        let wa = w.solve(fixed, Start::Warm, Some(&a.plan.x), &s).unwrap();
+        let b = w.solve(Schedule::default(), Start::Cold, None, &s).unwrap();
+        let wb = w.solve(fixed, Start::Warm, Some(&a.plan.x), &s).unwrap();
+        assert_eq!(bits(&a.plan), bits(&b.plan));
+        assert_eq!(a.iterations, b.iterations);
+        assert_eq!(bits(&wa.plan), bits(&wb.plan));
+        let mut fresh = Worker::new(ocp, &s, true).unwrap();
+        let f = fresh
+            .solve(Schedule::default(), Start::Cold, None, &s)
+            .unwrap();
+        assert_eq!(bits(&a.plan), bits(&f.plan));
     }
 }

@@ -192,6 +192,13 @@ pub struct ControllerSettings {
     /// warm on the step's planner and offers it as a candidate, so the loop starts from the best
     /// plan found. Default 1 (off: the paper's scheme).
     pub step0_starts: usize,
+    /// Starts of the guard's cold re-solves ([`super::multistart`]): with `K > 1`, a later step
+    /// (shrinking horizon, no tracking) whose plan is still above the guard after the restart and
+    /// the cold schemes also solves a `K`-start multi-start, re-solves its winner warm on the
+    /// step's planner and offers it as a candidate (the step keeps the best converged plan;
+    /// [`Controller::guard_multistarts`] lists them). Not run by the background worker
+    /// ([`ControllerSettings::background_candidates`]). Default 1 (off: today's cold schemes).
+    pub guard_starts: usize,
 }
 
 impl Default for ControllerSettings {
@@ -218,6 +225,7 @@ impl Default for ControllerSettings {
             step_budget: None,
             background_candidates: false,
             step0_starts: 1,
+            guard_starts: 1,
         }
     }
 }
@@ -438,6 +446,19 @@ struct Memory {
     barrier: f64,
     /// The step whose warm solve the budget cut, its iterate kept in `Controller::resume`.
     resume: Option<usize>,
+    /// The guard's multi-starts ([`ControllerSettings::guard_starts`]).
+    guard_multistarts: Vec<GuardMultiStart>,
+}
+
+/// One multi-start of the guard's cold re-solves ([`ControllerSettings::guard_starts`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuardMultiStart {
+    /// The step.
+    pub k: usize,
+    /// The lowest converged objective of its starts (`None` if none converged).
+    pub best: Option<f64>,
+    /// The winning start ([`super::multistart::StartKind::name`]).
+    pub winner: String,
 }
 
 /// The step budget's predictions, carried from one budgeted step to the next (see
@@ -478,6 +499,7 @@ impl Memory {
             preparation_budget: BudgetEstimate::default(),
             barrier: f64::NAN,
             resume: None,
+            guard_multistarts: Vec::new(),
         }
     }
 }
@@ -641,6 +663,12 @@ impl Controller {
     /// The command of the last step (its `prepare_ms` updated by a later [`Controller::prepare`]).
     pub fn last_command(&self) -> &Command {
         &self.command
+    }
+
+    /// The multi-starts the guard's cold re-solves ran since the last reset, in step order
+    /// ([`ControllerSettings::guard_starts`]).
+    pub fn guard_multistarts(&self) -> &[GuardMultiStart] {
+        &self.memory.guard_multistarts
     }
 
     /// The plan of step 0 (the paper's open-loop solution), once step 0 has run.

@@ -16,8 +16,8 @@ pub use closed_loop::{
     MpcSettings, PlannedPath, Realization, StatusCounts, StepObserver, StepRecord,
 };
 pub use controller::{
-    realize, Command, Controller, ControllerSettings, Horizon, Phases, Scheme, StepFaults,
-    Tracking, DEFAULT_PWM_HZ,
+    realize, Command, Controller, ControllerSettings, GuardMultiStart, Horizon, Phases, Scheme,
+    StepFaults, Tracking, DEFAULT_PWM_HZ,
 };
 pub use metrics::{LoopMetrics, SolveTimes};
 pub use planner::{BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart};

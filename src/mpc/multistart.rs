@@ -29,9 +29,17 @@
 //!    twice keeps the earlier plan bit for bit). With no converged start, start 0's plan is kept.
 //!
 //! `K = 1` is [`Planner::solve_cold`] itself, bit for bit.
+//!
+//! **Bounded `α`.** [`solve_bounded`] solves the problem with `α_j ∈ [l_j, u_j]` per interval
+//! (a branch-and-bound node's fixed or bounded brake inputs, `crate::compare`): every start's
+//! planner gets the bounds ([`Transcription::set_alpha_bounds`]) and every guess's `α_j` is
+//! projected into them (clamped; the solver then pushes it strictly inside by its bound push).
+//! The paper's start keeps the zero guess, whose `α = 0` the solver pushes into the bounds, as
+//! the branch and bound's single cold solve of the node does.
 
 use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{NU, NX};
+use crate::ocp::smooth::AlphaBoundsError;
 use crate::ocp::{OcpConfig, Transcription};
 use crate::solver::{Deadline, Silent, SolverStatus};
 use rayon::prelude::*;
@@ -237,6 +245,10 @@ pub enum MultiStartError {
     /// A planner could not be built or refused a start.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The bounds of `α` were rejected (not one pair per interval, not `0 ≤ l < u ≤ 1`, or a
+    /// transcription that keeps `α ∈ [0, 1]`).
+    #[error("multi-start bounds of α: {0}")]
+    AlphaBounds(#[from] AlphaBoundsError),
 }
 
 impl MultiStartSettings {
@@ -267,7 +279,25 @@ pub fn solve(
     settings: &PlannerSettings,
     multi: &MultiStartSettings,
 ) -> Result<MultiStartResult, MultiStartError> {
+    solve_bounded(config, settings, multi, &[])
+}
+
+/// [`solve`] with `α_j ∈ [bounds[j].0, bounds[j].1]` (module docs, *Bounded `α`*); `bounds` holds
+/// one pair per interval, or none for `[0, 1]` everywhere.
+pub fn solve_bounded(
+    config: OcpConfig,
+    settings: &PlannerSettings,
+    multi: &MultiStartSettings,
+    bounds: &[(f64, f64)],
+) -> Result<MultiStartResult, MultiStartError> {
     multi.validate()?;
+    if !bounds.is_empty() && bounds.len() != config.intervals {
+        return Err(AlphaBoundsError::NoSuchInterval {
+            interval: bounds.len() - 1,
+            intervals: config.intervals,
+        }
+        .into());
+    }
     let begin = Instant::now();
     let kinds = StartKind::sequence(multi.starts);
     let deadline = multi
@@ -277,15 +307,15 @@ pub fn solve(
         .par_iter()
         .enumerate()
         .map(|(i, &kind)| {
-            run_start(
-                config,
-                settings,
-                multi.seed,
+            let start = Start {
+                seed: multi.seed,
                 kind,
-                deadline.filter(|_| i > 0),
-            )
+                deadline: deadline.filter(|_| i > 0),
+                bounds,
+            };
+            run_start(config, settings, &start)
         })
-        .collect::<Result<_, PlanError>>()?;
+        .collect::<Result<_, MultiStartError>>()?;
     let candidates: Vec<Candidate> = kinds
         .iter()
         .zip(&outcomes)
@@ -309,34 +339,62 @@ pub fn solve(
     })
 }
 
+/// What one start runs.
+struct Start<'a> {
+    /// [`MultiStartSettings::seed`].
+    seed: u64,
+    kind: StartKind,
+    deadline: Option<Deadline>,
+    /// The bounds of `α` ([`solve_bounded`]; empty for `[0, 1]`).
+    bounds: &'a [(f64, f64)],
+}
+
 /// One start on a planner of its own; `None` when the deadline has passed before it began.
 fn run_start(
     config: OcpConfig,
     settings: &PlannerSettings,
-    seed: u64,
-    kind: StartKind,
-    deadline: Option<Deadline>,
-) -> Result<Option<Plan>, PlanError> {
+    start: &Start<'_>,
+) -> Result<Option<Plan>, MultiStartError> {
+    let Start {
+        seed,
+        kind,
+        deadline,
+        bounds,
+    } = *start;
     if deadline.is_some_and(|d| d.passed(Instant::now())) {
         return Ok(None);
     }
     let mut planner = Planner::new(config, settings)?;
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        planner.transcription_mut().set_alpha_bounds(j, lo, hi)?;
+    }
     planner.set_deadline(deadline);
     let observer = &mut Silent;
     let plan = match kind {
         StartKind::Paper => planner.solve_cold(settings, observer)?,
         StartKind::Rescaled => {
             let t = planner.transcription();
-            let x0 = t.zero_guess();
+            let mut x0 = t.zero_guess();
+            project_alphas(t, bounds, &mut x0);
             let factors = rescaled_rows(t);
             planner.solve_scheme_from(&settings.scheme, &x0, &factors, observer)?
         }
         _ => {
-            let x0 = guess(planner.transcription(), kind, seed);
+            let mut x0 = guess(planner.transcription(), kind, seed);
+            project_alphas(planner.transcription(), bounds, &mut x0);
             planner.solve_scheme_from(&settings.scheme, &x0, &[], observer)?
         }
     };
     Ok(Some(plan))
+}
+
+/// Clamps every `α_j` of the guess `x` into `bounds[j]` (nothing for empty bounds).
+fn project_alphas(t: &dyn Transcription, bounds: &[(f64, f64)], x: &mut [f64]) {
+    let layout = t.layout();
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        let c = layout.control(j);
+        x[c] = x[c].clamp(lo, hi);
+    }
 }
 
 /// A start's summary.

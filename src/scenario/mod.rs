@@ -487,6 +487,11 @@ pub struct MpcTable {
     /// `K`-start multi-start at the first step, shrinking horizon without tracking): see
     /// [`crate::mpc::ControllerSettings::step0_starts`]. At least 1.
     pub step0_starts: usize,
+    /// Starts of the guard's cold re-solves (default `1`: the paper's cold schemes alone; `K > 1`
+    /// also runs a `K`-start multi-start at a later step whose plan is still above the guard,
+    /// shrinking horizon without tracking): see
+    /// [`crate::mpc::ControllerSettings::guard_starts`]. At least 1.
+    pub guard_starts: usize,
     /// `"converged"` (default: every step solved to convergence) or `"rti"` (the real-time
     /// iteration: a plan prepared for the predicted state, corrected for the measured one by one
     /// back-substitution; [`crate::mpc::controller::rti`]).
@@ -539,6 +544,7 @@ impl Default for MpcTable {
             step_budget_ms: None,
             background_candidates: false,
             step0_starts: 1,
+            guard_starts: 1,
             scheme: crate::mpc::Scheme::Converged,
             rti_iterations: 0,
             rti_barrier: None,
@@ -579,12 +585,13 @@ impl MpcTable {
             }
         }
         finite("mpc.friction_margin", self.friction_margin)?;
-        if self.step0_starts == 0 {
-            return Err(Invalid::new(
-                "mpc.step0_starts",
-                self.step0_starts,
-                "at least one start is needed",
-            ));
+        for (key, starts) in [
+            ("mpc.step0_starts", self.step0_starts),
+            ("mpc.guard_starts", self.guard_starts),
+        ] {
+            if starts == 0 {
+                return Err(Invalid::new(key, starts, "at least one start is needed"));
+            }
         }
         if !(0.0..1.0).contains(&self.friction_margin) {
             return Err(Invalid::new(

@@ -70,6 +70,7 @@ pub fn controller_settings(s: &Scenario) -> ControllerSettings {
         scheme: s.mpc.scheme,
         background_candidates: s.mpc.background_candidates,
         step0_starts: s.mpc.step0_starts,
+        guard_starts: s.mpc.guard_starts,
         rti_iterations: Some(s.mpc.rti_iterations),
         rti_barrier: s.mpc.rti_barrier,
         tracking: s

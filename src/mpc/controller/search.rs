@@ -5,7 +5,7 @@
 //! [`StepSolves`] holds disjoint borrows of the controller's fields, so the candidates run without
 //! a copy of the settings and a warm step allocates nothing.
 
-use super::{background, shift, ControllerSettings, Horizon, Memory};
+use super::{background, shift, ControllerSettings, GuardMultiStart, Horizon, Memory};
 use crate::mpc::closed_loop::{MpcError, StatusCounts};
 use crate::mpc::planner::{Plan, Planner, PlannerSettings, WarmStart};
 use crate::solver::{Silent, SolverStatus};
@@ -231,7 +231,12 @@ impl StepSolves<'_> {
             self.cold_schemes()?;
         }
         if self.memory.k == 0 && in_time(self.planner) {
-            self.step0_multistart()?;
+            self.multistart_candidate(self.controller.step0_starts)?;
+        } else if run_schemes
+            && in_time(self.planner)
+            && self.search.above_guard(guard, self.memory.prev.as_ref())
+        {
+            self.multistart_candidate(self.controller.guard_starts)?;
         }
         if self.search.chosen.is_none() && run_schemes && in_time(self.planner) {
             // Both cold candidates failed: the planner's rescue schemes before a fallback.
@@ -274,11 +279,11 @@ impl StepSolves<'_> {
 }
 
 impl StepSolves<'_> {
-    /// The first step's multi-start ([`ControllerSettings::step0_starts`]): its winner, re-solved
-    /// warm on the step's planner (so that the planner holds the plan it offers), is a candidate.
-    /// Shrinking horizon without tracking only (a fresh planner has no tracking term).
-    fn step0_multistart(&mut self) -> Result<(), MpcError> {
-        let starts = self.controller.step0_starts;
+    /// The multi-start of the first step ([`ControllerSettings::step0_starts`]) or of the guard's
+    /// cold re-solves ([`ControllerSettings::guard_starts`], recorded in the memory): its winner,
+    /// re-solved warm on the step's planner (so that the planner holds the plan it offers), is a
+    /// candidate. Shrinking horizon without tracking only (a fresh planner has no tracking term).
+    fn multistart_candidate(&mut self, starts: usize) -> Result<(), MpcError> {
         if starts <= 1
             || self.controller.tracking.is_some()
             || self.controller.horizon != Horizon::Shrinking
@@ -293,6 +298,21 @@ impl StepSolves<'_> {
         let Ok(m) = crate::mpc::multistart::solve(config, self.settings, &multi) else {
             return Ok(());
         };
+        if self.memory.k > 0 {
+            let converged = |c: &&crate::mpc::multistart::Candidate| {
+                c.status == Some(SolverStatus::Converged) && c.objective.is_finite()
+            };
+            self.memory.guard_multistarts.push(GuardMultiStart {
+                k: self.memory.k,
+                best: m
+                    .candidates
+                    .iter()
+                    .filter(converged)
+                    .map(|c| c.objective)
+                    .reduce(f64::min),
+                winner: m.candidates[m.winner].name.clone(),
+            });
+        }
         if m.winner == 0 {
             return Ok(()); // the paper's start: the cold scheme's plan, already a candidate
         }
