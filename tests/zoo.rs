@@ -192,8 +192,8 @@ fn the_rescue_schemes_solve_what_the_papers_scheme_does_not() {
             ..slipmpc::jobs::planner_settings(s)
         };
         let solve = |settings: &slipmpc::mpc::PlannerSettings| {
-            // A fresh planner each: the solver's memory (its last regularisation) carries over
-            // between solves of one planner.
+            // A planner each (one planner would do: a cold solve carries nothing from the
+            // planner's history, `tests/determinism.rs`).
             let mut planner = slipmpc::mpc::Planner::new(cfg, settings).unwrap();
             planner
                 .solve_cold(settings, &mut slipmpc::solver::Silent)

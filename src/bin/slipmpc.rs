@@ -218,6 +218,12 @@ struct ZooArgs {
     /// every row and in zoo.json.
     #[arg(long, value_name = "mpc.KEY=VALUE")]
     set: Vec<slipmpc::jobs::zoo::MpcOverride>,
+    /// Instead of the closed loops: every case's open-loop problem with one start (the paper's
+    /// scheme) and with K starts (multi-start, seed 0); writes OUT/zoo-starts.csv and prints both
+    /// objectives, the improvement and the winning start per case (the committed table:
+    /// docs/zoo-starts.csv, K = 32).
+    #[arg(long, value_name = "K")]
+    starts: Option<NonZeroUsize>,
     #[command(flatten)]
     output: Output,
 }
@@ -957,6 +963,20 @@ fn zoo(args: &ZooArgs) -> CliResult {
         plots: args.plots,
         set: args.set.clone(),
     };
+    if let Some(k) = args.starts {
+        use slipmpc::jobs::zoo_starts;
+        let output = args.output;
+        let rows = zoo_starts::zoo_starts(&options, &args.out, k.get(), &|r| {
+            output.note(format_args!("{} done", r.case));
+        })?;
+        return args.output.print(&rows, || {
+            format!(
+                "{}wrote {}/zoo-starts.csv\n",
+                zoo_starts::format_starts_table(&rows),
+                args.out.display()
+            )
+        });
+    }
     let progress = ZooProgress {
         output: args.output,
     };

@@ -5,7 +5,8 @@
 //! * [`run`]: the closed-loop MPC on the plant, the main job (`slipmpc run`);
 //! * [`best`]: the best-known objective of every shipped problem, `docs/best-known.csv` (`slipmpc best`);
 //! * [`robot`]: the derived model of any robot (`slipmpc robot`);
-//! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`).
+//! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`);
+//! * [`zoo_starts`]: the zoo's open-loop problems with one start and with `K` (`slipmpc zoo --starts K`).
 //!
 //! The binary only parses arguments and prints; the outputs are written by the library (these jobs,
 //! [`crate::sweep`], [`crate::compare`], [`crate::report`]), atomically.
@@ -16,6 +17,7 @@ pub mod run;
 pub mod simulate;
 pub mod solve;
 pub mod zoo;
+pub mod zoo_starts;
 
 // The scenario's settings (`scenario::settings`), the jobs' inputs, also reachable from here.
 pub use crate::scenario::settings::{
