@@ -37,8 +37,14 @@ fn at_n4_multistart_nodes_reach_the_enumerations_best_schedule() {
     assert!(row.bnb.complete);
     let m = row.bnb_multistart.as_ref().unwrap();
     assert_eq!(m.starts, 8);
-    // Each node solve is the single solve and 8 starts.
-    assert_eq!(row.branch_and_bound.nlps, 9 * row.bnb.nodes);
+    // Each node solve is the single solve and 8 starts, or 7 where the brake start is the zero
+    // guess (nothing fixed on: a duplicate of the paper's start, not run).
+    let nodes = row.bnb.nodes;
+    let nlps = row.branch_and_bound.nlps;
+    assert!(
+        (8 * nodes..9 * nodes).contains(&nlps),
+        "{nlps} NLPs, {nodes} nodes"
+    );
 }
 
 #[test]

@@ -83,3 +83,35 @@ fn bad_settings_are_errors_that_name_the_setting() {
         assert!(e.to_string().contains(field), "{e}");
     }
 }
+
+#[test]
+fn the_brake_start_is_the_papers_first_attempt_and_is_not_run() {
+    // The zero guess has α = 0: the brake start's solve would be the paper's scheme from the
+    // paper's start, bit for bit, so the multi-start does not run it (its plan could never win).
+    let ps = PlannerSettings::default();
+    for cfg in [OcpConfig::default(), OcpConfig::paper_task2()] {
+        let mut planner = slipmpc::mpc::Planner::new(cfg, &ps).unwrap();
+        let zero = planner.transcription().zero_guess();
+        let paper = planner
+            .solve_scheme(&ps.scheme, &mut slipmpc::solver::Silent)
+            .unwrap();
+        let from = planner
+            .solve_scheme_from(&ps.scheme, &zero, &[], &mut slipmpc::solver::Silent)
+            .unwrap();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&paper.x), bits(&from.x));
+        let multi = MultiStartSettings {
+            starts: 8,
+            ..MultiStartSettings::default()
+        };
+        let m = multistart::solve(cfg, &ps, &multi).unwrap();
+        let brake = m
+            .candidates
+            .iter()
+            .find(|c| c.start == StartKind::Brake)
+            .unwrap();
+        assert!(brake.duplicate && !brake.skipped && brake.status.is_none());
+        assert!(!m.budget_hit);
+        assert_eq!(m.candidates.iter().filter(|c| c.duplicate).count(), 1);
+    }
+}

@@ -568,7 +568,11 @@ fn solve(args: &SolveArgs) -> CliResult {
                 m.winner
             );
             for c in &m.candidates {
-                let status = c.status.map_or("skipped", |st| st.name());
+                let status = match (c.status, c.duplicate) {
+                    (Some(st), _) => st.name(),
+                    (None, true) => "= paper's",
+                    (None, false) => "skipped",
+                };
                 let _ = writeln!(
                     t,
                     "    {:<13} {:<15} J = {:<12.6} defect {:.1e} {:>5} it {:8.1} ms",

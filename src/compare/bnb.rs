@@ -128,13 +128,12 @@ fn node_multistart(
         iterations: single.iterations,
         plan: single.plan,
     };
-    for c in m.candidates.iter().filter(|c| !c.skipped) {
+    // The starts that ran (none is skipped without a budget; a duplicate of start 0 is not run).
+    for status in m.candidates.iter().filter_map(|c| c.status) {
         merged.nlps += 1;
-        merged.iterations += c.iterations;
-        merged
-            .statuses
-            .add(c.status.unwrap_or(SolverStatus::TimeLimit));
+        merged.statuses.add(status);
     }
+    merged.iterations += m.candidates.iter().map(|c| c.iterations).sum::<usize>();
     let winner = &m.candidates[m.winner];
     let ms_ok = winner.status == Some(SolverStatus::Converged) && winner.objective.is_finite();
     let single_ok =

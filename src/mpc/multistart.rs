@@ -23,7 +23,14 @@
 //!    ([`Candidate::skipped`]). Start 0 is never cut, so the result is never worse than the
 //!    single start's. When the budget is hit the answer depends on timing
 //!    ([`MultiStartResult::budget_hit`] says so); when it is not, it does not.
-//! 4. **Choice.** Among the converged plans (each within the planner's defect tolerance), the
+//! 4. **Duplicates.** A start whose guess (projected into the bounds) is the zero guess itself and
+//!    whose rows keep their weights (in practice [`StartKind::Brake`] without bounds: the zero
+//!    guess already has `α = 0`) would solve the paper's scheme from the paper's start, the first
+//!    attempt of start 0 (bit for bit: `tests/multistart.rs`). Its plan would equal start 0's
+//!    when that attempt converged, and is not converged otherwise, so it can never win; it is not
+//!    run ([`Candidate::duplicate`]; measured: 28 of task 1's 282 iterations of 8 starts, 39 of
+//!    task 2's 393).
+//! 5. **Choice.** Among the converged plans (each within the planner's defect tolerance), the
 //!    lowest objective wins; a later start must beat an earlier one by more than
 //!    a relative [`TIE_TOLERANCE`] (ties go to the lower start index, so the same optimum found
 //!    twice keeps the earlier plan bit for bit). With no converged start, start 0's plan is kept.
@@ -205,6 +212,9 @@ pub struct Candidate {
     pub ms: f64,
     /// Whether the start was not run because the budget had passed.
     pub skipped: bool,
+    /// Whether the start was not run because its solve is the first attempt of start 0's (module
+    /// docs, step 4).
+    pub duplicate: bool,
 }
 
 /// The result of a multi-start solve.
@@ -303,7 +313,7 @@ pub fn solve_bounded(
     let deadline = multi
         .budget
         .map(|b| Deadline::new(begin + b, Duration::ZERO));
-    let outcomes: Vec<Option<Plan>> = kinds
+    let outcomes: Vec<Outcome> = kinds
         .par_iter()
         .enumerate()
         .map(|(i, &kind)| {
@@ -319,17 +329,15 @@ pub fn solve_bounded(
     let candidates: Vec<Candidate> = kinds
         .iter()
         .zip(&outcomes)
-        .map(|(&kind, plan)| candidate(kind, plan.as_ref()))
+        .map(|(&kind, outcome)| candidate(kind, outcome))
         .collect();
     let winner = choose(&candidates);
     let budget_hit = candidates
         .iter()
         .any(|c| c.skipped || c.status == Some(SolverStatus::TimeLimit));
-    let plan = outcomes
-        .into_iter()
-        .nth(winner)
-        .flatten()
-        .expect("start 0 always runs and the winner ran");
+    let Some(Outcome::Ran(plan)) = outcomes.into_iter().nth(winner) else {
+        unreachable!("start 0 always runs and the winner ran");
+    };
     Ok(MultiStartResult {
         plan,
         winner,
@@ -349,12 +357,22 @@ struct Start<'a> {
     bounds: &'a [(f64, f64)],
 }
 
-/// One start on a planner of its own; `None` when the deadline has passed before it began.
+/// What became of one start.
+enum Outcome {
+    /// It ran and ended with this plan.
+    Ran(Plan),
+    /// The deadline had passed before it began.
+    Skipped,
+    /// Its solve is start 0's first attempt (module docs, step 4).
+    Duplicate,
+}
+
+/// One start on a planner of its own.
 fn run_start(
     config: OcpConfig,
     settings: &PlannerSettings,
     start: &Start<'_>,
-) -> Result<Option<Plan>, MultiStartError> {
+) -> Result<Outcome, MultiStartError> {
     let Start {
         seed,
         kind,
@@ -362,7 +380,7 @@ fn run_start(
         bounds,
     } = *start;
     if deadline.is_some_and(|d| d.passed(Instant::now())) {
-        return Ok(None);
+        return Ok(Outcome::Skipped);
     }
     let mut planner = Planner::new(config, settings)?;
     for (j, &(lo, hi)) in bounds.iter().enumerate() {
@@ -380,12 +398,21 @@ fn run_start(
             planner.solve_scheme_from(&settings.scheme, &x0, &factors, observer)?
         }
         _ => {
-            let mut x0 = guess(planner.transcription(), kind, seed);
-            project_alphas(planner.transcription(), bounds, &mut x0);
+            let t = planner.transcription();
+            let mut x0 = guess(t, kind, seed);
+            project_alphas(t, bounds, &mut x0);
+            let zero = t.zero_guess();
+            if x0
+                .iter()
+                .zip(&zero)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                return Ok(Outcome::Duplicate);
+            }
             planner.solve_scheme_from(&settings.scheme, &x0, &[], observer)?
         }
     };
-    Ok(Some(plan))
+    Ok(Outcome::Ran(plan))
 }
 
 /// Clamps every `α_j` of the guess `x` into `bounds[j]` (nothing for empty bounds).
@@ -398,9 +425,9 @@ fn project_alphas(t: &dyn Transcription, bounds: &[(f64, f64)], x: &mut [f64]) {
 }
 
 /// A start's summary.
-fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
-    match plan {
-        Some(p) => Candidate {
+fn candidate(start: StartKind, outcome: &Outcome) -> Candidate {
+    match outcome {
+        Outcome::Ran(p) => Candidate {
             start,
             name: start.name(),
             status: Some(p.status()),
@@ -409,8 +436,9 @@ fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
             iterations: p.result.iterations,
             ms: p.result.time.as_secs_f64() * 1e3,
             skipped: false,
+            duplicate: false,
         },
-        None => Candidate {
+        Outcome::Skipped | Outcome::Duplicate => Candidate {
             start,
             name: start.name(),
             status: None,
@@ -418,7 +446,8 @@ fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
             max_defect: f64::NAN,
             iterations: 0,
             ms: 0.0,
-            skipped: true,
+            skipped: matches!(outcome, Outcome::Skipped),
+            duplicate: matches!(outcome, Outcome::Duplicate),
         },
     }
 }
@@ -646,6 +675,7 @@ mod tests {
             iterations: 0,
             ms: 0.0,
             skipped: false,
+            duplicate: false,
         };
         use SolverStatus::*;
         let cs = [
