@@ -76,3 +76,23 @@ fn a_push_fires_the_guards_multistart_and_the_best_converged_plan_is_kept() {
         ra[push_at].1
     );
 }
+
+#[test]
+fn the_scenario_key_reaches_the_controller_and_zero_starts_is_an_error_naming_it() {
+    use slipmpc::scenario::Scenario;
+    use std::path::Path;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-line.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // The key goes on the line after the file's `[mpc]` header (its comment included).
+    let header = text
+        .lines()
+        .find(|l| l.starts_with("[mpc]"))
+        .expect("an [mpc] table");
+    let with = |k: usize| text.replacen(header, &format!("{header}\nguard_starts = {k}"), 1);
+    let s = Scenario::from_toml(&with(8), &path).unwrap();
+    assert_eq!(slipmpc::jobs::mpc_settings(&s).controller.guard_starts, 8);
+    let e = Scenario::from_toml(&with(0), &path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mpc.guard_starts") && e.contains('0'), "{e}");
+}

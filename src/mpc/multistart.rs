@@ -338,6 +338,7 @@ pub fn solve_bounded(
     let Some(Outcome::Ran(plan)) = outcomes.into_iter().nth(winner) else {
         unreachable!("start 0 always runs and the winner ran");
     };
+    let plan = *plan;
     Ok(MultiStartResult {
         plan,
         winner,
@@ -359,8 +360,8 @@ struct Start<'a> {
 
 /// What became of one start.
 enum Outcome {
-    /// It ran and ended with this plan.
-    Ran(Plan),
+    /// It ran and ended with this plan (boxed: the other outcomes carry nothing).
+    Ran(Box<Plan>),
     /// The deadline had passed before it began.
     Skipped,
     /// Its solve is start 0's first attempt (module docs, step 4).
@@ -412,7 +413,7 @@ fn run_start(
             planner.solve_scheme_from(&settings.scheme, &x0, &[], observer)?
         }
     };
-    Ok(Outcome::Ran(plan))
+    Ok(Outcome::Ran(Box::new(plan)))
 }
 
 /// Clamps every `α_j` of the guess `x` into `bounds[j]` (nothing for empty bounds).
