@@ -6,7 +6,8 @@
 //! * [`best`]: the best-known objective of every shipped problem, `docs/best-known.csv` (`slipmpc best`);
 //! * [`robot`]: the derived model of any robot (`slipmpc robot`);
 //! * [`trajectory`]: the plant's log as `trajectory.csv` / `simulation.csv` (per-contact columns);
-//! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`).
+//! * [`zoo`]: every robot of `scenarios/robots/` × floor × task, open and closed loop (`slipmpc zoo`);
+//! * [`zoo_starts`]: the zoo's open-loop problems with one start and with `K` (`slipmpc zoo --starts K`).
 //!
 //! The binary only parses arguments and prints; the outputs are written by the library (these jobs,
 //! [`crate::sweep`], [`crate::compare`], [`crate::report`]), atomically.
@@ -18,6 +19,7 @@ pub mod simulate;
 pub mod solve;
 pub mod trajectory;
 pub mod zoo;
+pub mod zoo_starts;
 
 // The scenario's settings (`scenario::settings`), the jobs' inputs, also reachable from here.
 pub use crate::scenario::settings::{
