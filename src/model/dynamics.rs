@@ -97,22 +97,372 @@ pub fn kinetic_energy(p: &Params, z: &[f64; NX]) -> f64 {
     0.5 * (3..NX).map(|i| md[i - 3] * z[i] * z[i]).sum::<f64>()
 }
 
-/// Smoothed Coulomb friction `−μ_d N v / sqrt(|v|² + ε²)` (MODEL.md §3).
+/// Smoothed Coulomb friction `−μ_d N v / sqrt(|v|² + ε²)` (MODEL.md §3), `N` the two-wheel
+/// equivalent's load ([`Params::normal_load`]); [`Field::smooth_friction`] is a contact's own.
 pub fn smooth_friction<T: Scalar>(p: &Params, v: Vec2<T>, eps: f64) -> Vec2<T> {
     let scale = (v[0] * v[0] + v[1] * v[1] + eps * eps).sqrt().recip() * (-p.sliding_force());
     [v[0] * scale, v[1] * scale]
 }
 
-/// The optimiser's vector field: Eq. 1 with the smooth friction law on both wheels and the embedded
-/// torque of Eq. 20. `control = [α, u1, u2]`.
+/// The optimiser's vector field: Eq. 1 with the smooth friction law on every wheel contact and
+/// the embedded torque of Eq. 20. `control = [α, u1, u2]`. For any robot of [`Params`] (the
+/// paper's two-wheeler or a wheel set): [`Field::of`]`(p)`[`.smooth_dynamics`](Field::smooth_dynamics).
+/// A hot loop keeps the [`Field`] (it is built once per parameter change).
 pub fn smooth_dynamics<T: Scalar>(p: &Params, z: &[T; NX], control: &[T; 3], eps: f64) -> [T; NX] {
-    let torque = [
-        embedded_torque(p, control[0], control[1], z[idx::W1]),
-        embedded_torque(p, control[0], control[2], z[idx::W2]),
-    ];
-    let [v1, v2] = slip_velocities(p, z);
-    let forces = [smooth_friction(p, v1, eps), smooth_friction(p, v2, eps)];
-    state_derivative(p, z, torque, forces)
+    Field::of(p).smooth_dynamics(z, control, eps)
+}
+
+/// Most wheel contacts of a [`Field`].
+pub const FIELD_WHEELS: usize = super::robot::MAX_WHEELS;
+
+/// One wheel contact of a [`Field`]: its Jacobian rows (MODEL.md §8) and sliding force.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FieldWheel {
+    /// The rows of `J_i` on `(vx, vy, ω)`: `[[cos β, sin β, a sin β − b cos β],
+    /// [−sin β, cos β, b sin β + a cos β]]`, `(a, b)` the contact's position from the CoM.
+    pub body: [[f64; 3]; 2],
+    /// Radius `r_i`: row 0's entry on the wheel's spin DOF.
+    pub radius: f64,
+    /// The wheel's spin DOF (0 or 1).
+    pub dof: usize,
+    /// `μ_d N_i` (its own static load).
+    pub sliding_force: f64,
+}
+
+impl FieldWheel {
+    /// The wheel at `(a, b)` from the CoM with heading `β`.
+    fn new(position: [f64; 2], heading: f64, radius: f64, dof: usize, sliding_force: f64) -> Self {
+        let [a, b] = position;
+        // sin_cos(0) = (0, 1) exactly: the paper's rows are [1, 0, −b], [−0, 1, a].
+        let (s, c) = heading.sin_cos();
+        Self {
+            body: [[c, s, a * s - b * c], [-s, c, b * s + a * c]],
+            radius,
+            dof,
+            sliding_force,
+        }
+    }
+
+    /// Slip velocity `v_ri = J_i ν` at state `z`.
+    #[inline]
+    pub fn slip<T: Scalar>(&self, z: &[T; NX]) -> Vec2<T> {
+        let (vx, vy, om) = (z[idx::VX], z[idx::VY], z[idx::OMEGA]);
+        let [r0, r1] = &self.body;
+        [
+            vx * r0[0] + vy * r0[1] + om * r0[2] + z[idx::W1 + self.dof] * self.radius,
+            vx * r1[0] + vy * r1[1] + om * r1[2],
+        ]
+    }
+}
+
+/// The vector field of the optimiser for any robot of the paper's sizes (`nx = 8`, `nu = 3`: two
+/// spin DOFs, one motor on each, one brake channel over both), as a `Copy` fixed-capacity view:
+/// the chassis inertias, the brake, and per wheel contact its Jacobian rows and sliding force
+/// (casters carry load and no tangential force, so they do not appear).
+///
+/// ```text
+/// M ν' = h(ν) + B τ + Σ_i J_iᵀ F_i,   h = [m ω vy, −m ω vx, 0, 0, 0],   (B τ)_{3+d} = τ_d
+/// v_ri = J_i ν,   F_i = −μ_d N_i v_ri / sqrt(|v_ri|² + ε²),   τ_d = α u_d + (1 − α) u_brake(w_d)
+/// ```
+///
+/// [`Field::of`] builds it from [`Params`]: the paper's robot (contacts `(0, ∓L)`, `β = 0`, `N`
+/// each) or its wheel set ([`Params::wheels`]). The paper's robot goes through the same loop; its
+/// sums are written in the order of the two-wheel formulas, so its numbers are those of Eq. 1 to
+/// the last bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Field {
+    /// Total mass `m`.
+    pub mass: f64,
+    /// Yaw inertia `I` about the CoM.
+    pub yaw_inertia: f64,
+    /// Spin inertia of DOF 1 and DOF 2.
+    pub spin_inertia: [f64; 2],
+    /// Brake gain `K_b`.
+    pub brake_gain: f64,
+    /// Brake saturation torque (Eq. 8's `u_max`).
+    pub brake_saturation: f64,
+    /// Torque limit of motor 1 and motor 2 (Eq. 7's `u_max`; the controls' bounds).
+    pub torque_limit: [f64; 2],
+    count: usize,
+    wheels: [FieldWheel; FIELD_WHEELS],
+}
+
+impl Field {
+    /// The field of the robot of `p` (type docs).
+    pub fn of(p: &Params) -> Self {
+        let mut wheels = [FieldWheel::default(); FIELD_WHEELS];
+        let mut count = 0;
+        let (spin_inertia, brake_saturation, torque_limit) = match &p.wheels {
+            None => {
+                let (r, l, f) = (p.wheel_radius, p.half_track, p.sliding_force());
+                wheels[0] = FieldWheel::new([0.0, -l], 0.0, r, 0, f);
+                wheels[1] = FieldWheel::new([0.0, l], 0.0, r, 1, f);
+                count = 2;
+                ([p.spin_inertia(); 2], p.torque_limit, [p.torque_limit; 2])
+            }
+            Some(set) => {
+                for c in set.contacts() {
+                    if let Some((radius, heading, dof)) = c.wheel {
+                        let f = p.mu_dynamic * c.load;
+                        wheels[count] = FieldWheel::new(c.position, heading, radius, dof, f);
+                        count += 1;
+                    }
+                }
+                (set.spin_inertia, set.brake_saturation, set.torque_limit)
+            }
+        };
+        Self {
+            mass: p.total_mass(),
+            yaw_inertia: p.yaw_inertia(),
+            spin_inertia,
+            brake_gain: p.brake_gain,
+            brake_saturation,
+            torque_limit,
+            count,
+            wheels,
+        }
+    }
+
+    /// The wheel contacts.
+    #[inline]
+    pub fn wheels(&self) -> &[FieldWheel] {
+        &self.wheels[..self.count]
+    }
+
+    /// Brake torque on a DOF spinning at `w` (Eq. 8): `−K_b w`, saturated at the saturation torque.
+    #[inline]
+    pub fn brake_torque<T: Scalar>(&self, w: T) -> T {
+        let ws = self.brake_saturation / self.brake_gain;
+        if w.re() > ws {
+            T::from(-self.brake_saturation)
+        } else if w.re() < -ws {
+            T::from(self.brake_saturation)
+        } else {
+            w * (-self.brake_gain)
+        }
+    }
+
+    /// The embedded DOF torques of Eq. 20, `τ_d = α u_d + (1 − α) u_brake(w_d)`.
+    #[inline]
+    pub fn torques<T: Scalar>(&self, z: &[T; NX], control: &[T; 3]) -> [T; 2] {
+        let one = T::from(1.0);
+        [
+            control[0] * control[1] + (one - control[0]) * self.brake_torque(z[idx::W1]),
+            control[0] * control[2] + (one - control[0]) * self.brake_torque(z[idx::W2]),
+        ]
+    }
+
+    /// Smoothed Coulomb friction of wheel `i` at slip `v`: `−μ_d N_i v / sqrt(|v|² + ε²)`.
+    #[inline]
+    pub fn smooth_friction<T: Scalar>(&self, i: usize, v: Vec2<T>, eps: f64) -> Vec2<T> {
+        let fd = self.wheels[i].sliding_force;
+        let scale = (v[0] * v[0] + v[1] * v[1] + eps * eps).sqrt().recip() * (-fd);
+        [v[0] * scale, v[1] * scale]
+    }
+
+    /// Squared slip speed summed over the wheels, `S(z) = Σ_i |v_ri|²` (the slip cost of Eq. 25).
+    #[inline]
+    pub fn slip_cost<T: Scalar>(&self, z: &[T; NX]) -> T {
+        let mut s = T::from(0.0);
+        for w in self.wheels() {
+            let v = w.slip(z);
+            s += v[0] * v[0];
+            s += v[1] * v[1];
+        }
+        s
+    }
+
+    /// Generalised accelerations `ν' = M⁻¹ (h(ν) + B τ + Σ_i J_iᵀ F_i)` for given DOF torques and
+    /// wheel forces (`forces[i]` of wheel `i`).
+    pub fn accelerations<T: Scalar>(
+        &self,
+        z: &[T; NX],
+        torque: [T; 2],
+        forces: &[Vec2<T>],
+    ) -> [T; 5] {
+        let (vx, vy, om) = (z[idx::VX], z[idx::VY], z[idx::OMEGA]);
+        let zero = T::from(0.0);
+        let (mut fx, mut fy, mut mz) = (zero, zero, zero);
+        let mut spin = torque;
+        for (w, f) in self.wheels().iter().zip(forces) {
+            let [r0, r1] = &w.body;
+            fx += f[0] * r0[0] + f[1] * r1[0];
+            fy += f[0] * r0[1] + f[1] * r1[1];
+            mz += f[0] * r0[2] + f[1] * r1[2];
+            spin[w.dof] += f[0] * w.radius;
+        }
+        let m = self.mass;
+        [
+            om * vy + fx * (1.0 / m),
+            -(om * vx) + fy * (1.0 / m),
+            mz * (1.0 / self.yaw_inertia),
+            spin[0] * (1.0 / self.spin_inertia[0]),
+            spin[1] * (1.0 / self.spin_inertia[1]),
+        ]
+    }
+
+    /// Full state derivative `z'` from the pose kinematics and the generalised accelerations.
+    pub fn state_derivative<T: Scalar>(
+        &self,
+        z: &[T; NX],
+        torque: [T; 2],
+        forces: &[Vec2<T>],
+    ) -> [T; NX] {
+        let (s, c) = z[idx::THETA].sin_cos();
+        let (vx, vy) = (z[idx::VX], z[idx::VY]);
+        let a = self.accelerations(z, torque, forces);
+        [
+            vx * c - vy * s,
+            vx * s + vy * c,
+            z[idx::OMEGA],
+            a[0],
+            a[1],
+            a[2],
+            a[3],
+            a[4],
+        ]
+    }
+
+    /// The smooth wheel forces at `z` into `out[..wheels]`.
+    #[inline]
+    pub fn smooth_forces<T: Scalar>(
+        &self,
+        z: &[T; NX],
+        eps: f64,
+        out: &mut [Vec2<T>; FIELD_WHEELS],
+    ) {
+        for (i, w) in self.wheels().iter().enumerate() {
+            out[i] = self.smooth_friction(i, w.slip(z), eps);
+        }
+    }
+
+    /// The optimiser's vector field (type docs): the smooth law on every wheel and the embedded
+    /// torques of `control = [α, u1, u2]`.
+    pub fn smooth_dynamics<T: Scalar>(&self, z: &[T; NX], control: &[T; 3], eps: f64) -> [T; NX] {
+        let mut forces = [[T::from(0.0); 2]; FIELD_WHEELS];
+        self.smooth_forces(z, eps, &mut forces);
+        self.state_derivative(z, self.torques(z, control), &forces[..self.count])
+    }
+}
+
+/// Robots of every layout for the derivative tests: the paper's (2 contacts), a caster robot
+/// (2 wheels and a caster behind, the CoM off the axle), a four-wheel skid-steer (one wheel
+/// slightly toed in, so that the heading terms are exercised) and a six-wheel skid-steer, each with
+/// unequal loads and spin inertias.
+#[cfg(test)]
+pub(crate) fn test_layouts() -> Vec<(&'static str, Params)> {
+    use super::robot::*;
+    let robot =
+        |name: &str, wheels: &[([f64; 2], f64, usize, f64)], casters: &[([f64; 2], f64)]| {
+            let mut contacts = Vec::new();
+            let mut loads = Vec::new();
+            for (i, &(position, heading, dof, load)) in wheels.iter().enumerate() {
+                contacts.push(Contact {
+                    name: format!("w{i}"),
+                    position,
+                    kind: ContactKind::Wheel(Wheel {
+                        radius: 0.3 + 0.01 * i as f64,
+                        heading: Heading::Fixed(heading),
+                        dof,
+                    }),
+                });
+                loads.push(load);
+            }
+            for &(position, load) in casters {
+                contacts.push(Contact {
+                    name: "caster".to_owned(),
+                    position,
+                    kind: ContactKind::Caster,
+                });
+                loads.push(load);
+            }
+            let n = contacts.len();
+            let r = Robot {
+                name: name.to_owned(),
+                mass: 3.2,
+                yaw_inertia: 0.41,
+                com: [0.0; 2],
+                com_height: None,
+                contacts,
+                loads,
+                load_transfer: vec![[0.0; 2]; n],
+                dofs: vec![
+                    SpinDof {
+                        name: "l".to_owned(),
+                        inertia: 0.021,
+                    },
+                    SpinDof {
+                        name: "r".to_owned(),
+                        inertia: 0.017,
+                    },
+                ],
+                motors: vec![
+                    MotorChannel {
+                        name: "l".to_owned(),
+                        dof: 0,
+                        torque_limit: 4.0,
+                        gear_ratio: 1.0,
+                    },
+                    MotorChannel {
+                        name: "r".to_owned(),
+                        dof: 1,
+                        torque_limit: 3.5,
+                        gear_ratio: 1.0,
+                    },
+                ],
+                brakes: vec![BrakeChannel {
+                    name: "brake".to_owned(),
+                    dofs: vec![0, 1],
+                    gain: 0.9,
+                    saturation: 3.0,
+                }],
+                floor: Floor {
+                    mu_static: 0.7,
+                    mu_dynamic: 0.6,
+                    gravity: 9.8,
+                },
+            };
+            Params::of_robot(&r).expect("a two-DOF layout")
+        };
+    vec![
+        ("paper", Params::default()),
+        (
+            "caster",
+            robot(
+                "caster",
+                &[([0.05, 0.2], 0.0, 0, 11.0), ([0.05, -0.2], 0.0, 1, 12.5)],
+                &[([-0.3, 0.01], 7.9)],
+            ),
+        ),
+        (
+            "skid4",
+            robot(
+                "skid4",
+                &[
+                    ([0.25, 0.28], 0.0, 0, 8.0),
+                    ([-0.25, 0.28], 0.03, 0, 7.5),
+                    ([0.25, -0.29], 0.0, 1, 8.3),
+                    ([-0.25, -0.29], 0.0, 1, 7.6),
+                ],
+                &[],
+            ),
+        ),
+        (
+            "skid6",
+            robot(
+                "skid6",
+                &[
+                    ([0.3, 0.25], 0.0, 0, 5.0),
+                    ([0.0, 0.25], 0.0, 0, 5.4),
+                    ([-0.3, 0.25], 0.0, 0, 5.1),
+                    ([0.3, -0.25], 0.0, 1, 5.2),
+                    ([0.0, -0.25], 0.0, 1, 5.3),
+                    ([-0.3, -0.25], 0.0, 1, 5.0),
+                ],
+                &[],
+            ),
+        ),
+    ]
 }
 
 #[cfg(test)]

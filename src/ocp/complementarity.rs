@@ -36,7 +36,7 @@ use super::layout::Layout;
 use super::stages::Stages;
 use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
-use crate::model::{slip_velocities, state_derivative, NU, NX};
+use crate::model::{NU, NX};
 use crate::solver::Nlp;
 
 /// Algebraic variables per wheel: `[F_x, F_y, s, q, p]`.
@@ -131,6 +131,10 @@ impl ComplementarityTranscription {
                 value: tau,
             });
         }
+        let wheels = crate::model::Field::of(&config.params).wheels().len();
+        if wheels != 2 {
+            return Err(ConfigError::WheelCount { wheels });
+        }
         let layout = Layout::new(config.intervals, ALGEBRAIC);
         Ok(Self {
             stages: Stages::new(config, layout),
@@ -210,7 +214,7 @@ impl ComplementarityTranscription {
         let n = self.layout().intervals();
         let smooth = Layout::new(n, 0);
         let mut out = vec![0.0; self.layout().num_variables()];
-        let fd = cfg.params.sliding_force();
+        let field = &self.stages.field;
         let node = |j: usize| -> [f64; NX] {
             match smooth.node(j) {
                 None => cfg.initial_state,
@@ -226,9 +230,9 @@ impl ComplementarityTranscription {
                 out[o..o + NX].copy_from_slice(&b);
             }
             let mid: [f64; NX] = std::array::from_fn(|i| 0.5 * (a[i] + b[i]));
-            let v = slip_velocities(&cfg.params, &mid);
             let oa = self.layout().algebraic(j);
-            for (w, vw) in v.iter().enumerate() {
+            for (w, wheel) in field.wheels().iter().enumerate() {
+                let (vw, fd) = (wheel.slip(&mid), wheel.sliding_force);
                 let root = (vw[0] * vw[0] + vw[1] * vw[1] + eps * eps).sqrt();
                 let f = [-fd * vw[0] / root, -fd * vw[1] / root];
                 let s_w = root / fd;
@@ -271,12 +275,12 @@ impl ComplementarityTranscription {
     #[inline]
     fn residual(&self, iv: &Interval) -> [f64; ROWS] {
         let cfg = &self.stages.scaled;
-        let p = &cfg.params;
+        let field = &self.stages.field;
         let forces = [iv.force(0), iv.force(1)];
-        let f = state_derivative(p, &iv.zmid, torques(p, &iv.zmid, iv.u), forces);
-        let v = slip_velocities(p, &iv.zmid);
+        let f = field.state_derivative(&iv.zmid, torques(field, &iv.zmid, iv.u), &forces);
+        let wheels = field.wheels();
+        let v = [wheels[0].slip(&iv.zmid), wheels[1].slip(&iv.zmid)];
         let inv_h = 1.0 / cfg.step();
-        let cone = p.sliding_force().powi(2);
         let rows = &self.stages.scaling.rows;
         let mut c = [0.0; ROWS];
         for r in 0..NX {
@@ -287,6 +291,7 @@ impl ComplementarityTranscription {
             let fi = forces[i];
             c[wheel_row(i, 0)] = v[i][0] + s * fi[0];
             c[wheel_row(i, 1)] = v[i][1] + s * fi[1];
+            let cone = wheels[i].sliding_force.powi(2);
             c[wheel_row(i, CONE)] = q - cone + fi[0] * fi[0] + fi[1] * fi[1];
             c[wheel_row(i, COMPL)] = s * q + pp - self.tau;
         }
@@ -405,7 +410,7 @@ impl Nlp for ComplementarityTranscription {
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
         values.fill(0.0);
         let cfg = self.stages.scaled;
-        let p = &cfg.params;
+        let field = self.stages.field;
         let inv_h = 1.0 / cfg.step();
         let map = midpoint_inputs(NEXT);
         // Force inputs 9..13: (local, input).
@@ -421,8 +426,9 @@ impl Nlp for ComplementarityTranscription {
             let d = seed_first(inputs);
             let z = state_with_active(&iv.zmid, &d[..6]);
             let forces = [[d[9], d[10]], [d[11], d[12]]];
-            let f = state_derivative(p, &z, torques(p, &z, [d[6], d[7], d[8]]), forces);
-            let v = slip_velocities(p, &z);
+            let f = field.state_derivative(&z, torques(&field, &z, [d[6], d[7], d[8]]), &forces);
+            let wheels = field.wheels();
+            let v = [wheels[0].slip(&z), wheels[1].slip(&z)];
 
             let block = &mut self.jacobian_block;
             block.clear();
@@ -463,16 +469,15 @@ impl Nlp for ComplementarityTranscription {
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
         values.fill(0.0);
-        let cfg = self.stages.scaled;
         let map = midpoint_inputs(NEXT);
         for j in 0..self.layout().intervals() {
             let iv = self.interval(x, j);
             let lam = &lambda[ROWS * j..ROWS * (j + 1)];
             // The dynamics rows contribute −λ_dynᵀ f; the slip rows v_ri(z_mid) are linear in z.
-            let friction = Friction::Given([iv.force(0), iv.force(1)]);
+            let friction = Friction::Given;
             let rows = &self.stages.scaling.rows;
             let lam_dyn: [f64; NX] = std::array::from_fn(|r| lam[r] * rows[r]);
-            let hf = vector_field_hessian(&cfg.params, &iv.zmid, &iv.u, friction, &lam_dyn);
+            let hf = vector_field_hessian(&self.stages.field, &iv.zmid, friction, &lam_dyn);
             let block = &mut self.hessian_block;
             block.clear();
             for (ia, &(a, ka, da)) in map.iter().enumerate() {

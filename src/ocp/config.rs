@@ -85,6 +85,16 @@ pub enum ConfigError {
         /// The rejected value.
         value: f64,
     },
+    /// The complementarity transcription's stage layout holds the force variables of two wheel
+    /// contacts; the robot has another number.
+    #[error(
+        "[cost] friction = \"complementarity\": its stage layout has the force variables of 2 wheel \
+         contacts, this robot has {wheels}; use friction = \"smooth\" (the default) for this layout"
+    )]
+    WheelCount {
+        /// The robot's wheel contacts.
+        wheels: usize,
+    },
     /// The robot parameters are not physical.
     #[error(transparent)]
     Params(#[from] crate::model::ParamError),

@@ -2,9 +2,9 @@
 //! `w = (z_mid[ACTIVE], α, u1, u2)`, by an exact chain rule over the model's building blocks.
 //!
 //! Eq. 1 is affine in the wheel torques and the contact forces with constant coefficients
-//! (`M ν' = h(ν) + B τ + J1ᵀ F1 + J2ᵀ F2`, `M`, `B`, `J_i` constant), and the slip velocities are
-//! linear, `v_ri = J_i ν`. Writing `f(w) = g(z, τ(w), F(w))` with `g` = [`state_derivative`],
-//! `τ_i` = [`embedded_torque`]`(α, u_i, w_i)` and `F_i` = [`smooth_friction`]`(v_ri(z))`:
+//! (`M ν' = h(ν) + B τ + Σ_i J_iᵀ F_i`, `M`, `B`, `J_i` constant, on any wheel set), and the slip velocities are
+//! linear, `v_ri = J_i ν`. Writing `f(w) = g(z, τ(w), F(w))` with `g` = [`Field::state_derivative`],
+//! `τ_d` = [`Field::torques`] and `F_i` = [`Field::smooth_friction`]`(v_ri(z))`:
 //!
 //! ```text
 //! ∇²(λᵀf) = ∇²_zz (λᵀg)(z; τ, F fixed)
@@ -14,19 +14,15 @@
 //!
 //! (the cross terms of `g` between `z` and `(τ, F)` and its second derivatives in `(τ, F)` vanish;
 //! at fixed `τ, F`, `g` is curved only in `θ, vx, vy, ω`).
-//! The first derivatives in this sum come from the generic model functions with first-order
-//! `num-dual` numbers; the three small second-derivative blocks (`∇²_zz g`, `∇²τ_i`, `∇²_v F_i`) are
+//! The first derivatives in this sum are the field's constant coefficients (and the brake slope
+//! from a first-order dual); the three small second-derivative blocks (`∇²_zz g`, `∇²τ_i`, `∇²_v F_i`) are
 //! written out analytically, which is several times cheaper than second-order duals. The tests
 //! check each block, and the whole sum, against second-order dual evaluations of the model
 //! functions, so a model change that the analytic blocks miss is caught; the finite-difference
 //! tests check the result against the full model.
 
-use super::dual::{first_derivative, seed_first, state_with_active, ACTIVE};
-use crate::model::{
-    brake_torque, embedded_torque, idx, slip_velocities, smooth_friction, state_derivative, Params,
-    NU, NX,
-};
-use num_dual::DualSVec64;
+use super::dual::{first_derivative, seed_first, ACTIVE};
+use crate::model::{idx, Field, FIELD_WHEELS, NU, NX};
 
 /// Number of vector-field inputs `w = (z_mid[ACTIVE], α, u1, u2)`.
 pub(crate) const INPUTS: usize = ACTIVE.len() + NU;
@@ -34,67 +30,77 @@ pub(crate) const INPUTS: usize = ACTIVE.len() + NU;
 /// Position of `α`, `u1`, `u2` in `w`.
 const ALPHA: usize = ACTIVE.len();
 
-/// Positions in `w` of the states in which [`state_derivative`] is nonlinear at fixed torques and
-/// forces: `θ, vx, vy, ω` (the kinematics and the term `h(ν)` of Eq. 1; the wheel speeds enter only
-/// through the torques and forces).
+/// Positions in `w` of the states in which [`Field::state_derivative`] is nonlinear at fixed
+/// torques and forces: `θ, vx, vy, ω` (the kinematics and the term `h(ν)` of Eq. 1; the spin
+/// rates enter only through the torques and forces).
 const CURVED: [usize; 4] = [0, 1, 2, 3];
 
-/// Position of each wheel speed `w_i` in `w`.
+/// Position of each spin rate `w_d` in `w`.
 const WHEEL_SPEED: [usize; 2] = [4, 5];
 
 /// How the contact forces enter the vector field.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Friction {
-    /// The smooth law `F_i = −μ_d N v_ri / sqrt(|v_ri|² + ε²)` with this `ε`.
+    /// The smooth law `F_i = −μ_d N_i v_ri / sqrt(|v_ri|² + ε²)` with this `ε`, on every wheel.
     Smooth(f64),
-    /// Given forces (variables of the NLP, constants for `w`).
-    Given([[f64; 2]; 2]),
+    /// Given forces (variables of the NLP, constants for `w`): `g` is affine in them, so they add
+    /// no curvature.
+    Given,
 }
 
-/// The wheel torques of Eq. 20 at `z` for `u = (α, u1, u2)`.
-pub(crate) fn torques<T: crate::model::Scalar>(p: &Params, z: &[T; NX], u: [T; NU]) -> [T; 2] {
-    [
-        embedded_torque(p, u[0], u[1], z[idx::W1]),
-        embedded_torque(p, u[0], u[2], z[idx::W2]),
-    ]
+/// The DOF torques of Eq. 20 at `z` for `u = (α, u1, u2)`.
+pub(crate) fn torques<T: crate::model::Scalar>(field: &Field, z: &[T; NX], u: [T; NU]) -> [T; 2] {
+    field.torques(z, &u)
 }
 
-/// The full symmetric `∇²(Σ_r λ_r f_r)` over `w` at `(z_mid, u)`.
+/// `∂(λᵀg)/∂τ_d` and `∂(λᵀg)/∂F_ik` (`g` = [`Field::state_derivative`] is affine in the torques and
+/// forces with constant coefficients: `∂g_{6+d}/∂τ_d = 1/I_d`; `∂g_{3+c}/∂F_ik = J_ik,c / M_c` for
+/// `c` in `(vx, vy, ω)`, and `r_i / I_d(i)` on its DOF's row for `k = 0`), summed in row order.
+fn force_weights(field: &Field, lambda: &[f64]) -> ([f64; 2], [[f64; 2]; FIELD_WHEELS]) {
+    let inv = [1.0 / field.mass, 1.0 / field.mass, 1.0 / field.yaw_inertia];
+    let inv_s = [1.0 / field.spin_inertia[0], 1.0 / field.spin_inertia[1]];
+    let dtau = [inv_s[0] * lambda[idx::W1], inv_s[1] * lambda[idx::W2]];
+    let mut df = [[0.0; 2]; FIELD_WHEELS];
+    for (i, w) in field.wheels().iter().enumerate() {
+        for k in 0..2 {
+            let mut acc = 0.0;
+            for c in 0..3 {
+                acc += w.body[k][c] * inv[c] * lambda[idx::VX + c];
+            }
+            if k == 0 {
+                acc += w.radius * inv_s[w.dof] * lambda[idx::W1 + w.dof];
+            }
+            df[i][k] = acc;
+        }
+    }
+    (dtau, df)
+}
+
+/// The Jacobian of wheel `i`'s slip over the [`ACTIVE`] states `(θ, vx, vy, ω, w1, w2)`.
+fn slip_jacobian(w: &crate::model::FieldWheel) -> [[f64; 6]; 2] {
+    let mut j = [[0.0; 6]; 2];
+    for k in 0..2 {
+        j[k][1..4].copy_from_slice(&w.body[k]);
+    }
+    j[0][4 + w.dof] = w.radius;
+    j
+}
+
+/// The full symmetric `∇²(Σ_r λ_r f_r)` over `w` at `z_mid` (`f` is affine in `u` at fixed `α`, and
+/// its curvature in `(α, u)` is the constant bilinear term: the Hessian does not depend on `u`).
 ///
-/// The first derivatives (`∂(λᵀg)/∂(τ, F)`, the slip Jacobians `J_i`, the brake slope) come from
-/// the generic model functions with first-order duals; the second derivatives of the three pieces
-/// are analytic ([`state_curvature`], [`torque_hessian`], [`friction_hessian`]), each checked against
-/// a second-order dual evaluation of the model in the tests.
+/// The first derivatives (`∂(λᵀg)/∂(τ, F)`, the slip Jacobians `J_i`) are the field's constant
+/// coefficients, the brake slope comes from a first-order dual; the second derivatives of the
+/// three pieces are analytic ([`state_curvature`], [`torque_hessian`], [`friction_hessian`]), each
+/// checked against a second-order dual evaluation of the model in the tests, on every layout.
 pub(crate) fn vector_field_hessian(
-    p: &Params,
+    field: &Field,
     zmid: &[f64; NX],
-    u: &[f64; NU],
     friction: Friction,
     lambda: &[f64],
 ) -> [[f64; INPUTS]; INPUTS] {
     let mut h = [[0.0; INPUTS]; INPUTS];
-    let tau = torques(p, zmid, *u);
-    let v = slip_velocities(p, zmid);
-    let forces = match friction {
-        Friction::Smooth(eps) => [smooth_friction(p, v[0], eps), smooth_friction(p, v[1], eps)],
-        Friction::Given(f) => f,
-    };
-
-    // ∂(λᵀg)/∂(τ1, τ2, F1x, F1y, F2x, F2y): g is affine in them.
-    let d = seed_first([
-        tau[0],
-        tau[1],
-        forces[0][0],
-        forces[0][1],
-        forces[1][0],
-        forces[1][1],
-    ]);
-    let zc = zmid.map(DualSVec64::from_re);
-    let g = state_derivative(p, &zc, [d[0], d[1]], [[d[2], d[3]], [d[4], d[5]]])
-        .iter()
-        .zip(lambda)
-        .fold(DualSVec64::from_re(0.0), |acc, (fr, &l)| acc + *fr * l);
-    let dg: [f64; 6] = std::array::from_fn(|k| first_derivative(&g, k));
+    let (dtau, dforce) = force_weights(field, lambda);
 
     // ∇²_zz (λᵀg) with the torques and forces fixed: g is then nonlinear in (θ, vx, vy, ω) only.
     let hz = state_curvature(zmid, lambda);
@@ -104,26 +110,23 @@ pub(crate) fn vector_field_hessian(
         }
     }
 
-    // Σ_i ∂(λᵀg)/∂τ_i ∇²τ_i over (α, u_i, w_i).
-    for i in 0..2 {
-        let ht = torque_hessian(p, zmid[[idx::W1, idx::W2][i]]);
-        let at = [ALPHA, ALPHA + 1 + i, WHEEL_SPEED[i]];
+    // Σ_d ∂(λᵀg)/∂τ_d ∇²τ_d over (α, u_d, w_d).
+    for d in 0..2 {
+        let ht = torque_hessian(field, zmid[idx::W1 + d]);
+        let at = [ALPHA, ALPHA + 1 + d, WHEEL_SPEED[d]];
         for (k, &ka) in at.iter().enumerate() {
             for (l, &la) in at.iter().enumerate() {
-                h[ka][la] += dg[i] * ht[k][l];
+                h[ka][la] += dtau[d] * ht[k][l];
             }
         }
     }
 
     // Σ_ik ∂(λᵀg)/∂F_ik J_iᵀ ∇²_v F_ik J_i for the smooth law.
     if let Friction::Smooth(eps) = friction {
-        let dz1 = seed_first(ACTIVE.map(|i| zmid[i]));
-        let vj = slip_velocities(p, &state_with_active(zmid, &dz1));
-        for i in 0..2 {
-            let jac: [[f64; 6]; 2] =
-                std::array::from_fn(|c| std::array::from_fn(|k| first_derivative(&vj[i][c], k)));
+        for (i, w) in field.wheels().iter().enumerate() {
+            let jac = slip_jacobian(w);
             // Σ_k dg_k ∇²_v F_ik, a 2×2 matrix, then (m J_i) and J_iᵀ (m J_i).
-            let m = friction_hessian(p, v[i], eps, [dg[2 + 2 * i], dg[3 + 2 * i]]);
+            let m = friction_hessian(w.sliding_force, w.slip(zmid), eps, dforce[i]);
             let mj: [[f64; 6]; 2] = std::array::from_fn(|a| {
                 std::array::from_fn(|l| m[a][0] * jac[0][l] + m[a][1] * jac[1][l])
             });
@@ -170,9 +173,9 @@ fn state_curvature(z: &[f64; NX], lambda: &[f64]) -> [[f64; 4]; 4] {
 /// `∇²τ` of the [`embedded_torque`] `τ = α u + (1 − α) b(w)` over `(α, u, w)`: the brake law `b`
 /// is piecewise linear (Eq. 8), so the only curvature is the bilinear coupling, `∂²τ/∂α∂u = 1`,
 /// `∂²τ/∂α∂w = −b'(w)` (the brake slope from a first-order dual, zero when saturated).
-fn torque_hessian(p: &Params, w: f64) -> [[f64; 3]; 3] {
+fn torque_hessian(field: &Field, w: f64) -> [[f64; 3]; 3] {
     let [dw] = seed_first([w]);
-    let db = -first_derivative(&brake_torque(p, dw), 0);
+    let db = -first_derivative(&field.brake_torque(dw), 0);
     [[0.0, 1.0, db], [1.0, 0.0, 0.0], [db, 0.0, 0.0]]
 }
 
@@ -183,10 +186,10 @@ fn torque_hessian(p: &Params, w: f64) -> [[f64; 3]; 3] {
 /// ∂²F_k/∂v_a∂v_b = c/s³ (δ_ka v_b + δ_kb v_a + δ_ab v_k − 3 v_k v_a v_b / s²)
 /// Σ_k d_k ∂²F_k/∂v_a∂v_b = c/s³ (d_a v_b + d_b v_a + δ_ab (d·v) − 3 (d·v) v_a v_b / s²)
 /// ```
-fn friction_hessian(p: &Params, v: [f64; 2], eps: f64, d: [f64; 2]) -> [[f64; 2]; 2] {
+fn friction_hessian(sliding_force: f64, v: [f64; 2], eps: f64, d: [f64; 2]) -> [[f64; 2]; 2] {
     let s2 = v[0] * v[0] + v[1] * v[1] + eps * eps;
     let inv_s2 = s2.recip();
-    let k = p.sliding_force() * inv_s2 * inv_s2.sqrt();
+    let k = sliding_force * inv_s2 * inv_s2.sqrt();
     let dv = d[0] * v[0] + d[1] * v[1];
     let q = 3.0 * dv * inv_s2;
     std::array::from_fn(|a| {
@@ -200,8 +203,8 @@ fn friction_hessian(p: &Params, v: [f64; 2], eps: f64, d: [f64; 2]) -> [[f64; 2]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::smooth_dynamics;
-    use crate::ocp::dual::{hessian_entry, seed_second};
+    use crate::model::dynamics::test_layouts;
+    use crate::ocp::dual::{hessian_entry, seed_second, state_with_active};
     use num_dual::Dual2SVec64;
 
     const LAMBDA: [f64; NX] = [0.3, -1.2, 0.7, 0.4, -0.9, 1.1, 0.2, -0.5];
@@ -265,14 +268,20 @@ mod tests {
         }
     }
 
-    /// The decomposition equals one second-order evaluation of the whole vector field.
+    /// The decomposition equals one second-order evaluation of the whole vector field, on every
+    /// layout (2, 3, 4 and 6 contacts).
     #[test]
     fn chain_rule_matches_the_full_dual_evaluation() {
-        let p = Params::default();
-        for (zmid, u) in points() {
-            for eps in [0.05, 1e-3] {
-                let h = vector_field_hessian(&p, &zmid, &u, Friction::Smooth(eps), &LAMBDA);
-                assert_matches_full_duals(&h, &zmid, &u, |z, u| smooth_dynamics(&p, z, u, eps));
+        for (name, p) in test_layouts() {
+            let field = Field::of(&p);
+            for (zmid, u) in points() {
+                for eps in [0.05, 1e-3] {
+                    let h = vector_field_hessian(&field, &zmid, Friction::Smooth(eps), &LAMBDA);
+                    println!("{name}");
+                    assert_matches_full_duals(&h, &zmid, &u, |z, u| {
+                        field.smooth_dynamics(z, u, eps)
+                    });
+                }
             }
         }
     }
@@ -280,74 +289,95 @@ mod tests {
     /// With given forces (constants), the same against a second-order evaluation of `g`.
     #[test]
     fn given_forces_match_the_full_dual_evaluation() {
-        let p = Params::default();
-        let forces = [[1.3, -0.4], [-2.2, 0.9]];
-        for (zmid, u) in points() {
-            let h = vector_field_hessian(&p, &zmid, &u, Friction::Given(forces), &LAMBDA);
-            let fc = forces.map(|f| f.map(Dual2SVec64::<9>::from_re));
-            assert_matches_full_duals(&h, &zmid, &u, |z, u| {
-                state_derivative(&p, z, torques(&p, z, *u), fc)
-            });
+        for (_, p) in test_layouts().into_iter().take(2) {
+            let field = Field::of(&p);
+            let forces = [[1.3, -0.4], [-2.2, 0.9]];
+            for (zmid, u) in points() {
+                let h = vector_field_hessian(&field, &zmid, Friction::Given, &LAMBDA);
+                let fc = forces.map(|f| f.map(Dual2SVec64::<9>::from_re));
+                assert_matches_full_duals(&h, &zmid, &u, |z, u| {
+                    field.state_derivative(z, torques(&field, z, *u), &fc)
+                });
+            }
         }
     }
 
     /// Each analytic block against second-order duals of the model function it stands for.
     #[test]
     fn analytic_blocks_match_second_order_duals() {
-        let p = Params::default();
-        for (zmid, u) in points() {
-            // ∇²_zz (λᵀg) at fixed torques and forces, over all active states.
-            let tau = torques(&p, &zmid, u);
-            let forces = [[0.7, -1.1], [0.2, 2.4]];
-            let d = seed_second(ACTIVE.map(|i| zmid[i]));
-            let z = state_with_active(&zmid, &d);
-            let c = |x: f64| Dual2SVec64::<6>::from_re(x);
-            let f = state_derivative(&p, &z, tau.map(c), forces.map(|f| f.map(c)));
-            let l = f
-                .iter()
-                .zip(&LAMBDA)
-                .fold(c(0.0), |acc, (fr, &l)| acc + *fr * l);
-            let hz = state_curvature(&zmid, &LAMBDA);
-            for k in 0..ACTIVE.len() {
-                for m in 0..ACTIVE.len() {
-                    let e = match (
-                        CURVED.iter().position(|&q| q == k),
-                        CURVED.iter().position(|&q| q == m),
-                    ) {
-                        (Some(a), Some(b)) => hz[a][b],
-                        _ => 0.0,
-                    };
-                    assert_close(e, hessian_entry(&l, k, m), &format!("g ({k}, {m})"));
+        for (_, p) in test_layouts() {
+            let field = Field::of(&p);
+            for (zmid, u) in points() {
+                analytic_blocks_at(&field, &zmid, &u);
+            }
+        }
+    }
+
+    fn analytic_blocks_at(field: &Field, zmid: &[f64; NX], u: &[f64; NU]) {
+        // ∇²_zz (λᵀg) at fixed torques and forces, over all active states.
+        let tau = torques(field, zmid, *u);
+        let forces = [
+            [0.7, -1.1],
+            [0.2, 2.4],
+            [-0.3, 0.5],
+            [1.1, 0.1],
+            [0.4, -0.6],
+            [0.9, 0.2],
+        ];
+        let d = seed_second(ACTIVE.map(|i| zmid[i]));
+        let z = state_with_active(zmid, &d);
+        let c = |x: f64| Dual2SVec64::<6>::from_re(x);
+        let f = field.state_derivative(&z, tau.map(c), &forces.map(|f| f.map(c)));
+        let l = f
+            .iter()
+            .zip(&LAMBDA)
+            .fold(c(0.0), |acc, (fr, &l)| acc + *fr * l);
+        let hz = state_curvature(zmid, &LAMBDA);
+        for k in 0..ACTIVE.len() {
+            for m in 0..ACTIVE.len() {
+                let e = match (
+                    CURVED.iter().position(|&q| q == k),
+                    CURVED.iter().position(|&q| q == m),
+                ) {
+                    (Some(a), Some(b)) => hz[a][b],
+                    _ => 0.0,
+                };
+                assert_close(e, hessian_entry(&l, k, m), &format!("g ({k}, {m})"));
+            }
+        }
+        // ∇²τ_d over (α, u_d, w_d).
+        for i in 0..2 {
+            let wi = zmid[idx::W1 + i];
+            let [a, ui, w] = seed_second([u[0], u[1 + i], wi]);
+            let mut zd = zmid.map(Dual2SVec64::<3>::from_re);
+            zd[idx::W1 + i] = w;
+            let mut ud = u.map(Dual2SVec64::<3>::from_re);
+            ud[0] = a;
+            ud[1 + i] = ui;
+            let t = field.torques(&zd, &ud)[i];
+            let ht = torque_hessian(field, wi);
+            for k in 0..3 {
+                for m in 0..3 {
+                    assert_close(ht[k][m], hessian_entry(&t, k, m), &format!("τ ({k}, {m})"));
                 }
             }
-            // ∇²τ_i over (α, u_i, w_i).
-            for i in 0..2 {
-                let wi = zmid[[idx::W1, idx::W2][i]];
-                let [a, ui, w] = seed_second([u[0], u[1 + i], wi]);
-                let t = embedded_torque(&p, a, ui, w);
-                let ht = torque_hessian(&p, wi);
-                for k in 0..3 {
-                    for m in 0..3 {
-                        assert_close(ht[k][m], hessian_entry(&t, k, m), &format!("τ ({k}, {m})"));
-                    }
-                }
-            }
-            // Σ_k d_k ∇²_v F_k.
-            let weights = [0.8, -1.7];
-            for v in slip_velocities(&p, &zmid) {
-                for eps in [0.05, 1e-3] {
-                    let fv = smooth_friction(&p, seed_second(v), eps);
-                    let m = friction_hessian(&p, v, eps, weights);
-                    for a in 0..2 {
-                        for b in 0..2 {
-                            let full = weights[0] * hessian_entry(&fv[0], a, b)
-                                + weights[1] * hessian_entry(&fv[1], a, b);
-                            assert!(
-                                (m[a][b] - full).abs() <= 1e-10 * full.abs().max(1.0),
-                                "F ({a}, {b}) at {v:?}, ε {eps}: {} vs {full}",
-                                m[a][b]
-                            );
-                        }
+        }
+        // Σ_k d_k ∇²_v F_k.
+        let weights = [0.8, -1.7];
+        for (i, wheel) in field.wheels().iter().enumerate() {
+            let v = wheel.slip(zmid);
+            for eps in [0.05, 1e-3] {
+                let fv = field.smooth_friction(i, seed_second(v), eps);
+                let m = friction_hessian(wheel.sliding_force, v, eps, weights);
+                for a in 0..2 {
+                    for b in 0..2 {
+                        let full = weights[0] * hessian_entry(&fv[0], a, b)
+                            + weights[1] * hessian_entry(&fv[1], a, b);
+                        assert!(
+                            (m[a][b] - full).abs() <= 1e-10 * full.abs().max(1.0),
+                            "F ({a}, {b}) at {v:?}, ε {eps}: {} vs {full}",
+                            m[a][b]
+                        );
                     }
                 }
             }

@@ -22,7 +22,7 @@
 //! brake:  (z_{j+1} − z_a)/h − (1 − α) f(z_{j+1}, (0, ·, ·)) = 0        implicit Euler over (1 − α) h
 //! ```
 //!
-//! `f` is [`model::smooth_dynamics`]: with `α = 1` the motor torques, with `α = 0` the brake torque
+//! `f` is [`Field::smooth_dynamics`](crate::model::Field::smooth_dynamics): with `α = 1` the motor torques, with `α = 0` the brake torque
 //! `u_brake(w)` (the blend's two ends). Dividing the motor row by `α` gives the midpoint rule over
 //! a step `α h`, the brake row by `1 − α` implicit Euler over `(1 − α) h`; no row divides, so
 //! `α = 0` and `α = 1` are ordinary points: at `α = 0` (`α = 1`) the motor (brake) defect forces
@@ -78,7 +78,7 @@ use super::layout::Layout;
 use super::smooth::AlphaBoundsError;
 use super::stages::Stages;
 use super::transcription::staged_nlp_methods;
-use crate::model::{self, NU, NX};
+use crate::model::{NU, NX};
 use crate::solver::Nlp;
 
 /// Defect rows per interval: the motor phase's 8, then the brake phase's 8.
@@ -261,8 +261,9 @@ impl PulseTranscription {
         let (zj, za, zn, [a, u1, u2]) = self.states(x, j);
         let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
         let eps = cfg.friction_smoothing;
-        let fm = model::smooth_dynamics(&cfg.params, &zm, &[1.0, u1, u2], eps);
-        let fb = model::smooth_dynamics(&cfg.params, &zn, &[0.0; NU], eps);
+        let field = &self.stages.field;
+        let fm = field.smooth_dynamics(&zm, &[1.0, u1, u2], eps);
+        let fb = field.smooth_dynamics(&zn, &[0.0; NU], eps);
         let inv_h = 1.0 / cfg.step();
         let k = self.h_over_tb();
         let rows = &self.stages.scaling.rows;
@@ -281,14 +282,15 @@ impl PulseTranscription {
     /// `h/t_b`, the interval over the brake's time constant `t_b = I_s/K_b` (0 without a brake).
     #[inline]
     fn h_over_tb(&self) -> f64 {
-        let p = &self.stages.scaled.params;
-        self.stages.scaled.step() * p.brake_gain / p.spin_inertia()
+        let f = &self.stages.field;
+        let spin = 0.5 * (f.spin_inertia[0] + f.spin_inertia[1]);
+        self.stages.scaled.step() * f.brake_gain / spin
     }
 
     /// Both phases' fields and first derivatives at interval `j`.
     fn phases(&self, x: &[f64], j: usize) -> Phases {
         let cfg = &self.stages.scaled;
-        let (p, eps) = (cfg.params, cfg.friction_smoothing);
+        let (field, eps) = (&self.stages.field, cfg.friction_smoothing);
         let (zj, za, zn, [a, u1, u2]) = self.states(x, j);
         let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
         let mut w = [0.0; INPUTS];
@@ -299,15 +301,10 @@ impl PulseTranscription {
         w[8] = u2;
         let d = seed_first(w);
         let one = num_dual::DualSVec64::from_re(1.0);
-        let f = model::smooth_dynamics(
-            &p,
-            &state_with_active(&zm, &d[..6]),
-            &[one, d[7], d[8]],
-            eps,
-        );
+        let f = field.smooth_dynamics(&state_with_active(&zm, &d[..6]), &[one, d[7], d[8]], eps);
         let db = seed_first(ACTIVE.map(|i| zn[i]));
         let zero = num_dual::DualSVec64::from_re(0.0);
-        let g = model::smooth_dynamics(&p, &state_with_active(&zn, &db), &[zero; NU], eps);
+        let g = field.smooth_dynamics(&state_with_active(&zn, &db), &[zero; NU], eps);
         Phases {
             alpha: a,
             motor: f.map(|v| v.re),
@@ -370,14 +367,14 @@ impl PulseTranscription {
         let ph = self.phases(x, j);
         let a = ph.alpha;
         let k_b = self.h_over_tb();
-        let (zj, za, zn, [_, u1, u2]) = self.states(x, j);
+        let (zj, za, zn, _) = self.states(x, j);
         let zm: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + za[i]));
         let lm: [f64; NX] = std::array::from_fn(|r| lambda[ROWS * j + r] * rows[r]);
         let lb: [f64; NX] = std::array::from_fn(|r| lambda[ROWS * j + NX + r] * rows[r]);
         let block = &mut self.hessian_block;
         block.clear();
         // Motor: ∇²(λᵀ α f_m) over (z_mid[ACTIVE], α, u1, u2).
-        let hm = vector_field_hessian(&cfg.params, &zm, &[1.0, u1, u2], friction, &lm);
+        let hm = vector_field_hessian(&self.stages.field, &zm, friction, &lm);
         let gm: [f64; INPUTS] =
             std::array::from_fn(|k| (0..NX).map(|r| lm[r] * ph.motor_d[r][k]).sum());
         let motor = |k: usize, l: usize| match (k == 6, l == 6) {
@@ -397,7 +394,7 @@ impl PulseTranscription {
         let inv_h = 1.0 / cfg.step();
         let coef: [[f64; 6]; NX] = std::array::from_fn(|i| brake_coefficients(i, a, kb));
         let lbb: [f64; NX] = std::array::from_fn(|i| lb[i] * coef[i][3]);
-        let hb = vector_field_hessian(&cfg.params, &zn, &[0.0; NU], friction, &lbb);
+        let hb = vector_field_hessian(&self.stages.field, &zn, friction, &lbb);
         for (k, &i) in ACTIVE.iter().enumerate() {
             // ∂²/∂α∂z_{j+1,i}: Σ_r λ_r (E'_r δ_ri/h − B'_r ∂f_r/∂z_i), B' = −E.
             let gb: f64 = (0..NX)

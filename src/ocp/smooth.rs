@@ -19,7 +19,7 @@ use super::stages::Stages;
 use super::stiff_brake::{self, BrakePoint};
 use super::transcription::staged_nlp_methods;
 use super::transcription::Transcription;
-use crate::model::{self, NU, NX};
+use crate::model::{NU, NX};
 use crate::solver::Nlp;
 use num_dual::DualSVec64;
 
@@ -140,7 +140,7 @@ impl SmoothTranscription {
         nodes: &'a ([f64; NX], [f64; NX]),
     ) -> stiff_brake::Interval<'a> {
         stiff_brake::Interval {
-            params: &stages.scaled.params,
+            field: &stages.field,
             step: stages.scaled.step(),
             alpha: stages.control(x, j)[0],
             start: &nodes.0,
@@ -201,12 +201,15 @@ impl SmoothTranscription {
             self.stages.control(x, j),
         );
         let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
-        let f = model::smooth_dynamics(&cfg.params, &zmid, &u, cfg.friction_smoothing);
+        let f = self
+            .stages
+            .field
+            .smooth_dynamics(&zmid, &u, cfg.friction_smoothing);
         let inv_h = 1.0 / cfg.step();
         let rows = &self.stages.scaling.rows;
         let mut c: [f64; NX] = std::array::from_fn(|i| ((zn[i] - zj[i]) * inv_h - f[i]) * rows[i]);
         if self.brake_point == BrakePoint::Fitted {
-            let g = stiff_brake::corrections(&cfg.params, cfg.step(), u[0], &zj, &zn);
+            let g = stiff_brake::corrections(&self.stages.field, cfg.step(), u[0], &zj, &zn);
             for (&i, gi) in stiff_brake::WHEELS.iter().zip(g) {
                 c[i] -= gi * rows[i];
             }
@@ -236,11 +239,8 @@ impl SmoothTranscription {
             if let Some(z) = state {
                 self.set_initial_state(z);
             }
-            let (p, eps) = (
-                self.stages.scaled.params,
-                self.stages.scaled.friction_smoothing,
-            );
-            let field = |z: &_, u: &_| model::smooth_dynamics(&p, z, u, eps);
+            let (f, eps) = (self.stages.field, self.stages.scaled.friction_smoothing);
+            let field = |z: &_, u: &_| f.smooth_dynamics(z, u, eps);
             defect_block(&self.stages, &mut self.jacobian_block, x, 0, &field);
             self.add_brake_jacobian(x, 0);
             for a in NX..LOCALS {
@@ -442,11 +442,8 @@ impl Nlp for SmoothTranscription {
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        let (p, eps) = (
-            self.stages.scaled.params,
-            self.stages.scaled.friction_smoothing,
-        );
-        let field = |z: &_, u: &_| model::smooth_dynamics(&p, z, u, eps);
+        let (f, eps) = (self.stages.field, self.stages.scaled.friction_smoothing);
+        let field = |z: &_, u: &_| f.smooth_dynamics(z, u, eps);
         if self.brake_point == BrakePoint::Midpoint {
             assemble_jacobian(
                 &self.stages,
@@ -477,7 +474,7 @@ impl Nlp for SmoothTranscription {
             &mut self.hessian_block,
             (x, sigma, lambda),
             values,
-            |_, zmid, u, lam| vector_field_hessian(&cfg.params, zmid, u, friction, lam),
+            |_, zmid, _, lam| vector_field_hessian(&stages.field, zmid, friction, lam),
             |j, lam, block| {
                 if fitted {
                     let nodes = (stages.node(x, j), stages.node(x, j + 1));

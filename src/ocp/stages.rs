@@ -12,7 +12,7 @@ use super::dual::{
 };
 use super::layout::Layout;
 use super::scaling::Scaling;
-use crate::model::{slip_cost, Params, NU, NX};
+use crate::model::{Field, Params, NU, NX};
 
 /// The three terms of the cost `J` (MODEL.md §3, Eq. 25), without any penalty on the defects.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -45,9 +45,11 @@ pub struct Stages {
     /// The units of `scaled`, fixed at construction.
     pub(crate) scaling: Scaling,
     pub(crate) layout: Layout,
+    /// The vector field of `scaled.params` (its contacts, built once per parameter change).
+    pub(crate) field: Field,
     /// `∇²S` over the [`ACTIVE`] states. `S = |J_1 ν|² + |J_2 ν|²` is a quadratic form (the slip
     /// velocities are linear, Eq. 2–3), so its Hessian is constant; it is evaluated from
-    /// [`slip_cost`] whenever the parameters change.
+    /// [`Field::slip_cost`] whenever the parameters change.
     slip_hessian: [[f64; ACTIVE.len()]; ACTIVE.len()],
     /// The tracking stage cost, when a reference is set.
     tracking: Option<Tracking>,
@@ -65,12 +67,9 @@ struct Tracking {
 }
 
 /// `∇²S` over the [`ACTIVE`] states, from the model's slip cost with second-order duals.
-fn slip_hessian(config: &OcpConfig) -> [[f64; ACTIVE.len()]; ACTIVE.len()] {
+fn slip_hessian(field: &Field, config: &OcpConfig) -> [[f64; ACTIVE.len()]; ACTIVE.len()] {
     let z = config.initial_state;
-    let s = slip_cost(
-        &config.params,
-        &state_with_active(&z, &seed_second(ACTIVE.map(|i| z[i]))),
-    );
+    let s = field.slip_cost(&state_with_active(&z, &seed_second(ACTIVE.map(|i| z[i]))));
     std::array::from_fn(|k| std::array::from_fn(|l| hessian_entry(&s, k, l)))
 }
 
@@ -79,8 +78,10 @@ impl Stages {
     pub(crate) fn new(si: OcpConfig, layout: Layout) -> Self {
         let scaling = Scaling::of(&si.params);
         let scaled = scaling.config_to_unit(&si);
+        let field = Field::of(&scaled.params);
         Self {
-            slip_hessian: slip_hessian(&scaled),
+            slip_hessian: slip_hessian(&field, &scaled),
+            field,
             scaled,
             config: si,
             scaling,
@@ -133,7 +134,8 @@ impl Stages {
     pub(crate) fn set_params(&mut self, params: Params) {
         self.config.params = params;
         self.scaled.params = self.scaling.units.params_to_unit(&params);
-        self.slip_hessian = slip_hessian(&self.scaled);
+        self.field = Field::of(&self.scaled.params);
+        self.slip_hessian = slip_hessian(&self.field, &self.scaled);
     }
 
     /// Sets the measured state `z_0` (SI).
@@ -213,11 +215,11 @@ impl Stages {
 
     /// The bounds of the controls, written into every `u_j` block; other entries are left alone.
     pub(crate) fn control_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        let umax = self.scaled.params.torque_limit;
+        let [u1, u2] = self.field.torque_limit;
         for j in 0..self.layout.intervals() {
             let o = self.layout.control(j);
-            lower[o..o + NU].copy_from_slice(&[0.0, -umax, -umax]);
-            upper[o..o + NU].copy_from_slice(&[1.0, umax, umax]);
+            lower[o..o + NU].copy_from_slice(&[0.0, -u1, -u2]);
+            upper[o..o + NU].copy_from_slice(&[1.0, u1, u2]);
         }
     }
 
@@ -240,12 +242,12 @@ impl Stages {
             .sum();
         let mut slip = cfg.slip
             * (0..=n)
-                .map(|j| self.slip_weight(j) * slip_cost(&cfg.params, &self.node(x, j)))
+                .map(|j| self.slip_weight(j) * self.field.slip_cost(&self.node(x, j)))
                 .sum::<f64>();
         if self.switch_slip {
             slip += cfg.slip
                 * (0..n)
-                    .map(|j| 0.5 * h * slip_cost(&cfg.params, &self.switch_node(x, j)))
+                    .map(|j| 0.5 * h * self.field.slip_cost(&self.switch_node(x, j)))
                     .sum::<f64>();
         }
         let tracking = self.tracking.as_ref().map_or(0.0, |t| {
@@ -283,7 +285,7 @@ impl Stages {
             let z = self.node(x, j);
             let w = cfg.slip * self.slip_weight(j);
             let duals = seed_first(ACTIVE.map(|i| z[i]));
-            let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
+            let s = self.field.slip_cost(&state_with_active(&z, &duals));
             for (k, &i) in ACTIVE.iter().enumerate() {
                 grad[o + i] += w * first_derivative(&s, k);
             }
@@ -293,7 +295,7 @@ impl Stages {
                 let o = self.layout.algebraic(j);
                 let z = self.switch_node(x, j);
                 let duals = seed_first(ACTIVE.map(|i| z[i]));
-                let s = slip_cost(&cfg.params, &state_with_active(&z, &duals));
+                let s = self.field.slip_cost(&state_with_active(&z, &duals));
                 for (k, &i) in ACTIVE.iter().enumerate() {
                     grad[o + i] += cfg.slip * 0.5 * h * first_derivative(&s, k);
                 }

@@ -68,7 +68,7 @@
 //! `w_{j+1}` and `α_j`).
 
 use super::assembly::LocalBlock;
-use crate::model::{brake_torque, idx, Params, Scalar, NX};
+use crate::model::{idx, Field, Scalar, NX};
 use num_dual::Dual2SVec64;
 
 /// Where the predictor's blend evaluates the brake torque within an interval.
@@ -93,14 +93,21 @@ pub fn fitted_theta<T: Scalar>(x: T) -> T {
     }
 }
 
-/// The correction `g(α, w_mid, δ)` of one wheel's rate row (module docs), in the units of `p` and
-/// `h`.
-pub fn brake_correction<T: Scalar>(p: &Params, h: f64, alpha: T, w_mid: T, delta: T) -> T {
-    let inv_i = 1.0 / p.spin_inertia();
+/// The correction `g(α, w_mid, δ)` of spin DOF `dof`'s rate row (module docs; `I_s` that DOF's
+/// spin inertia), in the units of `field` and `h`.
+pub fn brake_correction<T: Scalar>(
+    field: &Field,
+    dof: usize,
+    h: f64,
+    alpha: T,
+    w_mid: T,
+    delta: T,
+) -> T {
+    let inv_i = 1.0 / field.spin_inertia[dof];
     let one_minus = T::from(1.0) - alpha;
-    let x = one_minus * (h * p.brake_gain * inv_i);
+    let x = one_minus * (h * field.brake_gain * inv_i);
     let w = w_mid + (fitted_theta(x) - 0.5) * delta;
-    one_minus * (brake_torque(p, w) - brake_torque(p, w_mid)) * inv_i
+    one_minus * (field.brake_torque(w) - field.brake_torque(w_mid)) * inv_i
 }
 
 /// The wheel rows of `z'` that the fitted point changes.
@@ -108,29 +115,31 @@ pub(crate) const WHEELS: [usize; 2] = [idx::W1, idx::W2];
 
 /// `g_i` for both wheels of interval `[z_j, z_{j+1}]` with `α`.
 pub(crate) fn corrections(
-    p: &Params,
+    field: &Field,
     h: f64,
     alpha: f64,
     zj: &[f64; NX],
     zn: &[f64; NX],
 ) -> [f64; 2] {
-    WHEELS.map(|i| {
+    std::array::from_fn(|d| {
+        let i = WHEELS[d];
         let (mid, delta) = (0.5 * (zj[i] + zn[i]), zn[i] - zj[i]);
-        brake_correction(p, h, alpha, mid, delta)
+        brake_correction(field, d, h, alpha, mid, delta)
     })
 }
 
 /// `g_i`'s value, gradient and Hessian over `(α, w_mid, δ)`, mapped onto the locals
 /// `(α_j, w_j,i, w_{j+1,i})`: `∂(α, w_mid, δ)/∂(α_j, w_j, w_{j+1}) = [[1,0,0],[0,½,½],[0,−1,1]]`.
 fn local_derivatives(
-    p: &Params,
+    field: &Field,
+    dof: usize,
     h: f64,
     alpha: f64,
     wj: f64,
     wn: f64,
 ) -> (f64, [f64; 3], [[f64; 3]; 3]) {
     let d: [Dual2SVec64<3>; 3] = super::dual::seed_second([alpha, 0.5 * (wj + wn), wn - wj]);
-    let g = brake_correction(p, h, d[0], d[1], d[2]);
+    let g = brake_correction(field, dof, h, d[0], d[1], d[2]);
     let grad: [f64; 3] = std::array::from_fn(|k| g.v1.0.as_ref().map_or(0.0, |m| m[k]));
     let hess: [[f64; 3]; 3] =
         std::array::from_fn(|k| std::array::from_fn(|l| super::dual::hessian_entry(&g, k, l)));
@@ -154,8 +163,8 @@ fn locals(alpha: usize, next: usize, i: usize) -> [usize; 3] {
 /// The data one interval's correction needs: the parameters and step (in the NLP's units), `α_j`,
 /// the end nodes, and where `α_j` and `z_{j+1}` sit in the interval's locals.
 pub(crate) struct Interval<'a> {
-    /// Robot parameters (in the NLP's units).
-    pub params: &'a Params,
+    /// The vector field (in the NLP's units).
+    pub field: &'a Field,
     /// Interval length `h`.
     pub step: f64,
     /// `α_j`.
@@ -173,8 +182,9 @@ pub(crate) struct Interval<'a> {
 /// Adds `−row_i ∂g_i/∂(locals)` to the defect Jacobian block (the defect is `… − f − g`, scaled
 /// by the row factor `rows[i]`).
 pub(crate) fn add_jacobian(iv: &Interval<'_>, rows: &[f64; NX], block: &mut LocalBlock) {
-    for i in WHEELS {
-        let (_, grad, _) = local_derivatives(iv.params, iv.step, iv.alpha, iv.start[i], iv.end[i]);
+    for (d, i) in WHEELS.into_iter().enumerate() {
+        let (_, grad, _) =
+            local_derivatives(iv.field, d, iv.step, iv.alpha, iv.start[i], iv.end[i]);
         for (a, col) in locals(iv.alpha_local, iv.next_local, i)
             .into_iter()
             .enumerate()
@@ -187,8 +197,9 @@ pub(crate) fn add_jacobian(iv: &Interval<'_>, rows: &[f64; NX], block: &mut Loca
 /// Adds `−Σ_i λ̃_i ∇²g_i` (λ̃ the multipliers times the row factors) to the lower triangle of the
 /// Lagrangian Hessian block.
 pub(crate) fn add_hessian(iv: &Interval<'_>, lam: &[f64; NX], block: &mut LocalBlock) {
-    for i in WHEELS {
-        let (_, _, hess) = local_derivatives(iv.params, iv.step, iv.alpha, iv.start[i], iv.end[i]);
+    for (d, i) in WHEELS.into_iter().enumerate() {
+        let (_, _, hess) =
+            local_derivatives(iv.field, d, iv.step, iv.alpha, iv.start[i], iv.end[i]);
         let loc = locals(iv.alpha_local, iv.next_local, i);
         for a in 0..3 {
             for b in 0..3 {
@@ -227,14 +238,15 @@ mod tests {
 
     #[test]
     fn local_derivatives_match_finite_differences() {
-        let p = Params {
+        let p = crate::model::Params {
             brake_gain: 2.0,
-            ..Params::default()
+            ..Default::default()
         };
+        let field = Field::of(&p);
         let h = 0.1;
         let (alpha, wj, wn) = (0.3, 0.8, -0.4);
-        let (_, grad, hess) = local_derivatives(&p, h, alpha, wj, wn);
-        let f = |v: [f64; 3]| local_derivatives(&p, h, v[0], v[1], v[2]);
+        let (_, grad, hess) = local_derivatives(&field, 1, h, alpha, wj, wn);
+        let f = |v: [f64; 3]| local_derivatives(&field, 1, h, v[0], v[1], v[2]);
         let e = 1e-6;
         for a in 0..3 {
             let mut hi = [alpha, wj, wn];
