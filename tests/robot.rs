@@ -780,7 +780,7 @@ fn a_good_urdf_loads_and_bad_input_names_the_file_and_the_element() {
 }
 
 #[test]
-fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
+fn a_wheel_set_scenario_loads_solves_and_the_plant_commands_refuse_it() {
     let d = tmp("robot", "scenario");
     let husky = std::fs::read_to_string(zoo_file("husky.toml")).unwrap();
     let task = "\n[task]\ninitial_state = [0, 0, 0, 0, 0, 0, 0, 0]\ntarget = [0, 0, 0, 0, 0, 0, 0, 0]\nhorizon = 2.0\nintervals = 10\n";
@@ -802,13 +802,13 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
             "{e}"
         );
     }
+    // `solve` runs the optimiser on any wheel set (cut 2b): at rest at the target the plan is to
+    // stay, J = 0.
     let out = d.join("out");
-    let err = slipmpc::jobs::solve::solve(&s, &out, &mut slipmpc::solver::Silent).unwrap_err();
-    assert!(
-        err.to_string().contains("not yet supported by `solve`"),
-        "{err}"
-    );
-    assert!(!out.exists(), "nothing written");
+    let sol = slipmpc::jobs::solve::solve(&s, &out, &mut slipmpc::solver::Silent).unwrap();
+    assert_eq!(sol.status, "converged");
+    assert!(sol.objective.abs() < 1e-9, "{}", sol.objective);
+    assert!(out.join("solution.csv").exists());
     // A robot with other than two spin DOFs (one per wheel): the scenario is refused at once,
     // naming nx; `slipmpc robot` still describes it from the same file.
     let four = husky

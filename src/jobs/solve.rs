@@ -6,7 +6,7 @@
 //! `solution.json` then lists every start's outcome and names the winner.
 
 use super::{ocp_config, planner_settings, JobError};
-use crate::model::{embedded_torque, NX, STATE_NAMES};
+use crate::model::{Field, NX, STATE_NAMES};
 use crate::mpc::multistart::{self, Candidate};
 use crate::mpc::{Plan, Planner};
 use crate::ocp::CostTerms;
@@ -148,7 +148,6 @@ pub fn solve(
     out: &Path,
     observer: &mut dyn Observer,
 ) -> Result<SolutionSummary, JobError> {
-    scenario.require_two_wheeler("solve")?;
     let config = ocp_config(scenario);
     let (planner, plan, multi) = plan(scenario, observer)?;
     let mut summary = summarize(scenario, &plan);
@@ -161,14 +160,13 @@ pub fn solve(
     let mut header: Vec<&str> = vec!["t"];
     header.extend(STATE_NAMES);
     header.extend(["alpha", "u1", "u2", "torque1", "torque2"]);
-    let p = config.params;
+    let field = Field::of(&config.params);
     let rows = (0..nodes.len()).map(|j| {
         let mut row: Vec<String> = vec![format!("{}", j as f64 * h)];
         row.extend(nodes[j].iter().map(|v| format!("{v}")));
         if let Some(c) = controls.get(j) {
             let mid: [f64; NX] = std::array::from_fn(|i| 0.5 * (nodes[j][i] + nodes[j + 1][i]));
-            let t1 = embedded_torque(&p, c[0], c[1], mid[6]);
-            let t2 = embedded_torque(&p, c[0], c[2], mid[7]);
+            let [t1, t2] = field.torques(&mid, c);
             row.extend([c[0], c[1], c[2], t1, t2].iter().map(|v| format!("{v}")));
         } else {
             row.extend(std::iter::repeat_n(String::new(), 5));

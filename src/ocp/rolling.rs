@@ -7,11 +7,22 @@
 //! constraint forces do no work, so Lagrange's equations are
 //!
 //! ```text
-//! M_r w' = τ,   M_r = [[a + b + I_s, a − b], [a − b, a + b + I_s]],   a = m r²/4,  b = I r²/(4 L²),
+//! M_r w' = τ,   M_r = [[a + b + I_s1, a − b], [a − b, a + b + I_s2]],   a = m r²/4,  b = I r²/(4 L²),
 //! ```
 //!
-//! with `I_s = I_w + G² I_rotor` the spin inertia ([`Params::spin_inertia`]: the motor's rotor turns
-//! with the wheel, so a geared robot's rolling dynamics carry its reflected inertia).
+//! with `I_s = I_w + G² I_rotor` the spin inertia of each DOF ([`Params::spin_inertia`]: the motor's
+//! rotor turns with the wheel, so a geared robot's rolling dynamics carry its reflected inertia).
+//!
+//! **Any wheel set** ([`RollingModel::of`]): `r` is the wheels' mean radius and `L` the effective
+//! half track `χ c` of MODEL.md §8 ([`effective_half_track`]; `c`, `a` the wheels' mean lateral and
+//! longitudinal distances from their centroid, `χ = 1 + (a/c)²`). A caster robot (driven wheels on
+//! one axle, `a = 0`) is the differential drive of its driven wheels; a skid-steer is the
+//! kinematic model that Clearpath's odometry uses, the differential drive of track `χ · 2c`, whose
+//! quasi-static turning needs the lateral sliding that this baseline cannot see (its energy
+//! dissipation is missing from `M_r w' = τ`: the baseline's turning is too cheap, which is what
+//! the slip-aware predictor is compared against). `m`, `I` and the DOFs' inertias are the whole
+//! robot's. [`RollingModel::project`] is the M-orthogonal projection of a measured state onto the
+//! manifold.
 //!
 //! `τ_i` the embedded torque of Eq. 20. The vector field on the full state `z` is then
 //! `vx' = −r (w1' + w2')/2`, `ω' = r (w2' − w1')/(2L)`, `vy' = 0` and the kinematics of Eq. 1
@@ -30,40 +41,126 @@ use super::layout::Layout;
 use super::smooth::{assemble_hessian, assemble_jacobian, hessian_pairs, jacobian_pairs, LOCALS};
 use super::stages::Stages;
 use super::transcription::staged_nlp_methods;
-use crate::model::{embedded_torque, idx, Params, Scalar, NU, NX};
+use crate::model::{idx, Field, Params, Scalar, NU, NX};
 use crate::solver::Nlp;
 
-/// The pure-rolling vector field (module docs). `control = [α, u1, u2]`.
+/// The pure-rolling model of a robot (module docs): wheel radius, effective half track, the
+/// chassis' and the DOFs' inertias and the brake.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollingModel {
+    /// Wheel radius `r` (the wheels' mean).
+    pub radius: f64,
+    /// Effective half track `χ c` (`L` for the paper's robot).
+    pub half_track: f64,
+    /// The field (masses, spin inertias, brake).
+    field: Field,
+}
+
+/// The effective half track `χ c` of a wheel set's wheels and `χ = 1 + (a/c)²` (MODEL.md §8):
+/// `c` the mean lateral and `a` the mean longitudinal distance of the wheels from their centroid.
+/// A differential drive (its driven wheels on one axle, casters carrying the rest) has `a = 0`,
+/// `χ = 1`; a skid-steer turns as the differential drive of track `χ · 2c` (Husky 1.80, Jackal
+/// 1.49).
+pub fn effective_half_track(set: &crate::model::WheelSet) -> (f64, f64) {
+    let wheels = || set.contacts().iter().filter(|c| c.wheel.is_some());
+    let n = wheels().count() as f64;
+    let (ma, mb) = wheels().fold((0.0, 0.0), |(a, b), c| {
+        (a + c.position[0], b + c.position[1])
+    });
+    let (ma, mb) = (ma / n, mb / n);
+    let (a, c) = wheels().fold((0.0, 0.0), |(a, c), w| {
+        (
+            a + (w.position[0] - ma).abs(),
+            c + (w.position[1] - mb).abs(),
+        )
+    });
+    let (a, c) = (a / n, c / n);
+    let chi = 1.0 + (a / c) * (a / c);
+    (chi * c, chi)
+}
+
+impl RollingModel {
+    /// The rolling model of the robot of `p`: the paper's `L` and `r`, or a wheel set's effective
+    /// half track ([`effective_half_track`]) and mean wheel radius.
+    pub fn of(p: &Params) -> Self {
+        let (radius, half_track) = match &p.wheels {
+            None => (p.wheel_radius, p.half_track),
+            Some(set) => (set.wheel_radius(), effective_half_track(set).0),
+        };
+        Self {
+            radius,
+            half_track,
+            field: Field::of(p),
+        }
+    }
+
+    /// The pure-rolling vector field (module docs). `control = [α, u1, u2]`.
+    pub fn dynamics<T: Scalar>(&self, z: &[T; NX], control: &[T; NU]) -> [T; NX] {
+        let tau = self.field.torques(z, control);
+        let (l, r) = (self.half_track, self.radius);
+        let a = self.field.mass * r * r / 4.0;
+        let b = self.field.yaw_inertia * r * r / (4.0 * l * l);
+        let [s1, s2] = self.field.spin_inertia;
+        let (d1, d2, o) = (a + b + s1, a + b + s2, a - b);
+        let det = d1 * d2 - o * o;
+        let dw1 = (tau[0] * d2 - tau[1] * o) / det;
+        let dw2 = (tau[1] * d1 - tau[0] * o) / det;
+        let (vx, vy, th) = (z[idx::VX], z[idx::VY], z[idx::THETA]);
+        let (s, c) = (th.sin(), th.cos());
+        [
+            vx * c - vy * s,
+            vx * s + vy * c,
+            z[idx::OMEGA],
+            (dw1 + dw2) * (-r / 2.0),
+            T::from(0.0),
+            (dw2 - dw1) * (r / (2.0 * l)),
+            dw1,
+            dw2,
+        ]
+    }
+
+    /// The state on the rolling manifold nearest to `z` in kinetic energy (the M-orthogonal
+    /// projection): `w = M_r⁻¹ Gᵀ M ν`, `G` the map from `w` to `ν`, then `ν = G w`. The pose is
+    /// kept.
+    pub fn project(&self, z: &[f64; NX]) -> [f64; NX] {
+        let (l, r) = (self.half_track, self.radius);
+        let (m, i) = (self.field.mass, self.field.yaw_inertia);
+        let [s1, s2] = self.field.spin_inertia;
+        // ν = G w: vx = −r (w1 + w2)/2, ω = r (w2 − w1)/(2L), vy = 0.
+        let g = [[-r / 2.0, -r / 2.0], [-r / (2.0 * l), r / (2.0 * l)]];
+        let (vx, om) = (z[idx::VX], z[idx::OMEGA]);
+        let rhs = [
+            g[0][0] * m * vx + g[1][0] * i * om + s1 * z[idx::W1],
+            g[0][1] * m * vx + g[1][1] * i * om + s2 * z[idx::W2],
+        ];
+        let a = m * r * r / 4.0;
+        let b = i * r * r / (4.0 * l * l);
+        let (d1, d2, o) = (a + b + s1, a + b + s2, a - b);
+        let det = d1 * d2 - o * o;
+        let w1 = (rhs[0] * d2 - rhs[1] * o) / det;
+        let w2 = (rhs[1] * d1 - rhs[0] * o) / det;
+        let mut out = *z;
+        out[idx::VX] = g[0][0] * w1 + g[0][1] * w2;
+        out[idx::VY] = 0.0;
+        out[idx::OMEGA] = g[1][0] * w1 + g[1][1] * w2;
+        out[idx::W1] = w1;
+        out[idx::W2] = w2;
+        out
+    }
+}
+
+/// The pure-rolling vector field of the robot of `p` (module docs), `control = [α, u1, u2]`:
+/// [`RollingModel::of`]`(p)`[`.dynamics`](RollingModel::dynamics). A hot loop keeps the model.
 pub fn rolling_dynamics<T: Scalar>(p: &Params, z: &[T; NX], control: &[T; NU]) -> [T; NX] {
-    let tau = [
-        embedded_torque(p, control[0], control[1], z[idx::W1]),
-        embedded_torque(p, control[0], control[2], z[idx::W2]),
-    ];
-    let (l, r) = (p.half_track, p.wheel_radius);
-    let a = p.total_mass() * r * r / 4.0;
-    let b = p.yaw_inertia() * r * r / (4.0 * l * l);
-    let (d, o) = (a + b + p.spin_inertia(), a - b);
-    let det = d * d - o * o;
-    let dw1 = (tau[0] * d - tau[1] * o) / det;
-    let dw2 = (tau[1] * d - tau[0] * o) / det;
-    let (vx, vy, th) = (z[idx::VX], z[idx::VY], z[idx::THETA]);
-    let (s, c) = (th.sin(), th.cos());
-    [
-        vx * c - vy * s,
-        vx * s + vy * c,
-        z[idx::OMEGA],
-        (dw1 + dw2) * (-r / 2.0),
-        T::from(0.0),
-        (dw2 - dw1) * (r / (2.0 * l)),
-        dw1,
-        dw2,
-    ]
+    RollingModel::of(p).dynamics(z, control)
 }
 
 /// The embedded OCP with the pure-rolling predictor, as an [`Nlp`].
 #[derive(Debug, Clone)]
 pub struct RollingTranscription {
     stages: Stages,
+    /// The rolling model of `stages.scaled.params` (rebuilt by `set_params`).
+    model: RollingModel,
     jacobian: Scatter,
     hessian: Scatter,
     jacobian_block: LocalBlock,
@@ -75,8 +172,10 @@ impl RollingTranscription {
     pub fn new(config: OcpConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         let layout = Layout::new(config.intervals, 0);
+        let stages = Stages::new(config, layout);
         Ok(Self {
-            stages: Stages::new(config, layout),
+            model: RollingModel::of(&stages.scaled.params),
+            stages,
             jacobian: Scatter::jacobian(&layout, NX, &jacobian_pairs()),
             hessian: Scatter::hessian(&layout, &hessian_pairs()),
             jacobian_block: LocalBlock::new(NX, LOCALS),
@@ -92,7 +191,7 @@ impl RollingTranscription {
             self.stages.control(x, j),
         );
         let zmid: [f64; NX] = std::array::from_fn(|i| 0.5 * (zj[i] + zn[i]));
-        let f = rolling_dynamics(&cfg.params, &zmid, &u);
+        let f = self.model.dynamics(&zmid, &u);
         let inv_h = 1.0 / cfg.step();
         let rows = &self.stages.scaling.rows;
         std::array::from_fn(|i| ((zn[i] - zj[i]) * inv_h - f[i]) * rows[i])
@@ -120,6 +219,10 @@ impl RollingTranscription {
 }
 
 impl super::Transcription for RollingTranscription {
+    fn set_params(&mut self, params: Params) {
+        self.stages.set_params(params);
+        self.model = RollingModel::of(&self.stages.scaled.params);
+    }
     fn max_defect(&self, x: &[f64]) -> f64 {
         let s = &self.stages.scaling;
         self.max_defect_by(x, |i, c| s.defect_to_si(i, c))
@@ -144,19 +247,19 @@ impl Nlp for RollingTranscription {
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        let p = self.stages.scaled.params;
+        let model = self.model;
         assemble_jacobian(
             &self.stages,
             &self.jacobian,
             &mut self.jacobian_block,
             x,
             values,
-            |z, u| rolling_dynamics(&p, z, u),
+            |z, u| model.dynamics(z, u),
         );
     }
 
     fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) {
-        let p = self.stages.scaled.params;
+        let model = self.model;
         assemble_hessian(
             &self.stages,
             &self.hessian,
@@ -166,7 +269,7 @@ impl Nlp for RollingTranscription {
             |w, zmid, _, lam| {
                 let d = seed_second(*w);
                 let z = state_with_active(zmid, &d[..6]);
-                let f = rolling_dynamics(&p, &z, &[d[6], d[7], d[8]]);
+                let f = model.dynamics(&z, &[d[6], d[7], d[8]]);
                 std::array::from_fn(|k| {
                     std::array::from_fn(|l| {
                         (0..NX).map(|r| lam[r] * hessian_entry(&f[r], k, l)).sum()
@@ -180,7 +283,7 @@ impl Nlp for RollingTranscription {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{contact::hybrid_dynamics, slip_velocities, Mode};
+    use crate::model::{contact::hybrid_dynamics, embedded_torque, slip_velocities, Mode};
 
     /// On the rolling manifold of `p`, the pure-rolling field equals the hybrid model's field in
     /// mode RR (whose spin rows carry `I_s = I_w + G² I_rotor`) for a few controls.
@@ -231,5 +334,72 @@ mod tests {
         };
         assert_eq!(p.spin_inertia(), 6.0);
         assert_rolling_field_is_mode_rr(&p);
+    }
+
+    /// On every layout, the rolling field conserves the power balance of its Lagrangian,
+    /// `d/dt ½ νᵀ M ν = τ · w` (the rolling forces do no work), keeps the rolling manifold
+    /// (`vy' = 0`, `vx'`, `ω'` those of `G w'`), and the projection is idempotent and
+    /// M-orthogonal (the removed velocity is M-orthogonal to every rolling motion).
+    #[test]
+    fn every_layout_rolls_with_its_power_balance_and_projects_m_orthogonally() {
+        for (name, p) in crate::model::dynamics::test_layouts() {
+            let model = RollingModel::of(&p);
+            let f = &model.field;
+            let z0 = [0.3, -0.2, 0.8, 0.4, 0.3, -0.6, 1.2, -0.7];
+            let z = model.project(&z0);
+            let again = model.project(&z);
+            for i in 0..NX {
+                assert!((again[i] - z[i]).abs() < 1e-12, "{name}: idempotent {i}");
+            }
+            let md = [
+                f.mass,
+                f.mass,
+                f.yaw_inertia,
+                f.spin_inertia[0],
+                f.spin_inertia[1],
+            ];
+            let (l, r) = (model.half_track, model.radius);
+            for motion in [[1.0, 0.0], [0.0, 1.0]] {
+                let nu = [
+                    -r / 2.0 * (motion[0] + motion[1]),
+                    0.0,
+                    r / (2.0 * l) * (motion[1] - motion[0]),
+                    motion[0],
+                    motion[1],
+                ];
+                let dot: f64 = (0..5).map(|k| md[k] * (z0[3 + k] - z[3 + k]) * nu[k]).sum();
+                assert!(dot.abs() < 1e-12, "{name}: not M-orthogonal, {dot}");
+            }
+            for u in [[1.0, 0.5, -0.3], [0.4, 1.2, 0.7], [0.0, 0.0, 0.0]] {
+                let dz = model.dynamics(&z, &u);
+                let tau = f.torques(&z, &u);
+                let power: f64 = (0..5).map(|k| md[k] * z[3 + k] * dz[3 + k]).sum();
+                let input = tau[0] * z[idx::W1] + tau[1] * z[idx::W2];
+                assert!(
+                    (power - input).abs() < 1e-12 * (1.0 + input.abs()),
+                    "{name}: {power} vs {input}"
+                );
+                assert_eq!(dz[idx::VY], 0.0);
+                let vx = -r / 2.0 * (dz[idx::W1] + dz[idx::W2]);
+                assert!((dz[idx::VX] - vx).abs() < 1e-12, "{name}");
+            }
+        }
+    }
+
+    /// MODEL.md §8: a skid-steer's effective track is `χ · 2c`, `χ = 1 + (a/c)²`; a differential
+    /// drive on casters has `χ = 1`.
+    #[test]
+    fn the_effective_track_is_model_md_s() {
+        let layouts = crate::model::dynamics::test_layouts();
+        let (_, caster) = &layouts[1];
+        let (l, chi) = effective_half_track(caster.wheels.as_ref().unwrap());
+        assert_eq!(chi, 1.0);
+        assert!((l - 0.2).abs() < 1e-15);
+        let (_, skid) = &layouts[2];
+        let (l, chi) = effective_half_track(skid.wheels.as_ref().unwrap());
+        // Wheels at a = ±0.25 and b = 0.28, −0.29 (centroid b̄ = −0.005): c = 0.285.
+        let want = 1.0 + (0.25_f64 / 0.285).powi(2);
+        assert!((chi - want).abs() < 1e-12, "{chi} vs {want}");
+        assert!((l - want * 0.285).abs() < 1e-12);
     }
 }
