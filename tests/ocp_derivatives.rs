@@ -3,12 +3,12 @@
 
 mod common;
 
+use common::derivatives::check_derivatives;
 use proptest::prelude::*;
 use slipmpc::ocp::{
     BrakePoint, ComplementarityTranscription, OcpConfig, PulseTranscription, SmoothTranscription,
 };
 use slipmpc::solver::Nlp;
-use std::collections::HashSet;
 
 /// The tests' generator (`tests/common`), so that one proptest seed gives one whole random point.
 struct Rng(common::Rng);
@@ -74,139 +74,6 @@ fn random_point(
     x
 }
 
-/// Fourth-order central difference of `g` along coordinate `i`.
-fn fd<F: FnMut(&[f64]) -> Vec<f64>>(x: &[f64], i: usize, mut g: F) -> Vec<f64> {
-    let d = 1e-4;
-    let mut at = |t: f64| {
-        let mut y = x.to_vec();
-        y[i] += t;
-        g(&y)
-    };
-    let (m2, m1, p1, p2) = (at(-2.0 * d), at(-d), at(d), at(2.0 * d));
-    (0..m1.len())
-        .map(|k| (m2[k] - 8.0 * m1[k] + 8.0 * p1[k] - p2[k]) / (12.0 * d))
-        .collect()
-}
-
-/// `|exact − approx| ≤ 1e-6 max(|exact|, |approx|, 1) + noise`, where `noise` bounds the rounding error
-/// of the stencil (about `3e-12 |g|` for values of size `|g|`).
-fn close(exact: f64, approx: f64, noise: f64, what: &str) -> Result<(), TestCaseError> {
-    let tol = 1e-6 * exact.abs().max(approx.abs()).max(1.0) + noise;
-    prop_assert!(
-        (exact - approx).abs() <= tol,
-        "{what}: exact {exact} vs finite difference {approx}"
-    );
-    Ok(())
-}
-
-/// The rounding noise of a finite difference of values of size `scale`.
-fn noise(values: &[f64]) -> f64 {
-    1e-11 * values.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
-}
-
-fn dense_jacobian(nlp: &mut dyn Nlp, x: &[f64]) -> Vec<Vec<f64>> {
-    let pattern = nlp.jacobian_pattern();
-    let mut values = vec![0.0; pattern.len()];
-    nlp.jacobian_values(x, &mut values);
-    let mut jac = vec![vec![0.0; nlp.num_variables()]; nlp.num_constraints()];
-    for (&(r, c), v) in pattern.iter().zip(&values) {
-        jac[r][c] += v;
-    }
-    jac
-}
-
-/// `σ ∇f + Jᵀ λ`.
-fn lagrangian_gradient(nlp: &mut dyn Nlp, x: &[f64], sigma: f64, lambda: &[f64]) -> Vec<f64> {
-    let mut g = vec![0.0; nlp.num_variables()];
-    nlp.gradient(x, &mut g);
-    g.iter_mut().for_each(|v| *v *= sigma);
-    for (r, row) in dense_jacobian(nlp, x).iter().enumerate() {
-        for (c, v) in row.iter().enumerate() {
-            g[c] += lambda[r] * v;
-        }
-    }
-    g
-}
-
-/// Gradient, Jacobian and Lagrangian Hessian against finite differences; patterns in range,
-/// lower-triangular, without duplicates and covering every nonzero of the finite differences.
-fn check_derivatives(
-    nlp: &mut dyn Nlp,
-    x: &[f64],
-    sigma: f64,
-    lambda: &[f64],
-) -> Result<(), TestCaseError> {
-    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
-    prop_assert_eq!(x.len(), n);
-
-    let jp = nlp.jacobian_pattern();
-    let hp = nlp.hessian_pattern();
-    prop_assert!(
-        jp.iter().all(|&(r, c)| r < m && c < n),
-        "Jacobian pattern out of range"
-    );
-    prop_assert!(
-        hp.iter().all(|&(r, c)| r < n && c <= r),
-        "Hessian pattern not lower-triangular"
-    );
-    let jset: HashSet<_> = jp.iter().copied().collect();
-    let hset: HashSet<_> = hp.iter().copied().collect();
-    prop_assert_eq!(jset.len(), jp.len(), "duplicate Jacobian entries");
-    prop_assert_eq!(hset.len(), hp.len(), "duplicate Hessian entries");
-    prop_assert!(
-        (0..n).all(|i| hset.contains(&(i, i))),
-        "Hessian pattern lacks a diagonal entry"
-    );
-
-    let mut grad = vec![0.0; n];
-    nlp.gradient(x, &mut grad);
-    let jac = dense_jacobian(nlp, x);
-    let mut hv = vec![0.0; hp.len()];
-    nlp.hessian_values(x, sigma, lambda, &mut hv);
-    let mut hess = vec![vec![0.0; n]; n];
-    for (&(r, c), v) in hp.iter().zip(&hv) {
-        hess[r][c] += v;
-    }
-
-    let f_noise = noise(&[nlp.objective(x)]);
-    let mut c0 = vec![0.0; m];
-    nlp.constraints(x, &mut c0);
-    let c_noise = noise(&c0);
-    let g_noise = noise(&lagrangian_gradient(nlp, x, sigma, lambda));
-    for i in 0..n {
-        let df = fd(x, i, |y| vec![nlp.objective(y)]);
-        close(grad[i], df[0], f_noise, &format!("∂f/∂x{i}"))?;
-        let dc = fd(x, i, |y| {
-            let mut c = vec![0.0; m];
-            nlp.constraints(y, &mut c);
-            c
-        });
-        for r in 0..m {
-            close(jac[r][i], dc[r], c_noise, &format!("∂c{r}/∂x{i}"))?;
-            if dc[r].abs() > 1e-9 {
-                prop_assert!(
-                    jset.contains(&(r, i)),
-                    "Jacobian pattern misses ({r}, {i}) = {}",
-                    dc[r]
-                );
-            }
-        }
-        let dg = fd(x, i, |y| lagrangian_gradient(nlp, y, sigma, lambda));
-        // Column i of the Hessian; compare the lower triangle (r ≥ i) with the stored entries.
-        for r in i..n {
-            close(hess[r][i], dg[r], g_noise, &format!("∂²L/∂x{r}∂x{i}"))?;
-            if dg[r].abs() > 1e-7 {
-                prop_assert!(
-                    hset.contains(&(r, i)),
-                    "Hessian pattern misses ({r}, {i}) = {}",
-                    dg[r]
-                );
-            }
-        }
-    }
-    Ok(())
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
@@ -218,7 +85,7 @@ proptest! {
         let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+        check_derivatives(&mut nlp, &x, sigma, &lambda);
     }
 
     #[test]
@@ -237,7 +104,7 @@ proptest! {
         let x = random_point(&mut rng, intervals, &alg, 10);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+        check_derivatives(&mut nlp, &x, sigma, &lambda);
     }
 
     #[test]
@@ -254,7 +121,7 @@ proptest! {
         let x = random_point(&mut rng, intervals, &alg, 8);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+        check_derivatives(&mut nlp, &x, sigma, &lambda);
     }
 
     #[test]
@@ -270,6 +137,6 @@ proptest! {
         let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
         let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda)?;
+        check_derivatives(&mut nlp, &x, sigma, &lambda);
     }
 }

@@ -6,6 +6,7 @@
 #![allow(dead_code)]
 
 pub mod defects;
+pub mod derivatives;
 
 use std::path::{Path, PathBuf};
 
