@@ -414,6 +414,44 @@ fn wheel_set_mechanics_allocate_nothing() {
     }
 }
 
+/// The optimiser on wheel sets (a four-wheel skid-steer, a caster robot): every transcription's
+/// hard and penalty iterations allocate nothing (the contact view is built once, at
+/// construction).
+#[test]
+fn wheel_set_transcription_iterations_do_not_allocate() {
+    use slipmpc::ocp::{PulseTranscription, RollingTranscription};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for name in ["husky-point.toml", "burger-point.toml"] {
+        let s = slipmpc::scenario::Scenario::load(root.join("scenarios").join(name)).unwrap();
+        let cfg = slipmpc::jobs::ocp_config(&s);
+        let nlps: Vec<(&str, Box<dyn slipmpc::ocp::Transcription>)> = vec![
+            ("smooth", Box::new(SmoothTranscription::new(cfg).unwrap())),
+            ("pulse", Box::new(PulseTranscription::new(cfg).unwrap())),
+            ("rolling", Box::new(RollingTranscription::new(cfg).unwrap())),
+        ];
+        for (kind, mut nlp) in nlps {
+            let x0 = nlp.zero_guess();
+            let mut ipm = Ipm::new(nlp.as_ref()).expect("structure");
+            for mode in [ConstraintMode::Hard, ConstraintMode::Penalty { c4: 100.0 }] {
+                let settings = Settings {
+                    max_iterations: 12,
+                    ..Settings::default()
+                };
+                ipm.set_start(&x0).unwrap();
+                let mut obs = Snapshots::new();
+                let (info, _) =
+                    count(|| ipm.solve_with(nlp.as_mut(), &settings, mode, &mut obs).unwrap());
+                assert!(obs.iterations_seen() >= 3, "{name} {kind}: {info:?}");
+                assert_eq!(
+                    obs.allocating_iterations(),
+                    vec![],
+                    "{name} {kind} {mode:?}: iterations (number, allocations) that allocated"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn stiff_blend_warm_steps_allocate_nothing() {
     // The blend with the brake at the fitted point (a brake 25 times the paper's: I_s/K_b =
