@@ -4,6 +4,8 @@
 //!   task-1 NLP at its solution (one interior-point iteration's evaluations);
 //! * `kkt/N=80`: one block-tridiagonal KKT factorisation plus one solve;
 //! * `cold/task1`, `cold/task2`: the paper's full scheme (five penalty stages and the hard stage);
+//!   `cold/husky-point`, `cold/burger-point`: the same on wheel sets (a four-wheel skid-steer, a
+//!   caster robot; `scenarios/*-point.toml` with their planner settings);
 //! * `kkt_scaling/N`: one KKT factorisation plus solve at N = 20, 40, 80, 160, 320, 640 with h = 0.1,
 //!   at the fixed point of [`slipmpc::bench::KktFixture`] (zero guess, λ = 0.1, Σ = 1e-2); the cost
 //!   per iteration should grow linearly in N (`slipmpc bench` prints t(640)/t(80)).
@@ -80,8 +82,27 @@ fn kkt(c: &mut Criterion) {
 fn cold(c: &mut Criterion) {
     let mut group = c.benchmark_group("cold");
     group.sample_size(10);
-    for (name, cfg) in [("task1", OcpConfig::default()), ("task2", task2())] {
-        let settings = PlannerSettings::default();
+    let mut cases = vec![
+        (
+            "task1".to_owned(),
+            OcpConfig::default(),
+            PlannerSettings::default(),
+        ),
+        ("task2".to_owned(), task2(), PlannerSettings::default()),
+    ];
+    // Wheel sets beside the paper's: a four-wheel skid-steer and a caster robot.
+    for name in slipmpc::bench::WHEEL_SET_CASES {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(format!("{name}.toml"));
+        let s = slipmpc::scenario::Scenario::load(&path).expect("scenario");
+        let (cfg, settings) = (
+            slipmpc::jobs::ocp_config(&s),
+            slipmpc::jobs::planner_settings(&s),
+        );
+        cases.push((name.to_owned(), cfg, settings));
+    }
+    for (name, cfg, settings) in cases {
         let mut planner = Planner::new(cfg, &settings).expect("valid problem");
         group.bench_function(name, |b| {
             b.iter(|| {

@@ -439,8 +439,10 @@ fn wheel_set_transcription_iterations_do_not_allocate() {
                 };
                 ipm.set_start(&x0).unwrap();
                 let mut obs = Snapshots::new();
-                let (info, _) =
-                    count(|| ipm.solve_with(nlp.as_mut(), &settings, mode, &mut obs).unwrap());
+                let (info, _) = count(|| {
+                    ipm.solve_with(nlp.as_mut(), &settings, mode, &mut obs)
+                        .unwrap()
+                });
                 assert!(obs.iterations_seen() >= 3, "{name} {kind}: {info:?}");
                 assert_eq!(
                     obs.allocating_iterations(),

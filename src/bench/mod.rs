@@ -12,6 +12,10 @@
 //! * `kkt/N=80`: one block-tridiagonal KKT factorisation plus one solve ([`KktFixture`]);
 //! * `cold/task1` (N = 80), `cold/task2` (N = 50, x free): the paper's full scheme (five penalty
 //!   stages and the hard stage) from the zero guess; the planner is built once, outside the timing;
+//! * `cold/husky-point`, `cold/burger-point`, `derivatives/husky-point`, `derivatives/burger-point`
+//!   ([`wheel_set_rows`]): the same for wheel sets (`scenarios/husky-point.toml`, a four-wheel
+//!   skid-steer; `scenarios/burger-point.toml`, two wheels and a ball caster), with each
+//!   scenario's planner settings; the derivatives at the cold solution;
 //! * `multistart8/task1`, `multistart8/task2`: the first 8 starts of the multi-start solve on
 //!   the rayon pool, planners built inside the timing ([`multistart`]);
 //! * `planner_new/task1`: building a [`Planner`] for N = 80 (the controller builds one per horizon
@@ -353,7 +357,17 @@ pub fn cold_scheme(
     cfg: OcpConfig,
     repeat: usize,
 ) -> Result<(CaseResult, Plan), BenchError> {
-    let settings = PlannerSettings::default();
+    cold_scheme_with(name, cfg, &PlannerSettings::default(), repeat)
+}
+
+/// [`cold_scheme`] with the planner's `settings` (a scenario's).
+pub fn cold_scheme_with(
+    name: &str,
+    cfg: OcpConfig,
+    settings: &PlannerSettings,
+    repeat: usize,
+) -> Result<(CaseResult, Plan), BenchError> {
+    let settings = settings.clone();
     let mut planner = Planner::new(cfg, &settings)?;
     let mut last = None;
     let mut error = None;
@@ -377,6 +391,46 @@ pub fn cold_scheme(
         },
         plan,
     ))
+}
+
+/// The wheel-set scenarios of the `cold/*` and `derivatives/*` rows beside the paper's: a
+/// four-wheel skid-steer and a differential drive on a ball caster, each on the zoo's point task.
+pub const WHEEL_SET_CASES: [&str; 2] = ["husky-point", "burger-point"];
+
+/// The cold scheme (the scenario's planner settings) and one derivative evaluation at its
+/// solution, for each of [`WHEEL_SET_CASES`]: rows `cold/<name>`, `derivatives/<name>`.
+pub fn wheel_set_rows(
+    repeat_cold: usize,
+    repeat_small: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<CaseResult>, BenchError> {
+    let mut rows = Vec::new();
+    for name in WHEEL_SET_CASES {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(format!("{name}.toml"));
+        let s = crate::scenario::Scenario::load(&path)
+            .map_err(|e| BenchError::Scenario(e.to_string()))?;
+        let cfg = crate::jobs::ocp_config(&s);
+        let settings = crate::jobs::planner_settings(&s);
+        progress(&format!("cold/{name}"));
+        let (row, plan) = cold_scheme_with(&format!("cold/{name}"), cfg, &settings, repeat_cold)?;
+        rows.push(row);
+        // The derivatives of the smooth transcription (the blend; a plan of the pulse form has
+        // another layout and gets no row).
+        if plan.x.len() == Layout::new(cfg.intervals, 0).num_variables() {
+            progress(&format!("derivatives/{name}"));
+            let d = format!("derivatives/{name}");
+            rows.push(derivative_evaluation(
+                &d,
+                cfg,
+                &plan.x,
+                &plan.lambda,
+                repeat_small,
+            )?);
+        }
+    }
+    Ok(rows)
 }
 
 /// One evaluation of all derivatives of the NLP of `cfg` at `x` with multipliers `lambda`, timed.
@@ -789,6 +843,7 @@ pub fn run_benchmarks(
     cases.push(cold1);
     progress("cold/task2");
     cases.push(cold_scheme("cold/task2", task2(), rc)?.0);
+    cases.extend(wheel_set_rows(rc, rs, progress)?);
     for (name, cfg) in [
         ("multistart8/task1", task1()),
         ("multistart8/task2", task2()),
