@@ -113,7 +113,7 @@ enum Command {
     /// Times, over repeated runs after one untimed warm-up, and prints median, min and max wall time
     /// (ms) with iteration counts: one evaluation of all derivatives of the task-1 NLP (N = 80); one
     /// KKT factorisation plus solve (N = 80); the cold scheme (five penalty stages and the hard stage)
-    /// of task 1 (N = 80) and task 2 (N = 50); the warm hard-stage solve of task 1 shifted by one
+    /// of task 1 (N = 80) and task 2 (N = 50), and of two wheel sets (`scenarios/husky-point.toml`, a four-wheel skid-steer, and `burger-point.toml`, a caster robot, with their derivative evaluations); the warm hard-stage solve of task 1 shifted by one
     /// interval; the advanced-step feedback's preparation and feedback at the task-1 solution; the
     /// warm steps of task-1 closed loops (from the steps' records, cold steps
     /// excluded) and the loops' wall time; the N-scaling series of one KKT factorisation plus solve
