@@ -255,7 +255,15 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     let wheels = d.join("husky-point.toml");
     let task = "[task]\ninitial_state = [0, 0, 0, 0, 0, 0, 0, 0]\ntarget = [0, 0, 0, 0, 0, 0, 0, 0]\nhorizon = 2.0\nintervals = 10\n";
     std::fs::write(&wheels, format!("{husky}\n{task}")).unwrap();
-    for command in ["run", "solve"] {
+    // `solve` takes any wheel set (the optimiser, cut 2b): at rest at the target, done.
+    let o = slipmpc(&d, &["solve", path(&wheels), "--out", out, "--starts", "1"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for command in ["run"] {
         let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
         assert_eq!(o.status.code(), Some(1), "{command}");
         let err = String::from_utf8_lossy(&o.stderr);

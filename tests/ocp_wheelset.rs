@@ -423,3 +423,29 @@ fn no_zoo_wheel_set_falls_onto_a_generic_kkt_path() {
         );
     }
 }
+
+/// MODEL.md §8: the rolling baseline of a skid-steer turns with the effective track `χ · 2c`,
+/// `χ = 1 + (a/c)²`: Husky 1.80, Jackal 1.49 (Clearpath's odometry: 1.875, 1.5); the caster
+/// robots' is their axle's (`χ = 1`).
+#[test]
+fn the_zoo_skid_steers_roll_with_model_md_s_effective_track() {
+    use slipmpc::ocp::rolling::{effective_half_track, RollingModel};
+    for (name, chi, half_track) in [
+        ("husky", 1.0 + (0.256f64 / 0.2854).powi(2), 0.2854),
+        ("jackal", 1.0 + (0.131f64 / 0.187795).powi(2), 0.187795),
+        ("turtlebot3-burger", 1.0, 0.08),
+        ("pioneer-3dx", 1.0, 0.5 * 0.33),
+    ] {
+        let p = zoo_params(name);
+        let (l, x) = effective_half_track(&p.wheels.unwrap());
+        assert!((x - chi).abs() < 1e-3, "{name}: χ = {x}, want {chi}");
+        assert!((l - chi * half_track).abs() < 1e-3 * l, "{name}: χc = {l}");
+        assert_eq!(RollingModel::of(&p).half_track, l);
+    }
+    let husky = effective_half_track(&zoo_params("husky").wheels.unwrap()).1;
+    let jackal = effective_half_track(&zoo_params("jackal").wheels.unwrap()).1;
+    assert_eq!(
+        (format!("{husky:.2}"), format!("{jackal:.2}")),
+        ("1.80".into(), "1.49".into())
+    );
+}

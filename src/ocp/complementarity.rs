@@ -1,17 +1,21 @@
 //! The complementarity transcription (`[cost] friction = "complementarity"`): contact forces as NLP
 //! variables.
 //!
+//! The robot's two wheel contacts (`model::Field`; any positions, headings and loads, casters
+//! beside them carry load only): a robot with more wheels does not fit the fixed stage layout and
+//! is refused at construction ([`ConfigError::WheelCount`]).
+//!
 //! Per interval `j`, after `u_j`, come the algebraic variables of both wheels,
 //! `w_j = [F_1x, F_1y, s_1, q_1, p_1, F_2x, F_2y, s_2, q_2, p_2]` (the forces are constant on the
 //! interval, like the controls), then `z_{j+1}`: 21 variables per interval. Constraints per interval,
 //! in this order:
 //!
 //! ```text
-//! c_j    = (z_{j+1} − z_j)/h − f(z_mid, u_j, F) = 0        8 rows, f = model::state_derivative with the
-//!                                                               embedded torques of Eq. 20
+//! c_j    = (z_{j+1} − z_j)/h − f(z_mid, u_j, F) = 0        8 rows, f = Field::state_derivative with
+//!                                                               the embedded torques of Eq. 20
 //! wheel i = 1, 2:
 //!   v_ri(z_mid) + s_i F_i = 0                                 2 rows (x, y)
-//!   q_i − (μ_d N)² + |F_i|² = 0                               1 row
+//!   q_i − (μ_d N_i)² + |F_i|² = 0                             1 row
 //!   s_i q_i + p_i − τ = 0                                     1 row
 //! bounds: s_i, q_i, p_i ≥ 0, F_i free
 //! ```

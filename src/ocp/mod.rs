@@ -9,7 +9,7 @@
 //! ```text
 //! J = c0 Σ_{i non-free} (z_N,i − z_f,i)²                      terminal
 //!   + Σ_j h (c1 α_j u1_j² + c2 α_j u2_j²)                      motor
-//!   + c3 Σ_j h (S(z_j) + S(z_{j+1}))/2,  S = |v_r1|² + |v_r2|²  slip (trapezoid over the nodes)
+//!   + c3 Σ_j h (S(z_j) + S(z_{j+1}))/2,  S = Σ_i |v_ri|²        slip (trapezoid over the nodes)
 //! ```
 //!
 //! subject to the midpoint defects, 8 per interval, in interval order,
@@ -18,14 +18,25 @@
 //! c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j) = 0,    z_mid = (z_j + z_{j+1})/2,
 //! ```
 //!
-//! where `f` is Eq. 1 with the embedded torque of Eq. 20, `τ_i = α u_i + (1 − α) u_brake(w_i,mid)`.
+//! where `f` is Eq. 1 with the embedded torque of Eq. 20, `τ_d = α u_d + (1 − α) u_brake(w_d,mid)`.
+//!
+//! # Any wheel set
+//!
+//! The robot is the paper's two-wheeler or a wheel set of the same sizes ([`crate::model::WheelSet`]:
+//! two spin DOFs, a motor on each, one brake channel; `nx = 8`, `nu = 3`). Every value routine
+//! evaluates the vector field, the slip cost and their derivatives through one loop over the wheel
+//! contacts `i` (`v_ri = J_i ν`, `F_i = −μ_d N_i v_ri / sqrt(|v_ri|² + ε²)`, `M ν' = h + B τ +
+//! Σ_i J_iᵀ F_i`, MODEL.md §8), on the `Copy` fixed-capacity view [`crate::model::Field`] kept in the
+//! transcription's shared data and rebuilt by `set_params` (casters carry load and no tangential
+//! force, so they do not appear). The paper's robot is the same loop over its two contacts, its sums
+//! in the order of the two-wheel formulas: its problem is unchanged to the bit.
 //! The solver's penalty stages minimise `J + c4 Σ_j h |c_j|²`, so every constraint has the weight `h`
 //! ([`Nlp::constraint_weights`](crate::solver::Nlp::constraint_weights)).
 //!
 //! The friction inside the predictor is a choice ([`OcpConfig`] is shared):
 //!
 //! * [`SmoothTranscription`] (default): `F_i = −μ_d N v_ri / sqrt(|v_ri|² + ε²)` at `z_mid`, i.e.
-//!   `f =` [`model::smooth_dynamics`](crate::model::smooth_dynamics).
+//!   `f =` [`Field::smooth_dynamics`](crate::model::Field::smooth_dynamics).
 //!   Variables `x = [u_0, z_1, u_1, z_2, …, u_{N−1}, z_N]`, `n = 11 N`, `m = 8 N`.
 //!   With [`BrakePoint::Fitted`] ([`SmoothTranscription::with_brake_point`], `[mpc] brake_model
 //!   = "stiff_blend"`) the brake torque of each interval is evaluated at a fitted point between
@@ -36,15 +47,17 @@
 //!
 //!   ```text
 //!   v_ri(z_mid) + s_i F_i = 0            (2 rows: the force opposes the slip, or v_ri = 0 when s_i = 0)
-//!   q_i − (μ_d N)² + |F_i|² = 0          (inside the friction cone, q_i ≥ 0)
+//!   q_i − (μ_d N_i)² + |F_i|² = 0        (inside the friction cone, q_i ≥ 0)
 //!   s_i q_i + p_i − τ = 0                (s_i q_i ≤ τ: sliding only on the cone's boundary)
 //!   F_i ∈ R²,  s_i, q_i, p_i ≥ 0
 //!   ```
 //!
-//!   and the defects use `f = ` [`model::state_derivative`](crate::model::state_derivative)`(z_mid,
+//!   and the defects use `f = ` [`Field::state_derivative`](crate::model::Field::state_derivative)`(z_mid,
 //!   τ, [F_1, F_2])`. Variables per interval `[u_j, F_1, s_1, q_1, p_1, F_2, s_2, q_2, p_2, z_{j+1}]`
 //!   (21), constraints per interval `[c_j (8), wheel 1 (4), wheel 2 (4)]` (16). `τ` is set by the
-//!   caller's schedule ([`ComplementarityTranscription::set_tau`]).
+//!   caller's schedule ([`ComplementarityTranscription::set_tau`]). The stage layout holds two
+//!   wheels' forces: a robot with two wheel contacts (casters allowed) fits, others are refused
+//!   ([`ConfigError::WheelCount`]).
 //!
 //! * [`PulseTranscription`] (`[mpc] brake_model = "pulse"`): smooth friction, each interval split
 //!   into a motor phase of length `α_j h` (midpoint rule) and a brake phase of `(1 − α_j) h`
