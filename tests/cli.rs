@@ -263,16 +263,14 @@ fn exit_codes_are_0_done_1_error_2_usage() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    for command in ["run"] {
-        let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
-        assert_eq!(o.status.code(), Some(1), "{command}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.starts_with("error: ")
-                && err.contains(&format!("not yet supported by `{command}`")),
-            "{err}"
-        );
-    }
+    let command = "run";
+    let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
+    assert_eq!(o.status.code(), Some(1), "{command}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: ") && err.contains(&format!("not yet supported by `{command}`")),
+        "{err}"
+    );
     let o = slipmpc(&d, &["robot", path(&wheels), "--out", out, "--json"]);
     assert_eq!(o.status.code(), Some(0));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
