@@ -255,16 +255,22 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     let wheels = d.join("husky-point.toml");
     let task = "[task]\ninitial_state = [0, 0, 0, 0, 0, 0, 0, 0]\ntarget = [0, 0, 0, 0, 0, 0, 0, 0]\nhorizon = 2.0\nintervals = 10\n";
     std::fs::write(&wheels, format!("{husky}\n{task}")).unwrap();
-    for command in ["run", "solve"] {
-        let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
-        assert_eq!(o.status.code(), Some(1), "{command}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.starts_with("error: ")
-                && err.contains(&format!("not yet supported by `{command}`")),
-            "{err}"
-        );
-    }
+    // `solve` takes any wheel set (the optimiser, cut 2b): at rest at the target, done.
+    let o = slipmpc(&d, &["solve", path(&wheels), "--out", out, "--starts", "1"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let command = "run";
+    let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
+    assert_eq!(o.status.code(), Some(1), "{command}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: ") && err.contains(&format!("not yet supported by `{command}`")),
+        "{err}"
+    );
     let o = slipmpc(&d, &["robot", path(&wheels), "--out", out, "--json"]);
     assert_eq!(o.status.code(), Some(0));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
