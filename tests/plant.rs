@@ -7,11 +7,24 @@ use common::{rolling, Rng};
 use approx::assert_abs_diff_eq;
 use proptest::prelude::*;
 use slipmpc::model::contact::{cone_margin, contact_forces, hybrid_dynamics, select_modes};
+use slipmpc::model::robot::{Robot, MAX_CONTACTS};
 use slipmpc::model::{slip_velocities, Mode, Params, NX};
-use slipmpc::sim::modes::{candidates, pair_margin, select};
+use slipmpc::sim::modes::{candidates, select};
 use slipmpc::sim::{Phase, Plant, Settings, SimError};
 
 const RR: [Mode; 2] = [Mode::Rolling, Mode::Rolling];
+
+/// The paper's pair test in closed form (MODEL.md §1), independent of the plant's convex search:
+/// with the longitudinal forces fixed and the lateral total `S = F_1y + F_2y`, both forces fit
+/// their cones iff `|F_ix| ≤ μ_s N` and `|S| ≤ c_1 + c_2`, `c_i = sqrt((μ_s N)² − F_ix²)`.
+fn pair_margin(p: &Params, forces: &[[f64; 2]; 2]) -> f64 {
+    let lim = p.static_limit();
+    let cap = |fx: f64| (lim * lim - fx * fx).max(0.0).sqrt();
+    let s = forces[0][1] + forces[1][1];
+    let m = s.abs() - cap(forces[0][0]) - cap(forces[1][0]);
+    m.max(forces[0][0].abs() - lim)
+        .max(forces[1][0].abs() - lim)
+}
 const SS: [Mode; 2] = [Mode::Sliding, Mode::Sliding];
 
 fn task1() -> [f64; NX] {
@@ -464,18 +477,21 @@ proptest! {
         // The plant's selection agrees with the model's mode map, except that it also accepts both
         // wheels rolling with an unequal split of the lateral force.
         let mut zz = z;
-        let cand = candidates(&p, &zz, 1e-9);
-        let mine = select(&p, &mut zz, |_| u, cand, [None; 2]);
-        if mine.modes != sel.contact.modes {
-            prop_assert_eq!(mine.modes, RR);
-            let cf = contact_forces(&p, &zz, u, RR, mine.hints);
+        let robot = Robot::from(&p);
+        let cand = candidates(&robot, &zz, |_| 1e-9);
+        let sel2 = select(&robot, &mut zz, |_| u, &cand, &[None; MAX_CONTACTS]);
+        let mine_modes = [sel2.set.modes.get(0), sel2.set.modes.get(1)];
+        let mine_hints = [sel2.hints[0], sel2.hints[1]];
+        if mine_modes != sel.contact.modes {
+            prop_assert_eq!(mine_modes, RR);
+            let cf = contact_forces(&p, &zz, u, RR, mine_hints);
             prop_assert!(pair_margin(&p, &cf.forces) <= 0.0);
             prop_assert!(cf.forces.iter().any(|f| cone_margin(&p, *f) > 0.0));
         }
-        if mine.modes == RR {
+        if mine_modes == RR {
             // Some split fits: with the longitudinal forces fixed, give each wheel as much lateral
             // force as its cone allows, in proportion.
-            let cf = contact_forces(&p, &zz, u, RR, mine.hints);
+            let cf = contact_forces(&p, &zz, u, RR, mine_hints);
             let lim = p.static_limit();
             let cap = cf.forces.map(|f| (lim * lim - f[0] * f[0]).max(0.0).sqrt());
             let total = cf.forces[0][1] + cf.forces[1][1];

@@ -8,11 +8,21 @@ use common::rolling;
 use approx::assert_abs_diff_eq;
 use slipmpc::model::contact::contact_forces;
 use slipmpc::model::{slip_velocities, Mode, Params, NX};
-use slipmpc::sim::modes::pair_margin;
 use slipmpc::sim::{Event, Phase, Plant, Settings};
 
 const RR: [Mode; 2] = [Mode::Rolling, Mode::Rolling];
 const SS: [Mode; 2] = [Mode::Sliding, Mode::Sliding];
+
+/// The paper's pair test in closed form (MODEL.md §1): with the longitudinal forces fixed, the
+/// lateral total fits iff `|F_1y + F_2y| ≤ c_1 + c_2`, `c_i = sqrt((μ_s N)² − F_ix²)`.
+fn pair_margin(p: &Params, forces: &[[f64; 2]; 2]) -> f64 {
+    let lim = p.static_limit();
+    let cap = |fx: f64| (lim * lim - fx * fx).max(0.0).sqrt();
+    let s = forces[0][1] + forces[1][1];
+    let m = s.abs() - cap(forces[0][0]) - cap(forces[1][0]);
+    m.max(forces[0][0].abs() - lim)
+        .max(forces[1][0].abs() - lim)
+}
 
 /// The paper's robot on ice: μ_s N = 1.078 N, μ_d N = 1.029 N.
 fn ice() -> Params {

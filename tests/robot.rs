@@ -840,7 +840,10 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
 /// it (`model::wheelset`), and the robot rebuilt from those `Params` is the scenario's model.
 #[test]
 fn every_zoo_wheel_set_travels_inside_params() {
-    for name in ZOO.iter().flat_map(|n| [n.to_string(), format!("{n}-urdf")]) {
+    for name in ZOO
+        .iter()
+        .flat_map(|n| [n.to_string(), format!("{n}-urdf")])
+    {
         let path = zoo_file(&format!("{name}.toml"));
         let text = std::fs::read_to_string(&path).unwrap();
         let mut table: toml::Table = text.parse().unwrap();
@@ -848,7 +851,9 @@ fn every_zoo_wheel_set_travels_inside_params() {
             panic!("{name}: no [robot]")
         };
         let (params, layout) = slipmpc::scenario::layout::parse(robot, &path).unwrap();
-        let set = params.wheels.unwrap_or_else(|| panic!("{name}: no wheel set in Params"));
+        let set = params
+            .wheels
+            .unwrap_or_else(|| panic!("{name}: no wheel set in Params"));
         assert_eq!(set.contacts().len(), layout.model.contacts.len(), "{name}");
         let mut back = Robot::from(&params);
         for (c, d) in back.contacts.iter_mut().zip(&layout.model.contacts) {
@@ -862,7 +867,10 @@ fn every_zoo_wheel_set_travels_inside_params() {
         }
         back.brakes[0].name = layout.model.brakes[0].name.clone();
         assert_same_model(&back, &layout.model, &name);
-        assert!((params.total_mass() - layout.model.mass).abs() < 1e-12, "{name}");
+        assert!(
+            (params.total_mass() - layout.model.mass).abs() < 1e-12,
+            "{name}"
+        );
     }
 }
 

@@ -542,3 +542,90 @@ pub fn project_onto_stuck(robot: &Robot, z: &mut [f64], modes: &[Mode]) {
         }
     }
 }
+
+/// The directions a sliding contact can slip in while the contacts of a [`StuckSet`] stay stuck:
+/// the range of its inverse mass on the stuck manifold `K_j` (module docs, "Sliding").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FreeDirections {
+    /// Rank 2: the planar Coulomb law; `k` is `K_j` (symmetric positive definite).
+    Planar {
+        /// `K_j`.
+        k: [[f64; 2]; 2],
+    },
+    /// Rank 1: the slip (and the friction) lie along the unit vector `u`.
+    Line(Vec2<f64>),
+    /// Rank 0 (or a caster): the stuck contacts fix the slip; no friction.
+    Fixed,
+}
+
+/// The free slip directions of contact `i` given the stuck set (the same rank decision as the
+/// Coulomb law of [`contact_forces`]). Depends on the robot and the modes only.
+pub fn free_directions(robot: &Robot, stuck: &StuckSet, i: usize) -> FreeDirections {
+    let Some(rows) = contact_rows(robot, i) else {
+        return FreeDirections::Fixed;
+    };
+    let k = stuck.confined_inverse_mass(robot.nv(), &rows);
+    let (p, q, s) = (k[0][0], k[0][1], k[1][1]);
+    let mean = 0.5 * (p + s);
+    let dev = (0.25 * (p - s) * (p - s) + q * q).sqrt();
+    let scale: f64 = (0..2)
+        .flat_map(|p| (0..robot.nv()).map(move |j| (p, j)))
+        .map(|(p, j)| rows.entry(p, j) * rows.entry(p, j) * stuck.minv[j])
+        .sum();
+    let tol = 1e-10 * scale;
+    if mean - dev > tol {
+        return FreeDirections::Planar { k };
+    }
+    if mean + dev <= tol {
+        return FreeDirections::Fixed;
+    }
+    let phi = 0.5 * (2.0 * q).atan2(p - s);
+    FreeDirections::Line([phi.cos(), phi.sin()])
+}
+
+impl StuckSet {
+    /// The contacts of the stuck set, in order (one per pair of constraint rows), into `out`;
+    /// returns how many.
+    pub fn contacts(&self, out: &mut [usize; CAP / 2]) -> usize {
+        for k in 0..self.count / 2 {
+            out[k] = self.rows[2 * k].0;
+        }
+        self.count / 2
+    }
+
+    /// An orthonormal basis of the null space of `G` (equivalently of `J_aᵀ`: the stuck forces
+    /// that do not change the motion), as the columns `out[row][col]`; returns its dimension
+    /// `2|a| − rank`.
+    pub fn null_space(&self, out: &mut [[f64; CAP]; CAP]) -> usize {
+        let tol = self.eig.tolerance();
+        let mut dim = 0;
+        for i in 0..self.count {
+            if self.eig.values[i] <= tol {
+                for (r, row) in out.iter_mut().enumerate().take(self.count) {
+                    row[dim] = self.eig.vectors[r][i];
+                }
+                dim += 1;
+            }
+        }
+        dim
+    }
+}
+
+/// [`project_onto_stuck`] with the stuck set of the modes given (built once per mode).
+pub fn project_onto_stuck_with(robot: &Robot, stuck: &StuckSet, z: &mut [f64]) {
+    if stuck.count == 0 {
+        return;
+    }
+    let mut b = [0.0; CAP];
+    for (k, bk) in b.iter_mut().enumerate().take(stuck.count) {
+        *bk = stuck.jac[k / 2].apply(k % 2, &z[3..]);
+    }
+    let mut lambda = [0.0; CAP];
+    stuck.eig.solve_min_norm(&b, &mut lambda);
+    for k in 0..stuck.count {
+        let r = &stuck.jac[k / 2];
+        for j in 0..robot.nv() {
+            z[3 + j] -= stuck.minv[j] * r.entry(k % 2, j) * lambda[k];
+        }
+    }
+}

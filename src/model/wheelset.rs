@@ -82,7 +82,10 @@ impl WheelSet {
             return fail("needs one motor on each of its two spin DOFs".to_owned());
         };
         if robot.motors.len() != 2 {
-            return fail(format!("has {} motors; supported: one per spin DOF", robot.motors.len()));
+            return fail(format!(
+                "has {} motors; supported: one per spin DOF",
+                robot.motors.len()
+            ));
         }
         if robot.brakes.len() != 1 || robot.brakes[0].dofs.len() != 2 {
             return fail(
@@ -158,17 +161,23 @@ impl WheelSet {
     /// The two-wheel equivalent half track: the mean `|b_i|` of the wheels (m). The length unit of
     /// [`super::Units::of`] and the rolling baseline's geometry start from it.
     pub fn half_track(&self) -> f64 {
-        mean(self.contacts().iter().filter(|c| c.wheel.is_some()), |c| c.position[1].abs())
+        mean(self.contacts().iter().filter(|c| c.wheel.is_some()), |c| {
+            c.position[1].abs()
+        })
     }
 
     /// The mean wheel radius (m).
     pub fn wheel_radius(&self) -> f64 {
-        mean(self.contacts().iter(), |c| c.wheel.map_or(f64::NAN, |w| w.0))
+        mean(self.contacts().iter(), |c| {
+            c.wheel.map_or(f64::NAN, |w| w.0)
+        })
     }
 
     /// The mean static load of a wheel (N): the two-wheel equivalent's `N`.
     pub fn wheel_load(&self) -> f64 {
-        mean(self.contacts().iter().filter(|c| c.wheel.is_some()), |c| c.load)
+        mean(self.contacts().iter().filter(|c| c.wheel.is_some()), |c| {
+            c.load
+        })
     }
 }
 

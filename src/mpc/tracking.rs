@@ -111,6 +111,7 @@ mod tests {
                     t,
                     z: [q[0] - s * d, q[1] + c * d, q[2], 0.0, 0.0, 0.0, 0.0, 0.0],
                     modes: [Mode::Rolling; 2],
+                    contact_modes: crate::sim::ContactModes::all(2, Mode::Rolling),
                     torque: [0.0; 2],
                     brake_on: false,
                 }

@@ -1,16 +1,21 @@
 //! Witness functions with a direction, and their localisation on the dense output.
 //!
-//! * A rolling wheel: `|F_i| − μ_s N` ([`cone_margin`]); fires **rising** through zero (slip onset).
-//! * A sliding wheel outside the δ-ball (`|v_ri| > δ` at the step start): `|v_ri| − δ`; fires
+//! Witnesses are per contact, over any wheel set ([`crate::model::Robot`]):
+//!
+//! * The stuck set (all rolling contacts together): its admissibility margin
+//!   ([`stuck_margin`]: the best constraint force over the null space of `J_aᵀ` against the cones;
+//!   with a single stuck contact, or no redundancy, `|F_i| − μ_s N_i` of the worst one); fires
+//!   **rising** through zero (slip onset; the worst violator of the minimum-norm force is released).
+//! * A sliding contact outside the δ-ball (`|v_ri| > δ` at the step start): `|v_ri| − δ`; fires
 //!   **falling** through zero (the slip has stopped). A 2-D slip speed touches zero without changing
 //!   sign, hence the offset `δ`. Within a step `[a, b]` the witness is evaluated as `v_ri(t)·d − δ`
 //!   with `d = v_ri(a)/|v_ri(a)|`, the slip direction at the step start: equal to `|v_ri| − δ` at `a`,
 //!   smooth, and negative at `b` if the slip passed through zero inside the step (where `|v_ri|` would
 //!   show only a V that both step ends see as positive).
-//! * A sliding wheel inside the δ-ball (`|v_ri| ≤ δ` at the step start): the hold margin of the mode in
-//!   which the wheels in the ball roll ([`ball_margin`]); fires **falling** through zero (static
+//! * A sliding contact inside the δ-ball (`|v_ri| ≤ δ` at the step start): the hold margin of the mode in
+//!   which the contacts in the ball roll ([`ball_margin`]); fires **falling** through zero (static
 //!   friction can hold the wheel again). See "Sticking inside the δ-ball" below.
-//! * While braking, each wheel's `|w_i| − u_max/K_b`, **either** direction: the kink where the brake
+//! * While braking, each braked spin DOF's `|w_d| − s_b/K_b`, **either** direction: the kink where the brake
 //!   law saturates, a breakpoint so that no step straddles it (no mode change).
 //!
 //! Direction semantics: a witness fires on a step `[a, b]` only if its value at `a` is strictly on the
@@ -40,8 +45,8 @@
 //!    decides whether the wheel sticks (if the cone rejects it, the wheel slides on from zero slip
 //!    along its hold force, inside the ball with a positive hold margin, so case 2 is armed);
 //! 2. through the cone boundary from inside the ball: the hold margin `m(z) = |F_hold| − μ_s N`
-//!    ([`cone_margin`], or for both wheels rolling [`pair_margin`], the best split of the lateral force,
-//!    the same tests as the mode map) falling through zero, with `F_hold` the constraint force of the
+//!    (the admissibility margin [`stuck_margin`] of that mode's stuck set: the same test as the mode
+//!    map) falling through zero, with `F_hold` the constraint force of the
 //!    candidate mode at the current state projected M-orthogonally onto that mode's `v_r = 0` (the
 //!    state just after the stick impulse, the one the mode map tests: at the unprojected state the
 //!    margin is off by `O(δ)` and the mode map could reject the stick the witness announced).
@@ -62,40 +67,48 @@
 //! first instant its hold fits, instead of `|v_r| / |a|` later: the same error in time as the offset
 //! `δ` of case 1.
 
-use super::field::{robot_state, Field, NA};
-use super::modes::pair_margin;
-use crate::model::contact::{cone_margin, project_onto_rolling, slip_speed, ZERO_SLIP};
-use crate::model::{slip_velocities, Mode, Params, Vec2, NX};
+use super::admissible::stuck_margin;
+use super::field::{robot_state, Field, NA, NDOF};
+use super::modes::ModeSet;
+use crate::model::mechanics::{project_onto_stuck_with, slip_velocity, FreeDirections, Vec2};
+use crate::model::robot::{Robot, MAX_CONTACTS};
+use crate::model::{Mode, NX};
 
-/// Unit slip directions of both wheels at `z` (zero vector for a wheel with slip below `ZERO_SLIP`).
-pub fn slip_directions(p: &Params, z: &[f64; NX]) -> [Vec2<f64>; 2] {
-    slip_velocities(p, z).map(|v| {
+/// Slots of a [`WitnessSet`]: the stuck set, one per contact, one per spin DOF.
+pub const NW: usize = 1 + MAX_CONTACTS + NDOF;
+
+/// Unit slip directions of every contact at `z` (zero vector for a slip below `ZERO_SLIP`).
+pub fn slip_directions(robot: &Robot, z: &[f64; NX]) -> [Vec2<f64>; MAX_CONTACTS] {
+    let mut out = [[0.0; 2]; MAX_CONTACTS];
+    for (i, o) in out.iter_mut().enumerate().take(robot.contacts.len()) {
+        let v = slip_velocity(robot, z, i);
         let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
-        if n > ZERO_SLIP {
-            [v[0] / n, v[1] / n]
-        } else {
-            [0.0, 0.0]
+        if n > crate::model::contact::ZERO_SLIP {
+            *o = [v[0] / n, v[1] / n];
         }
-    })
+    }
+    out
 }
 
 /// What a witness watches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Witness {
-    /// Rolling wheel `i` (0-based): friction-cone margin, rising. With both wheels rolling a single
-    /// witness `Cone(0)` watches the pair ([`pair_margin`]: the best split of the lateral force).
-    Cone(usize),
-    /// Sliding wheel `i`: slip speed minus δ outside the δ-ball, the hold margin inside it; falling.
+    /// The stuck set: its admissibility margin ([`stuck_margin`]), rising.
+    Cone,
+    /// Sliding contact `i` (0-based): slip speed minus δ outside the δ-ball, the hold margin inside
+    /// it; falling.
     Stick(usize),
-    /// Braking wheel `i`: `|w_i|` minus the brake saturation speed, either direction.
+    /// Braking spin DOF `d`: `|w_d|` minus the brake saturation speed, either direction.
     BrakeKink(usize),
 }
 
 impl Witness {
-    /// The wheel it belongs to (0-based).
-    pub fn wheel(self) -> usize {
+    /// Slot of the witness in a [`WitnessSet`].
+    fn slot(self) -> usize {
         match self {
-            Witness::Cone(i) | Witness::Stick(i) | Witness::BrakeKink(i) => i,
+            Witness::Cone => 0,
+            Witness::Stick(i) => 1 + i,
+            Witness::BrakeKink(d) => 1 + MAX_CONTACTS + d,
         }
     }
 
@@ -103,15 +116,18 @@ impl Witness {
     /// [`Witness::Stick`]).
     pub fn value(self, field: &Field<'_>, y: &[f64; NA], frame: &StepFrame) -> f64 {
         let z = robot_state(y);
-        let p: &Params = field.params;
+        let robot = field.robot;
         match self {
-            Witness::Cone(i) => hold_margin(field, &z, i),
-            Witness::Stick(i) if frame.ball[i] => ball_margin(field, &z, frame.ball, i),
+            Witness::Cone => stuck_margin(robot, &field.set.stuck, &field.forces(&z)),
+            Witness::Stick(i) if frame.ball[i] => ball_margin(field, &z, frame),
             Witness::Stick(i) => {
-                let (v, d) = (slip_velocities(p, &z)[i], frame.dirs[i]);
+                let (v, d) = (slip_velocity(robot, &z, i), frame.dirs[i]);
                 v[0] * d[0] + v[1] * d[1] - frame.offs[i]
             }
-            Witness::BrakeKink(i) => z[6 + i].abs() - p.brake_saturation_speed(),
+            Witness::BrakeKink(d) => match robot.brake_of(d) {
+                Some(b) => z[6 + d].abs() - robot.brakes[b].saturation / robot.brakes[b].gain,
+                None => -1.0,
+            },
         }
     }
 
@@ -119,7 +135,7 @@ impl Witness {
     /// `+1` rising, `−1` falling; for either direction the opposite of `prev`'s sign (0 if `prev` is 0).
     fn after_sign(self, prev: f64) -> f64 {
         match self {
-            Witness::Cone(_) => 1.0,
+            Witness::Cone => 1.0,
             Witness::Stick(_) => -1.0,
             Witness::BrakeKink(_) => {
                 if prev > 0.0 {
@@ -134,78 +150,77 @@ impl Witness {
     }
 }
 
-/// Friction-cone margin of wheel `i` in `field`'s modes at `z`: of the pair (best split of the
-/// lateral force, [`pair_margin`]) when both wheels roll.
-fn hold_margin(field: &Field<'_>, z: &[f64; NX], i: usize) -> f64 {
-    let f = field.forces(z).forces;
-    if field.modes == [Mode::Rolling; 2] {
-        pair_margin(field.params, &f)
-    } else {
-        cone_margin(field.params, f[i])
-    }
-}
-
-/// Hold margin of sliding wheel `i` inside its δ-ball (module docs, "Sticking inside the δ-ball"):
-/// the cone margin of the mode in which the wheels in `ball` roll, the others keeping their modes
-/// (and a sliding one its friction), at `z` projected onto that mode's constraints (the state just
-/// after the stick impulse). Non-positive iff the mode map would stick them.
-pub fn ball_margin(field: &Field<'_>, z: &[f64; NX], ball: [bool; 2], i: usize) -> f64 {
-    let mut modes = field.modes;
-    for k in 0..2 {
-        if ball[k] {
-            modes[k] = Mode::Rolling;
-        }
-    }
+/// Hold margin of the sliding contacts inside their δ-ball (module docs, "Sticking inside the
+/// δ-ball"): the admissibility margin of the mode in which the contacts in the ball roll, the
+/// others keeping their modes (and a sliding one its friction), at `z` projected onto that mode's
+/// constraints (the state just after the stick impulse). Non-positive iff the mode map would stick
+/// them.
+pub fn ball_margin(field: &Field<'_>, z: &[f64; NX], frame: &StepFrame) -> f64 {
+    let Some(set) = &frame.ball_set else {
+        return f64::INFINITY;
+    };
     let mut zp = *z;
-    project_onto_rolling(field.params, &mut zp, modes);
-    hold_margin(&Field { modes, ..*field }, &zp, i)
+    project_onto_stuck_with(field.robot, &set.stuck, &mut zp);
+    let f = Field { set, ..*field }.forces(&zp);
+    stuck_margin(field.robot, &set.stuck, &f)
 }
 
 /// What a step's witnesses are measured against, fixed at the step start.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct StepFrame {
     /// Slip directions at the step start.
-    pub dirs: [Vec2<f64>; 2],
+    pub dirs: [Vec2<f64>; MAX_CONTACTS],
     /// Offsets δ of the stick witnesses.
-    pub offs: [f64; 2],
-    /// Sliding wheels whose slip is inside their δ-ball at the step start (their stick witness is
-    /// the hold margin).
-    pub ball: [bool; 2],
+    pub offs: [f64; MAX_CONTACTS],
+    /// Sliding contacts whose slip is inside their δ-ball at the step start (their stick witness
+    /// is the hold margin).
+    pub ball: [bool; MAX_CONTACTS],
+    /// The modes with the contacts in the ball rolling (when there are any).
+    pub ball_set: Option<ModeSet>,
 }
 
 impl StepFrame {
     /// The frame at state `z` under `field`'s modes.
     pub fn at(field: &Field<'_>, z: &[f64; NX], deltas: Deltas) -> Self {
         let offs = deltas.at(field, z);
+        let mut ball = [false; MAX_CONTACTS];
+        let mut modes = field.set.modes;
+        let mut any = false;
+        for i in 0..field.contacts() {
+            let v = slip_velocity(field.robot, z, i);
+            if field.set.sliding_wheel(field.robot, i)
+                && (v[0] * v[0] + v[1] * v[1]).sqrt() <= offs[i]
+            {
+                ball[i] = true;
+                modes.set(i, Mode::Rolling);
+                any = true;
+            }
+        }
         Self {
-            dirs: slip_directions(field.params, z),
+            dirs: slip_directions(field.robot, z),
             offs,
-            ball: in_ball(field, z, &offs),
+            ball,
+            ball_set: any.then(|| ModeSet::new(field.robot, modes)),
         }
     }
-}
-
-/// Sliding wheels whose slip speed at `z` is at most their offset `offs`.
-fn in_ball(field: &Field<'_>, z: &[f64; NX], offs: &[f64; 2]) -> [bool; 2] {
-    [0, 1].map(|i| field.modes[i] == Mode::Sliding && slip_speed(field.params, z, i) <= offs[i])
 }
 
 /// The active witnesses of one mode and input, with their values at the current step start.
 #[derive(Debug, Clone, Copy)]
 pub struct WitnessSet {
-    /// Witnesses (at most four: one per wheel for the mode, one per wheel for the brake kink).
-    pub list: [Option<Witness>; 4],
+    /// Witnesses by slot ([`NW`]: the stuck set, one per contact, one per DOF's brake kink).
+    pub list: [Option<Witness>; NW],
     /// Their values at the start of the current step (0: disarmed).
-    pub prev: [f64; 4],
+    pub prev: [f64; NW],
     /// Slip directions, offsets and δ-balls of the current step.
     pub frame: StepFrame,
     /// The offsets for a 1-D and a 2-D slip.
     deltas: Deltas,
 }
 
-/// Offsets δ of the stick witness: for a slip that stays on a line (beside a rolling wheel, or with
-/// exactly zero lateral slip) and for a genuinely 2-D slip, whose direction turns ever faster as it
-/// shrinks, so that below about `rtol·|ν|/margin` the integration error swamps its decay.
+/// Offsets δ of the stick witness: for a slip that stays on a line (confined by a stuck contact, or
+/// with exactly zero lateral slip) and for a genuinely 2-D slip, whose direction turns ever faster
+/// as it shrinks, so that below about `rtol·|ν|/margin` the integration error swamps its decay.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Deltas {
     /// δ of a 1-D slip.
@@ -215,14 +230,18 @@ pub struct Deltas {
 }
 
 impl Deltas {
-    /// Offsets of both wheels at state `z` under `field`'s modes.
-    pub fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; 2] {
-        let lateral_free = !field.modes.contains(&Mode::Rolling);
-        if lateral_free && z[crate::model::idx::VY] != 0.0 {
-            [self.two_d; 2]
-        } else {
-            [self.one_d; 2]
+    /// Offsets of every contact at state `z` under `field`'s modes: the 2-D one for a sliding
+    /// contact with planar free directions and a nonzero lateral slip (the paper's robot: both
+    /// wheels sliding and `vy ≠ 0`), else the 1-D one.
+    pub fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; MAX_CONTACTS] {
+        let mut out = [self.one_d; MAX_CONTACTS];
+        for (i, o) in out.iter_mut().enumerate().take(field.contacts()) {
+            let planar = matches!(field.set.free[i], FreeDirections::Planar { .. });
+            if planar && slip_velocity(field.robot, z, i)[1] != 0.0 {
+                *o = self.two_d;
+            }
         }
+        out
     }
 }
 
@@ -236,31 +255,36 @@ pub struct Crossing {
 }
 
 impl WitnessSet {
-    /// The witnesses for `modes` (and the brake kinks if `brake_kinks`), evaluated at `y`.
-    /// Witnesses in `disarm` start disarmed.
+    /// The witnesses for `field`'s modes (and the brake kinks if `brake_kinks`), evaluated at
+    /// `y`. Witnesses in `disarm` start disarmed.
     pub fn new(
         field: &Field<'_>,
         y: &[f64; NA],
         deltas: Deltas,
         brake_kinks: bool,
-        disarm: &[Witness],
+        disarm: &[Option<Witness>; NW],
     ) -> Self {
-        let mut list = [None; 4];
-        for i in 0..2 {
-            list[i] = match field.modes[i] {
-                Mode::Rolling if i == 1 && field.modes[0] == Mode::Rolling => None,
-                Mode::Rolling => Some(Witness::Cone(i)),
-                Mode::Sliding => Some(Witness::Stick(i)),
-            };
-            if brake_kinks && field.braking() {
-                list[2 + i] = Some(Witness::BrakeKink(i));
+        let mut list = [None; NW];
+        if field.set.stuck.row_count() > 0 {
+            list[0] = Some(Witness::Cone);
+        }
+        for i in 0..field.contacts() {
+            if field.set.sliding_wheel(field.robot, i) {
+                list[Witness::Stick(i).slot()] = Some(Witness::Stick(i));
+            }
+        }
+        if brake_kinks && field.braking() {
+            for d in 0..NDOF {
+                if field.robot.brake_of(d).is_some() {
+                    list[Witness::BrakeKink(d).slot()] = Some(Witness::BrakeKink(d));
+                }
             }
         }
         let frame = StepFrame::at(field, &robot_state(y), deltas);
-        let mut prev = [0.0; 4];
-        for k in 0..4 {
+        let mut prev = [0.0; NW];
+        for k in 0..NW {
             if let Some(w) = list[k] {
-                prev[k] = if disarm.contains(&w) {
+                prev[k] = if disarm.contains(&Some(w)) {
                     0.0
                 } else {
                     w.value(field, y, &frame)
@@ -276,9 +300,9 @@ impl WitnessSet {
     }
 
     /// Values of all witnesses at `y` (0 for absent ones), in the current step's frame.
-    pub fn values(&self, field: &Field<'_>, y: &[f64; NA]) -> [f64; 4] {
-        let mut out = [0.0; 4];
-        for k in 0..4 {
+    pub fn values(&self, field: &Field<'_>, y: &[f64; NA]) -> [f64; NW] {
+        let mut out = [0.0; NW];
+        for k in 0..NW {
             if let Some(w) = self.list[k] {
                 out[k] = w.value(field, y, &self.frame);
             }
@@ -288,9 +312,9 @@ impl WitnessSet {
 
     /// Moves on to the next step, which starts at `y` at time `t`, where the witnesses took the
     /// values `cur` (in the old frame). The stick witnesses are re-based on the new frame (slip
-    /// directions, and which wheels are inside their δ-ball).
+    /// directions, and which contacts are inside their δ-ball).
     ///
-    /// Returns the stick witnesses of wheels that are inside their ball now but were not at the
+    /// Returns the stick witnesses of contacts that are inside their ball now but were not at the
     /// previous step start, and whose hold margin is already non-positive: they entered the stick
     /// set without crossing a witness (the ball grew, δ turning from 1-D to 2-D as the lateral slip
     /// left zero), so they fire at `t`.
@@ -298,13 +322,13 @@ impl WitnessSet {
         &mut self,
         field: &Field<'_>,
         y: &[f64; NA],
-        cur: &[f64; 4],
+        cur: &[f64; NW],
         t: f64,
-    ) -> [Option<Crossing>; 4] {
+    ) -> [Option<Crossing>; NW] {
         let was = self.frame.ball;
         self.frame = StepFrame::at(field, &robot_state(y), self.deltas);
-        let mut entered = [None; 4];
-        for k in 0..4 {
+        let mut entered = [None; NW];
+        for k in 0..NW {
             self.prev[k] = match self.list[k] {
                 Some(w @ Witness::Stick(i)) => {
                     let v = w.value(field, y, &self.frame);
@@ -320,18 +344,18 @@ impl WitnessSet {
     }
 
     /// Witnesses that cross on the step whose start values are `self.prev` and end values `cur`,
-    /// localised on the dense output `interp` over `[a, b]`. Returns the crossings (at most four).
+    /// localised on the dense output `interp` over `[a, b]`.
     pub fn crossings(
         &self,
         field: &Field<'_>,
-        cur: &[f64; 4],
+        cur: &[f64; NW],
         a: f64,
         b: f64,
         tol: f64,
         interp: impl Fn(f64, &mut [f64; NA]),
-    ) -> [Option<Crossing>; 4] {
-        let mut out = [None; 4];
-        for k in 0..4 {
+    ) -> [Option<Crossing>; NW] {
+        let mut out = [None; NW];
+        for k in 0..NW {
             let Some(w) = self.list[k] else { continue };
             let prev = self.prev[k];
             let sign = w.after_sign(prev);
@@ -343,9 +367,9 @@ impl WitnessSet {
                 continue;
             }
             if s0 >= 0.0 {
-                // Only a rolling wheel at the cone boundary at a restart (prev exactly 0) with the force
+                // Only a stuck set at the cone boundary at a restart (prev exactly 0) with the force
                 // still growing: it slides from the step start.
-                if matches!(w, Witness::Cone(_)) && prev == 0.0 && cur[k] > 0.0 {
+                if matches!(w, Witness::Cone) && prev == 0.0 && cur[k] > 0.0 {
                     out[k] = Some(Crossing { witness: w, t: a });
                 }
                 continue;

@@ -1,10 +1,17 @@
 //! The exact, event-driven plant: the "real" robot that MPC controls (MODEL.md §2).
 //!
+//! The plant integrates any wheel set ([`crate::model::Robot`]: the paper's two-wheeler, a
+//! differential drive on casters, a four- or six-wheel skid-steer) through one code path, with a
+//! mode per contact.
+//!
 //! * [`integrator`]: Dormand–Prince 5(4) with dense output.
 //! * [`field`]: the vector field of one contact mode under one input phase, augmented with the running
 //!   quadratures (work of torques and friction, motor effort, slip).
-//! * [`modes`]: the mode map used at restarts (η of `model::select_modes`, with the candidate set given
-//!   explicitly so that a wheel whose slip just began can be forced to slide).
+//! * [`modes`]: per-contact modes and the mode map used at restarts (η of
+//!   `model::mechanics::select_modes`, with the candidate set given explicitly so that a contact whose
+//!   slip just began can be forced to slide).
+//! * [`admissible`]: whether some constraint force of a stuck set fits every friction cone (the
+//!   minimum-norm force, then a convex search over the null space of the redundant constraints).
 //! * [`events`]: witness functions with a direction and their localisation on the dense output.
 //! * [`plant`]: the stateful [`Plant`] that advances over piecewise-constant input [`Phase`]s.
 //! * [`disturbance`]: what the closed loop does to the plant only (measurement noise, a push, a
@@ -16,11 +23,13 @@
 //! sticks when its slip enters the δ-ball or, inside it, when static friction can hold it
 //! ([`events`], "Sticking inside the δ-ball"). Rolling wheels are integrated on their constraint
 //! manifold: Runge–Kutta preserves the linear invariant `v_r = J ν = 0`, and every accepted step is
-//! additionally projected M-orthogonally onto it so that roundoff never accumulates.
+//! additionally projected M-orthogonally onto it (minimum norm over redundant constraints) so that
+//! roundoff never accumulates.
 
 // Index loops over small fixed-size arrays read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod admissible;
 pub mod disturbance;
 pub mod events;
 pub mod field;
@@ -29,7 +38,8 @@ pub mod modes;
 pub mod plant;
 pub mod rng;
 
-pub use plant::{PatchCrossing, Plant, Quadratures};
+pub use modes::ContactModes;
+pub use plant::{check_robot, PatchCrossing, Plant, Quadratures};
 
 use crate::model::{Mode, ParamError, NX};
 
@@ -327,12 +337,13 @@ impl Phase {
     }
 }
 
-/// A change of one wheel's contact mode.
+/// A change of one contact's mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
     /// Time of the change (s).
     pub t: f64,
-    /// The wheel, numbered as in the paper: 1 or 2.
+    /// The contact, numbered from 1 in the robot's order ([`crate::model::Robot::contacts`]): the
+    /// paper's wheels 1 and 2.
     pub wheel: usize,
     /// Mode before.
     pub from: Mode,
@@ -347,8 +358,10 @@ pub struct Sample {
     pub t: f64,
     /// State `[x, y, θ, vx, vy, ω, w1, w2]`.
     pub z: [f64; NX],
-    /// Contact modes of wheels 1 and 2.
+    /// Modes of the two spin DOFs ([`ContactModes::per_dof`]): the paper's wheels 1 and 2.
     pub modes: [Mode; 2],
+    /// Mode of every contact, in the robot's order.
+    pub contact_modes: ContactModes,
     /// Torques applied to the wheels [N m] (the brake law's value while braking).
     pub torque: [f64; 2],
     /// The brake is on.
@@ -374,6 +387,16 @@ pub enum SimError {
     /// An input phase or state change is invalid (non-finite or negative duration, non-finite torque).
     #[error("invalid input: {0}")]
     InvalidInput(String),
+    /// The plant cannot take this robot (a contact, a mass or a size out of range).
+    #[error("robot {field} = {value}: {reason}")]
+    InvalidRobot {
+        /// The robot's field (with the contact's index and name).
+        field: String,
+        /// Its value.
+        value: f64,
+        /// Why it was rejected.
+        reason: &'static str,
+    },
     /// The initial state is not finite.
     #[error("initial state component `{name}` = {value} is not finite")]
     InvalidState {

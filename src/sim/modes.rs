@@ -1,58 +1,143 @@
-//! Mode selection at a restart of the plant.
+//! Per-contact modes and the mode selection at a restart of the plant, for any wheel set.
 //!
-//! This is the mode map η of [`crate::model::select_modes`] with two refinements an event-driven
-//! integration needs:
+//! [`ContactModes`] holds one [`Mode`] per contact (a caster is always `Rolling`: it rolls, carries
+//! load and has no tangential force, so it is never in a stuck set). [`ModeSet`] adds what depends
+//! on the modes only: the stuck set with its eigendecomposition ([`StuckSet`]) and each sliding
+//! contact's free slip directions ([`FreeDirections`]); the plant builds it once per mode change.
 //!
-//! * the rolling candidates are given explicitly, so that a wheel whose constraint force has just left
-//!   the friction cone can be *forced* to slide even if, by roundoff at the located event time, its
-//!   force is a hair inside the cone;
-//! * the candidates are first projected M-orthogonally onto `v_r = 0`, so that a wheel that is tried as
-//!   rolling and released again slides from exactly zero slip, with its friction along the lost hold
-//!   force (its slip of about `δ` would otherwise set a friction direction that drives it through zero).
+//! [`select`] is the mode map η of [`crate::model::mechanics::select_modes`] with the refinements an
+//! event-driven integration needs:
 //!
-//! * a wheel released at zero slip while the other wheel slides too (mode SS, 2-D slip) gets the friction
-//!   direction that is *consistent* with the slip it starts: `F̂` with `a(F̂) = a₀ + μ_d N G F̂ ∥ −F̂`
-//!   (maximum dissipation), where `a₀` is the slip acceleration without this wheel's friction and
-//!   `G = J_i M⁻¹ J_iᵀ = diag(1/m + L²/I + r²/I_w, 1/m)`. The hold-force direction of MODEL.md is
-//!   consistent only if it is an eigenvector of `G`; otherwise the slip would start in another direction
-//!   than the friction assumes, and the friction direction would chatter at tiny slip. For a 1-D slip
-//!   (beside a rolling wheel) both directions coincide.
-//!
-//! * both wheels rolling (RR) are accepted if *some* split of the lateral force keeps both forces in
-//!   their cones ([`pair_margin`] ≤ 0), not only the equal (minimum-norm) split of
-//!   `model::contact_forces`. The two lateral constraint rows coincide (both are `vy' = 0`), so the
-//!   split does not affect the motion, and rigid Coulomb contact admits any split inside the cones.
-//!   With the equal split alone, RR can be rejected although the robot can stick; mode SS then drives
-//!   both slips to zero and hovers there (a Zeno-like chatter at zero slip).
-//!
-//! With candidates `{i : |v_ri| ≤ tol}` and no forced wheels, the modes equal those of `select_modes`
-//! except where RR holds only with an unequal split (tested in `tests/plant.rs`).
+//! * the rolling candidates are given explicitly, so that a contact whose constraint force has just
+//!   left the friction cone can be *forced* to slide even if, by roundoff at the located event time,
+//!   its force is a hair inside the cone;
+//! * the candidates are first projected M-orthogonally onto `v_r = 0` (minimum norm over redundant
+//!   constraints), so that a contact that is tried as stuck and released again slides from exactly
+//!   zero slip, with its friction along the lost hold force;
+//! * a stuck set is accepted if *some* constraint force producing the stuck motion fits every cone
+//!   ([`super::admissible::stuck_margin`] ≤ 0: the minimum-norm force first, then the convex
+//!   search over the null space of `J_aᵀ`), not only the minimum-norm force the plant integrates
+//!   with. Redundant stuck constraints (the paper's two lateral rows, both `vy' = 0`; a skid-steer
+//!   rolling straight: rank 4 of 8) leave the split free, and rigid Coulomb contact admits any
+//!   split inside the cones. With the minimum-norm split alone a set that can stick is rejected,
+//!   and the released contacts hover at zero slip (a Zeno-like chatter). When the set is not
+//!   admissible, the worst violator of the minimum-norm force is released, its friction along that
+//!   force, and the rest is tried again;
+//! * a contact released at zero slip with planar free directions (no stuck contact confines its
+//!   slip to a line) gets the friction direction that is *consistent* with the slip it starts:
+//!   `F̂` with `a(F̂) = a₀ + μ_d N K F̂ ∥ −F̂` (maximum dissipation), `a₀` its slip acceleration
+//!   without its own friction and `K = J_i M⁻¹ J_iᵀ − (coupling through the stuck set)` its inverse
+//!   mass on the stuck manifold ([`FreeDirections::Planar`]), non-diagonal in general (the lateral
+//!   coupling through `vy` and `ω`). With `K = V diag(k) Vᵀ`, `F̂ = −V (Vᵀ a₀)/(μ_d N k + σ)` with
+//!   the `σ ≥ 0` that makes it a unit vector (bisection; `σ = 0` and the hold direction when
+//!   `μ_d N` suffices). The hold-force direction is consistent only if it is an eigenvector of `K`;
+//!   otherwise the slip would start in another direction than the friction assumes, and the
+//!   friction direction would chatter at tiny slip. Several contacts at zero slip: 20 Gauss–Seidel
+//!   sweeps. For the paper's robot with both wheels sliding `K = diag(1/m + L²/I + r²/I_w, 1/m)`.
 
-/// Friction-cone margin of mode RR for the best split of the lateral force: with the longitudinal
-/// forces `F_ix` fixed and the lateral total `S = F_1y + F_2y`, both forces fit in their cones iff
-/// `|F_ix| ≤ μ_s N` and `|S| ≤ c_1 + c_2`, `c_i = sqrt((μ_s N)² − F_ix²)`. Returns
-/// `max(|F_1x| − μ_s N, |F_2x| − μ_s N, |S| − c_1 − c_2)`: continuous, ≤ 0 iff RR is admissible.
-pub fn pair_margin(p: &Params, forces: &[Vec2<f64>; 2]) -> f64 {
-    let lim = p.static_limit();
-    let cap = |fx: f64| (lim * lim - fx * fx).max(0.0).sqrt();
-    let s = forces[0][1] + forces[1][1];
-    let m = s.abs() - cap(forces[0][0]) - cap(forces[1][0]);
-    m.max(forces[0][0].abs() - lim)
-        .max(forces[1][0].abs() - lim)
+use super::admissible::stuck_margin;
+use super::field::{sliding_force, Forces};
+use crate::model::contact::ZERO_SLIP;
+use crate::model::mechanics::{
+    accelerations, constraint_forces_with, contact_forces_with, free_directions,
+    project_onto_stuck_with, slip_velocity, FreeDirections, StuckSet, Vec2,
+};
+use crate::model::robot::{Robot, MAX_CONTACTS, MAX_NV};
+use crate::model::{Mode, Modes, NX};
+
+/// One mode per contact of a robot (a caster's is `Rolling` and means nothing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ContactModes {
+    count: usize,
+    modes: [Mode; MAX_CONTACTS],
 }
 
-use crate::model::contact::{
-    cone_margin, constraint_forces, contact_forces, project_onto_rolling, slip_speed, ZERO_SLIP,
-};
-use crate::model::{accelerations, slip_velocities, Mode, Modes, Params, Vec2, NX};
+impl ContactModes {
+    /// `n` contacts, all in mode `m`.
+    pub fn all(n: usize, m: Mode) -> Self {
+        Self {
+            count: n.min(MAX_CONTACTS),
+            modes: [m; MAX_CONTACTS],
+        }
+    }
+
+    /// The modes, one per contact.
+    pub fn as_slice(&self) -> &[Mode] {
+        &self.modes[..self.count]
+    }
+
+    /// Number of contacts.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// No contacts.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The mode of contact `i`.
+    pub fn get(&self, i: usize) -> Mode {
+        self.modes[i]
+    }
+
+    /// Sets the mode of contact `i`.
+    pub fn set(&mut self, i: usize, m: Mode) {
+        self.modes[i] = m;
+    }
+
+    /// The two-wheel summary `[mode of DOF 1, mode of DOF 2]`: a DOF rolls iff every wheel on it
+    /// rolls. For the paper's robot (one wheel per DOF) these are the modes of wheels 1 and 2.
+    pub fn per_dof(&self, robot: &Robot) -> Modes {
+        let mut out = [Mode::Rolling; 2];
+        for (i, c) in robot.contacts.iter().enumerate().take(self.count) {
+            if let Some(w) = c.wheel() {
+                if w.dof < 2 && self.modes[i] == Mode::Sliding {
+                    out[w.dof] = Mode::Sliding;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The modes and what depends on them only (module docs).
+#[derive(Debug, Clone, Copy)]
+pub struct ModeSet {
+    /// The modes.
+    pub modes: ContactModes,
+    /// The stuck set (`G = J_a M⁻¹ J_aᵀ` and its eigendecomposition).
+    pub stuck: StuckSet,
+    /// Free slip directions of each contact given the stuck set.
+    pub free: [FreeDirections; MAX_CONTACTS],
+}
+
+impl ModeSet {
+    /// The set of `modes` on `robot`.
+    pub fn new(robot: &Robot, modes: ContactModes) -> Self {
+        let stuck = StuckSet::new(robot, modes.as_slice());
+        let mut free = [FreeDirections::Fixed; MAX_CONTACTS];
+        for (i, f) in free.iter_mut().enumerate().take(modes.len()) {
+            if modes.get(i) == Mode::Sliding {
+                *f = free_directions(robot, &stuck, i);
+            }
+        }
+        Self { modes, stuck, free }
+    }
+
+    /// Whether contact `i` is a wheel that slides.
+    pub fn sliding_wheel(&self, robot: &Robot, i: usize) -> bool {
+        self.modes.get(i) == Mode::Sliding && robot.contacts[i].wheel().is_some()
+    }
+}
 
 /// Outcome of a reselection.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct Selection {
-    /// The selected modes.
-    pub modes: Modes,
-    /// Friction directions of wheels that slide at zero slip.
-    pub hints: [Vec2<f64>; 2],
+    /// The selected modes (with their stuck set).
+    pub set: ModeSet,
+    /// Friction directions of contacts that slide at zero slip.
+    pub hints: [Vec2<f64>; MAX_CONTACTS],
 }
 
 /// Unit vector along `f`, or `fallback` if `f` vanishes.
@@ -65,117 +150,167 @@ fn unit(f: Vec2<f64>, fallback: Vec2<f64>) -> Vec2<f64> {
     }
 }
 
-/// Rolling candidates under the memoryless rule: wheels whose slip speed is at most `tol`.
-pub fn candidates(p: &Params, z: &[f64; NX], tol: f64) -> [bool; 2] {
-    [slip_speed(p, z, 0) <= tol, slip_speed(p, z, 1) <= tol]
+fn norm(v: Vec2<f64>) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
 
-/// Selects the modes at state `z` (modified: candidates are projected onto rolling).
+/// Rolling candidates under the memoryless rule: wheels whose slip speed is at most `tol(i)`
+/// (casters: never, they are not in any stuck set).
+pub fn candidates(
+    robot: &Robot,
+    z: &[f64; NX],
+    tol: impl Fn(usize) -> f64,
+) -> [bool; MAX_CONTACTS] {
+    let mut out = [false; MAX_CONTACTS];
+    for (i, o) in out.iter_mut().enumerate().take(robot.contacts.len()) {
+        *o = robot.contacts[i].wheel().is_some() && norm(slip_velocity(robot, z, i)) <= tol(i);
+    }
+    out
+}
+
+/// Selects the modes at state `z` (modified: candidates are projected onto their stuck set).
 ///
-/// `torque(z)` gives the wheel torques at a state (the brake law depends on it). Wheels in
-/// `forced_hints` (`Some(direction)`) slide from zero slip with friction along `direction`, whatever
-/// their slip. Among the candidates, while a rolling force leaves the friction cone the worst violator
-/// is released with its friction along its hold force.
+/// `torque(z)` gives the DOF torques at a state (the brake law depends on it). Contacts in
+/// `forced` (`Some(direction)`) slide from zero slip with friction along `direction`, whatever
+/// their slip. Among the candidates, while the stuck set is not admissible the worst violator is
+/// released with its friction along its hold force (module docs).
 pub fn select(
-    p: &Params,
+    robot: &Robot,
     z: &mut [f64; NX],
     torque: impl Fn(&[f64; NX]) -> [f64; 2],
-    candidates: [bool; 2],
-    forced_hints: [Option<Vec2<f64>>; 2],
+    candidates: &[bool; MAX_CONTACTS],
+    forced: &[Option<Vec2<f64>>; MAX_CONTACTS],
 ) -> Selection {
-    let mut modes = [Mode::Sliding; 2];
-    for i in 0..2 {
-        if candidates[i] && forced_hints[i].is_none() {
-            modes[i] = Mode::Rolling;
+    let n = robot.contacts.len();
+    let mut modes = ContactModes::all(n, Mode::Sliding);
+    for i in 0..n {
+        let wheel = robot.contacts[i].wheel().is_some();
+        if !wheel || (candidates[i] && forced[i].is_none()) {
+            modes.set(i, Mode::Rolling);
         }
     }
-    project_onto_rolling(p, z, modes);
-    let v = slip_velocities(p, z);
-    let mut hints = [[0.0; 2]; 2];
-    for i in 0..2 {
-        hints[i] = match forced_hints[i] {
+    let mut set = ModeSet::new(robot, modes);
+    project_onto_stuck_with(robot, &set.stuck, z);
+    let mut hints = [[0.0; 2]; MAX_CONTACTS];
+    for i in 0..n {
+        let v = slip_velocity(robot, z, i);
+        hints[i] = match forced[i] {
             Some(h) => unit(h, [1.0, 0.0]),
-            None => unit([-v[i][0], -v[i][1]], [1.0, 0.0]),
+            None => unit([-v[0], -v[1]], [1.0, 0.0]),
         };
     }
     let u = torque(z);
+    let mut forces = [[0.0; 2]; MAX_CONTACTS];
     loop {
-        let cf = contact_forces(p, z, u, modes, hints);
-        if modes == [Mode::Rolling; 2] && pair_margin(p, &cf.forces) <= 0.0 {
-            return Selection { modes, hints };
-        }
-        let mut worst: Option<(usize, f64)> = None;
-        for i in 0..2 {
-            if modes[i] == Mode::Rolling {
-                let excess = cone_margin(p, cf.forces[i]);
-                if excess > 0.0 && worst.is_none_or(|(_, e)| excess > e) {
-                    worst = Some((i, excess));
-                }
-            }
-        }
+        contact_forces_with(
+            robot,
+            &set.stuck,
+            z,
+            &u,
+            set.modes.as_slice(),
+            &hints[..n],
+            &mut forces[..n],
+        );
+        let admissible =
+            set.stuck.row_count() == 0 || stuck_margin(robot, &set.stuck, &forces) <= 0.0;
+        let worst = if admissible {
+            None
+        } else {
+            worst_violator(robot, &set, &forces)
+        };
         match worst {
             None => {
-                if modes == [Mode::Sliding; 2] {
-                    consistent_onset_hints(p, z, u, &mut hints);
-                }
-                return Selection { modes, hints };
+                consistent_onset_hints(robot, &set, z, u, &mut hints);
+                return Selection { set, hints };
             }
-            Some((i, _)) => {
-                hints[i] = unit(cf.forces[i], hints[i]);
-                modes[i] = Mode::Sliding;
+            Some(i) => {
+                hints[i] = unit(forces[i], hints[i]);
+                let mut m = set.modes;
+                m.set(i, Mode::Sliding);
+                set = ModeSet::new(robot, m);
             }
         }
     }
 }
 
-/// Replaces the hints of wheels at zero slip in mode SS by the friction directions consistent with
-/// the slip they start (see the module docs). Both wheels at zero slip: a few fixed-point sweeps.
-fn consistent_onset_hints(p: &Params, z: &[f64; NX], u: [f64; 2], hints: &mut [Vec2<f64>; 2]) {
-    let v = slip_velocities(p, z);
-    let at_zero = [0, 1].map(|i| (v[i][0] * v[i][0] + v[i][1] * v[i][1]).sqrt() <= ZERO_SLIP);
-    if !at_zero.contains(&true) {
+/// The stuck wheel whose (minimum-norm) force is furthest outside its cone, if any is outside
+/// (the first one on a tie).
+pub fn worst_violator(robot: &Robot, set: &ModeSet, forces: &Forces) -> Option<usize> {
+    let mut worst: Option<(usize, f64)> = None;
+    for (i, f) in forces.iter().enumerate().take(set.modes.len()) {
+        if set.modes.get(i) == Mode::Rolling && robot.contacts[i].wheel().is_some() {
+            let excess = norm(*f) - robot.floor.mu_static * robot.loads[i];
+            if excess > 0.0 && worst.is_none_or(|(_, e)| excess > e) {
+                worst = Some((i, excess));
+            }
+        }
+    }
+    worst.map(|(i, _)| i)
+}
+
+/// The symmetric 2 × 2 eigendecomposition `K = V diag(k) Vᵀ` (`V = I` for a diagonal `K`).
+fn eigen2(k: [[f64; 2]; 2]) -> ([f64; 2], [[f64; 2]; 2]) {
+    let (p, q, s) = (k[0][0], k[0][1], k[1][1]);
+    if q == 0.0 {
+        return ([p, s], [[1.0, 0.0], [0.0, 1.0]]);
+    }
+    let phi = 0.5 * (2.0 * q).atan2(p - s);
+    let (sn, c) = phi.sin_cos();
+    let mean = 0.5 * (p + s);
+    let dev = (0.25 * (p - s) * (p - s) + q * q).sqrt();
+    // Columns: (c, s) with eigenvalue mean + dev, (−s, c) with mean − dev.
+    ([mean + dev, mean - dev], [[c, -sn], [sn, c]])
+}
+
+/// Replaces the hints of sliding contacts at zero slip with planar free directions by the friction
+/// directions consistent with the slip they start (module docs).
+fn consistent_onset_hints(
+    robot: &Robot,
+    set: &ModeSet,
+    z: &[f64; NX],
+    u: [f64; 2],
+    hints: &mut [Vec2<f64>; MAX_CONTACTS],
+) {
+    let n = robot.contacts.len();
+    let mut at_zero = [false; MAX_CONTACTS];
+    let mut count = 0;
+    for i in 0..n {
+        let planar = matches!(set.free[i], FreeDirections::Planar { .. });
+        if set.sliding_wheel(robot, i) && planar && norm(slip_velocity(robot, z, i)) <= ZERO_SLIP {
+            at_zero[i] = true;
+            count += 1;
+        }
+    }
+    if count == 0 {
         return;
     }
-    let (l, r, m) = (p.half_track, p.wheel_radius, p.total_mass());
-    let fd = p.sliding_force();
-    let g = [
-        1.0 / m + l * l / p.yaw_inertia() + r * r / p.spin_inertia(),
-        1.0 / m,
-    ];
-    let sweeps = if at_zero == [true, true] { 20 } else { 1 };
+    let sweeps = if count > 1 { 20 } else { 1 };
     for _ in 0..sweeps {
-        for i in 0..2 {
+        for i in 0..n {
             if !at_zero[i] {
                 continue;
             }
-            // Slip acceleration of wheel i with its own friction removed.
-            let mut sliding = [[0.0; 2]; 2];
-            for (k, f) in sliding.iter_mut().enumerate() {
-                if k != i {
-                    let n = (v[k][0] * v[k][0] + v[k][1] * v[k][1]).sqrt();
-                    *f = if n > ZERO_SLIP {
-                        [-fd * v[k][0] / n, -fd * v[k][1] / n]
-                    } else {
-                        let h = unit(hints[k], [1.0, 0.0]);
-                        [fd * h[0], fd * h[1]]
-                    };
-                }
-            }
-            let forces = constraint_forces(p, z, u, [Mode::Sliding; 2], sliding).forces;
-            let a = accelerations(p, z, u, forces);
-            let sign = if i == 0 { l } else { -l };
-            let a0 = [a[0] + sign * a[2] + r * a[3 + i], a[1]];
-            // φ(s) = Σ a0_k² / (fd g_k + s)² − 1 is decreasing on s ≥ 0; find its root by bisection.
+            let FreeDirections::Planar { k } = set.free[i] else {
+                continue;
+            };
+            let a0 = slip_acceleration_without(robot, set, z, u, hints, i);
+            let fd = robot.floor.mu_dynamic * robot.loads[i];
+            let (g, v) = eigen2(k);
+            let b = [
+                v[0][0] * a0[0] + v[1][0] * a0[1],
+                v[0][1] * a0[0] + v[1][1] * a0[1],
+            ];
+            // φ(σ) = Σ b_k² / (fd g_k + σ)² − 1 is decreasing on σ ≥ 0; its root by bisection.
             let phi = |s: f64| {
                 (0..2)
-                    .map(|k| (a0[k] / (fd * g[k] + s)).powi(2))
+                    .map(|k| (b[k] / (fd * g[k] + s)).powi(2))
                     .sum::<f64>()
                     - 1.0
             };
             if phi(0.0) <= 0.0 {
                 continue; // μ_d N suffices to hold it: keep the hold-force direction
             }
-            let (mut lo, mut hi) = (0.0, (a0[0] * a0[0] + a0[1] * a0[1]).sqrt());
+            let (mut lo, mut hi) = (0.0, norm(a0));
             for _ in 0..200 {
                 let mid = 0.5 * (lo + hi);
                 if phi(mid) > 0.0 {
@@ -188,8 +323,53 @@ fn consistent_onset_hints(p: &Params, z: &[f64; NX], u: [f64; 2], hints: &mut [V
                 }
             }
             let s = 0.5 * (lo + hi);
-            let f = [-a0[0] / (fd * g[0] + s), -a0[1] / (fd * g[1] + s)];
+            let e = [-b[0] / (fd * g[0] + s), -b[1] / (fd * g[1] + s)];
+            let f = [
+                v[0][0] * e[0] + v[0][1] * e[1],
+                v[1][0] * e[0] + v[1][1] * e[1],
+            ];
             hints[i] = unit(f, hints[i]);
         }
     }
+}
+
+/// Slip acceleration `J_i ν'` of contact `i` with its own friction removed (the others sliding
+/// along their slips or hints, the stuck ones holding).
+fn slip_acceleration_without(
+    robot: &Robot,
+    set: &ModeSet,
+    z: &[f64; NX],
+    u: [f64; 2],
+    hints: &[Vec2<f64>; MAX_CONTACTS],
+    i: usize,
+) -> Vec2<f64> {
+    let n = robot.contacts.len();
+    let mut sliding = [[0.0; 2]; MAX_CONTACTS];
+    for k in 0..n {
+        if k != i && set.sliding_wheel(robot, k) {
+            let v = slip_velocity(robot, z, k);
+            let vn = norm(v);
+            let d = if vn > ZERO_SLIP {
+                [v[0] / vn, v[1] / vn]
+            } else {
+                [0.0; 2]
+            };
+            sliding[k] = sliding_force(robot, set.free[k], k, v, d, unit(hints[k], [1.0, 0.0]));
+        }
+    }
+    let mut forces = [[0.0; 2]; MAX_CONTACTS];
+    constraint_forces_with(
+        robot,
+        &set.stuck,
+        z,
+        &u,
+        set.modes.as_slice(),
+        &sliding[..n],
+        &mut forces[..n],
+    );
+    let mut a = [0.0; MAX_NV];
+    accelerations(robot, &z[3..], &u, &forces[..n], &mut a);
+    let mut za = [0.0; NX];
+    za[3..].copy_from_slice(&a[..NX - 3]);
+    slip_velocity(robot, &za, i)
 }

@@ -1,12 +1,23 @@
 //! The stateful plant: the robot advanced exactly over piecewise-constant input phases.
+//!
+//! The robot is any wheel set ([`Robot`], built once from the [`Params`] at construction and on
+//! [`Plant::set_params`]; the paper's two-wheeler is its two-contact case and runs through the same
+//! code): per-contact modes ([`ContactModes`]), per-contact witnesses ([`super::events`]), the mode
+//! map over stuck sets ([`super::modes`]). The integration loop works on fixed-capacity arrays
+//! (`MAX_CONTACTS`); nothing in it allocates except the logs (events, samples).
 
-use super::events::{illinois, slip_directions, Crossing, Deltas, StepFrame, Witness, WitnessSet};
-use super::field::{q, robot_state, Field, NA};
+use std::sync::Arc;
+
+use super::events::{
+    illinois, slip_directions, Crossing, Deltas, StepFrame, Witness, WitnessSet, NW,
+};
+use super::field::{q, robot_state, Field, Forces, NA};
 use super::integrator::{Dopri5, IntegratorStats, StepFailure, Tolerances};
-use super::modes::{candidates, select, Selection};
+use super::modes::{candidates, select, worst_violator, ContactModes, ModeSet, Selection};
 use super::{Event, FrictionPatch, Phase, PwmIntegration, Sample, Settings, SimError};
-use crate::model::contact::{cone_margin, project_onto_rolling};
-use crate::model::{kinetic_energy, ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
+use crate::model::mechanics::{kinetic_energy, project_onto_stuck_with, FreeDirections};
+use crate::model::robot::{Robot, MAX_CONTACTS};
+use crate::model::{ContactForces, Mode, Modes, Params, Vec2, NX, STATE_NAMES};
 
 /// Running integrals over the whole run, integrated with the state.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
@@ -49,6 +60,8 @@ pub struct PatchCrossing {
 pub struct Plant {
     /// The parameters in force now (`base` scaled by the friction patch while on it).
     params: Params,
+    /// The robot of `params` (shared so that a step can hold it while the plant is mutated).
+    robot: Arc<Robot>,
     /// The parameters off the patch.
     base: Params,
     /// The friction patch, if any, and whether the robot is on it.
@@ -61,8 +74,9 @@ pub struct Plant {
     t: f64,
     /// Augmented state `[z, quadratures]`.
     y: [f64; NA],
-    modes: Modes,
-    hints: [Vec2<f64>; 2],
+    /// The contact modes with their stuck set.
+    set: ModeSet,
+    hints: [Vec2<f64>; MAX_CONTACTS],
     /// The input currently applied (the last phase).
     input: Phase,
     ke0: f64,
@@ -92,6 +106,8 @@ impl Plant {
     pub fn new(params: Params, z0: [f64; NX], settings: Settings) -> Result<Self, SimError> {
         params.validate()?;
         settings.validate()?;
+        let robot = Arc::new(Robot::from(&params));
+        check_robot(&robot)?;
         for (i, v) in z0.iter().enumerate() {
             if !v.is_finite() {
                 return Err(SimError::InvalidState {
@@ -113,6 +129,7 @@ impl Plant {
         let zeno_len = settings.zeno_max_events + 1;
         let mut plant = Self {
             params,
+            robot: Arc::clone(&robot),
             base: params,
             patch: None,
             on_patch: false,
@@ -121,8 +138,11 @@ impl Plant {
             state_unit,
             t: 0.0,
             y,
-            modes: [Mode::Sliding; 2],
-            hints: [[0.0; 2]; 2],
+            set: ModeSet::new(
+                &robot,
+                ContactModes::all(robot.contacts.len(), Mode::Sliding),
+            ),
+            hints: [[0.0; 2]; MAX_CONTACTS],
             input: Phase::motor(0.0, [0.0; 2]),
             ke0: 0.0,
             external_energy: 0.0,
@@ -138,8 +158,8 @@ impl Plant {
             pulse_mode_changes: 0,
         };
         let sel = plant.select_memoryless();
-        plant.modes = sel.0;
-        plant.hints = sel.1;
+        plant.set = sel.set;
+        plant.hints = sel.hints;
         // The initial projection is part of the initial state, not work.
         plant.stick_work = 0.0;
         plant.ke0 = plant.kinetic_energy();
@@ -156,9 +176,21 @@ impl Plant {
         robot_state(&self.y)
     }
 
-    /// Current contact modes.
+    /// Current modes of the two spin DOFs ([`ContactModes::per_dof`]: a DOF rolls iff every
+    /// wheel on it rolls); for the paper's robot, the modes of wheels 1 and 2.
     pub fn modes(&self) -> Modes {
-        self.modes
+        self.set.modes.per_dof(&self.robot)
+    }
+
+    /// Current mode of every contact, in the robot's order ([`Robot::contacts`]; a caster's is
+    /// `Rolling`).
+    pub fn contact_modes(&self) -> ContactModes {
+        self.set.modes
+    }
+
+    /// The robot the plant integrates (built from [`Plant::params`]).
+    pub fn robot(&self) -> &Robot {
+        &self.robot
     }
 
     /// Current physical parameters (with the friction patch's scaling while on it).
@@ -194,6 +226,7 @@ impl Plant {
         let z = self.state();
         self.on_patch = patch.is_some_and(|p| p.contains(z[0], z[1]));
         self.params = self.effective_params();
+        self.rebuild_robot()?;
         self.reselect_memoryless();
         Ok(())
     }
@@ -228,6 +261,7 @@ impl Plant {
         self.check_zeno()?;
         self.on_patch = !self.on_patch;
         self.params = self.effective_params();
+        self.rebuild_robot()?;
         self.patch_crossings.push(PatchCrossing {
             t: self.t,
             entered: self.on_patch,
@@ -285,7 +319,7 @@ impl Plant {
 
     /// Kinetic energy of the current state under the current parameters (J).
     pub fn kinetic_energy(&self) -> f64 {
-        kinetic_energy(&self.params, &self.state())
+        kinetic_energy(&self.robot, &self.state())
     }
 
     /// Kinetic energy at time 0 (J).
@@ -307,8 +341,19 @@ impl Plant {
             - self.external_energy
     }
 
-    /// Contact forces at the current state, in the current modes, under the current input.
+    /// Contact forces of the first two contacts (the paper's wheels 1 and 2) at the current state,
+    /// in the current modes, under the current input, with [`Plant::modes`].
     pub fn contact_forces(&self) -> ContactForces<f64> {
+        let f = self.all_contact_forces();
+        ContactForces {
+            forces: [f[0], f[1]],
+            modes: self.modes(),
+        }
+    }
+
+    /// The force of every contact (wheel frame: longitudinal, lateral; casters zero) at the current
+    /// state, in the current modes, under the current input; entries past the contacts are zero.
+    pub fn all_contact_forces(&self) -> Forces {
         self.field().forces(&self.state())
     }
 
@@ -328,6 +373,7 @@ impl Plant {
         let before = self.kinetic_energy();
         self.base = params;
         self.params = self.effective_params();
+        self.rebuild_robot()?;
         self.external_energy += self.kinetic_energy() - before;
         self.reselect_memoryless();
         Ok(())
@@ -358,14 +404,40 @@ impl Plant {
     /// The vector field at the current state (slip directions of the current state).
     fn field(&self) -> Field<'_> {
         Field {
-            params: &self.params,
-            modes: self.modes,
-            hints: self.hints,
+            robot: &self.robot,
+            set: &self.set,
+            hints: &self.hints,
             brake_on: self.input.brake_on,
             duty: self.input.duty(),
             torque: self.input.torque,
-            dirs: slip_directions(&self.params, &self.state()),
+            dirs: slip_directions(&self.robot, &self.state()),
         }
+    }
+
+    /// Rebuilds the robot from the parameters in force (after a parameter change or a patch
+    /// crossing); a change of the contact count resets the modes (reselected by the caller).
+    fn rebuild_robot(&mut self) -> Result<(), SimError> {
+        let robot = Robot::from(&self.params);
+        check_robot(&robot)?;
+        if robot.contacts.len() != self.robot.contacts.len() {
+            let modes = ContactModes::all(robot.contacts.len(), Mode::Sliding);
+            self.set = ModeSet::new(&robot, modes);
+        } else {
+            self.set = ModeSet::new(&robot, self.set.modes);
+        }
+        self.robot = Arc::new(robot);
+        Ok(())
+    }
+
+    /// Motor torque limit of each spin DOF (its motor's; the paper's `u_max`).
+    fn torque_limits(&self) -> [f64; 2] {
+        [0, 1].map(|d| {
+            self.robot
+                .motors
+                .iter()
+                .find(|m| m.dof == d)
+                .map_or(0.0, |m| m.torque_limit)
+        })
     }
 
     /// The stick offsets δ of the settings.
@@ -379,25 +451,29 @@ impl Plant {
     /// Mode map with candidates by slip speed: up to `stick_tol`, and a sliding wheel inside its
     /// δ-ball (see `events`, "Sticking inside the δ-ball"). Projects the candidates. Returns modes
     /// and hints.
-    fn select_memoryless(&mut self) -> (Modes, [Vec2<f64>; 2]) {
+    fn select_memoryless(&mut self) -> Selection {
         let z = self.state();
-        let mut cand = candidates(&self.params, &z, self.settings.stick_tol);
+        let tol = self.settings.stick_tol;
+        let mut cand = candidates(&self.robot, &z, |_| tol);
         let ball = StepFrame::at(&self.field(), &z, self.deltas()).ball;
-        for i in 0..2 {
+        for i in 0..MAX_CONTACTS {
             cand[i] |= ball[i];
         }
-        let sel = self.select_booked(cand, [None; 2]);
-        (sel.modes, sel.hints)
+        self.select_booked(&cand, &[None; MAX_CONTACTS])
     }
 
     /// The mode map at the current state with these candidates and forced wheels; the candidates'
     /// projection onto `v_r = 0` is applied to the state and its kinetic-energy change booked as
     /// the work of the stick impulses.
-    fn select_booked(&mut self, cand: [bool; 2], forced: [Option<Vec2<f64>>; 2]) -> Selection {
+    fn select_booked(
+        &mut self,
+        cand: &[bool; MAX_CONTACTS],
+        forced: &[Option<Vec2<f64>>; MAX_CONTACTS],
+    ) -> Selection {
         let before = self.kinetic_energy();
         let mut z = self.state();
         let field = self.field();
-        let sel = select(&self.params, &mut z, |z| field.torques(z), cand, forced);
+        let sel = select(&self.robot, &mut z, |z| field.torques(z), cand, forced);
         self.y[..NX].copy_from_slice(&z);
         self.stick_work += self.kinetic_energy() - before;
         sel
@@ -405,35 +481,38 @@ impl Plant {
 
     /// Reselects the modes memorylessly and logs the changes.
     fn reselect_memoryless(&mut self) {
-        let (modes, hints) = self.select_memoryless();
-        self.set_modes(modes, hints);
+        let sel = self.select_memoryless();
+        self.set_modes(sel);
     }
 
-    fn set_modes(&mut self, modes: Modes, hints: [Vec2<f64>; 2]) {
-        for i in 0..2 {
-            if modes[i] != self.modes[i] && self.pulsing {
+    /// Installs a selection and logs every contact's mode change.
+    fn set_modes(&mut self, sel: Selection) {
+        let (old, new) = (self.set.modes, sel.set.modes);
+        for i in 0..new.len().min(old.len()) {
+            if new.get(i) != old.get(i) && self.pulsing {
                 self.pulse_mode_changes += 1;
-            } else if modes[i] != self.modes[i] {
+            } else if new.get(i) != old.get(i) {
                 self.events.push(Event {
                     t: self.t,
                     wheel: i + 1,
-                    from: self.modes[i],
-                    to: modes[i],
+                    from: old.get(i),
+                    to: new.get(i),
                 });
             }
         }
-        self.modes = modes;
-        self.hints = hints;
+        self.set = sel.set;
+        self.hints = sel.hints;
         self.integ.restart(0.0);
     }
 
     fn sample_row(&self, t: f64, y: &[f64; NA]) -> Sample {
         let mut z = robot_state(y);
-        project_onto_rolling(&self.params, &mut z, self.modes);
+        project_onto_stuck_with(&self.robot, &self.set.stuck, &mut z);
         Sample {
             t,
             z,
-            modes: self.modes,
+            modes: self.modes(),
+            contact_modes: self.set.modes,
             torque: self.field().torques(&z),
             brake_on: self.input.brake_on,
         }
@@ -446,7 +525,7 @@ impl Plant {
             if let Some(last) = self.samples.last() {
                 let same_input =
                     last.brake_on == s.brake_on && (s.brake_on || last.torque == s.torque);
-                if last.t == s.t && last.modes == s.modes && same_input {
+                if last.t == s.t && last.contact_modes == s.contact_modes && same_input {
                     return;
                 }
             }
@@ -504,8 +583,8 @@ impl Plant {
     /// [`Settings::fast_pwm`] says ([`PwmIntegration`]).
     pub fn advance(&mut self, phase: &Phase) -> Result<(), SimError> {
         check_phase(phase)?;
-        let umax = self.params.torque_limit;
-        let torque = phase.torque.map(|u| u.clamp(-umax, umax));
+        let umax = self.torque_limits();
+        let torque = [0, 1].map(|d| phase.torque[d].clamp(-umax[d], umax[d]));
         let pulsed = self.settings.fast_pwm == PwmIntegration::Pulsed;
         match phase.pwm {
             Some(pwm) if pulsed && pwm.duty > 0.0 && pwm.duty < 1.0 => {
@@ -515,7 +594,7 @@ impl Plant {
                 let brake = Phase::brake(0.5 * (1.0 - pwm.duty) * period);
                 let drive = Phase::motor(pwm.duty * period, torque);
                 let t_end = self.t + phase.duration;
-                let mut boundary = self.modes;
+                let mut boundary = self.set.modes;
                 for k in 0..periods as u64 {
                     self.pulsing = true;
                     let r = self.pulse_period(
@@ -559,21 +638,22 @@ impl Plant {
 
     /// Logs the change of each wheel's mode since the previous period boundary (`boundary`, then
     /// updated) as an event at the current time, with its row.
-    fn log_period_modes(&mut self, boundary: &mut Modes) {
-        if *boundary == self.modes {
+    fn log_period_modes(&mut self, boundary: &mut ContactModes) {
+        let now = self.set.modes;
+        if *boundary == now {
             return;
         }
-        for i in 0..2 {
-            if boundary[i] != self.modes[i] {
+        for i in 0..now.len().min(boundary.len()) {
+            if boundary.get(i) != now.get(i) {
                 self.events.push(Event {
                     t: self.t,
                     wheel: i + 1,
-                    from: boundary[i],
-                    to: self.modes[i],
+                    from: boundary.get(i),
+                    to: now.get(i),
                 });
             }
         }
-        *boundary = self.modes;
+        *boundary = now;
         self.push_sample_now();
     }
 
@@ -594,7 +674,7 @@ impl Plant {
         let t_end = self.t + phase.duration;
         let delta = self.deltas();
         let kinks = self.settings.brake_breakpoints;
-        let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+        let mut witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[None; NW]);
         let mut steps = 0u64;
         // The patch witness at the step start (0: disarmed, just after a crossing).
         let mut patch_prev = self.patch_value(&self.y);
@@ -602,11 +682,18 @@ impl Plant {
         let mut ytmp = [0.0; NA];
         while self.t < t_end {
             let stats0 = self.integ.stats();
-            let params = self.params;
+            // The step holds its own handles on the robot and the modes (no allocation: a
+            // reference count and two copies), so that the plant can be mutated meanwhile.
+            let robot = Arc::clone(&self.robot);
+            let (set, hints) = (self.set, self.hints);
             let field = Field {
-                params: &params,
+                robot: &robot,
+                set: &set,
+                hints: &hints,
+                brake_on: self.input.brake_on,
+                duty: self.input.duty(),
+                torque: self.input.torque,
                 dirs: witnesses.frame.dirs,
-                ..self.field()
             };
             let mut rhs = |_t: f64, y: &[f64; NA], dy: &mut [f64; NA]| field.eval(y, dy);
             let t0 = self.t;
@@ -651,7 +738,7 @@ impl Plant {
             // A patch crossing strictly before every mode event is handled alone; otherwise the
             // mode events come first and the patch witness is looked at again from there.
             let patch_first = patch_t.filter(|&tp| tp < first);
-            let mut fired: [Option<Crossing>; 4] = [None; 4];
+            let mut fired: [Option<Crossing>; NW] = [None; NW];
             if let Some(tp) = patch_first {
                 if tp < t1 {
                     self.integ
@@ -662,7 +749,7 @@ impl Plant {
                 }
             } else if first.is_finite() {
                 let window = 2.0 * self.settings.event_time_tol;
-                for k in 0..4 {
+                for k in 0..NW {
                     fired[k] = cross[k].filter(|c| c.t <= first + window);
                 }
                 if first < t1 {
@@ -676,7 +763,7 @@ impl Plant {
             let st = self.integ.stats();
             steps += (st.accepted + st.rejected) - (stats0.accepted + stats0.rejected);
             let mut z = robot_state(&y1);
-            project_onto_rolling(&params, &mut z, self.modes);
+            project_onto_stuck_with(&robot, &set.stuck, &mut z);
             y1[..NX].copy_from_slice(&z);
             if !y1.iter().all(|v| v.is_finite()) {
                 return Err(SimError::NonFinite { t: t1 });
@@ -686,7 +773,7 @@ impl Plant {
             self.y = y1;
             if patch_first.is_some() {
                 self.cross_patch()?;
-                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[None; NW]);
                 patch_prev = 0.0;
             } else {
                 if !fired.iter().any(Option::is_some) {
@@ -702,7 +789,7 @@ impl Plant {
             if patch_prev > 0.0 {
                 // Past the boundary already (a crossing that tied with a mode event): cross here.
                 self.cross_patch()?;
-                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[]);
+                witnesses = WitnessSet::new(&self.field(), &self.y, delta, kinks, &[None; NW]);
                 patch_prev = 0.0;
             }
             if steps >= self.settings.max_steps && self.t < t_end {
@@ -736,68 +823,150 @@ impl Plant {
         atol
     }
 
-    /// Handles the witnesses that fired at the current time; `ball` are the sliding wheels that were
-    /// inside their δ-ball at the step start (a stick witness of one of them is their common hold
-    /// margin: all of them are rolling candidates). Returns the witnesses to disarm.
+    /// Handles the witnesses that fired at the current time; `ball` are the sliding contacts that
+    /// were inside their δ-ball at the step start (a stick witness of one of them is their common
+    /// hold margin: all of them are rolling candidates). Returns the witnesses to disarm.
     fn handle_event(
         &mut self,
-        fired: &[Option<Crossing>; 4],
-        ball: [bool; 2],
-    ) -> Result<Vec<Witness>, SimError> {
+        fired: &[Option<Crossing>; NW],
+        ball: [bool; MAX_CONTACTS],
+    ) -> Result<[Option<Witness>; NW], SimError> {
         self.check_zeno()?;
-        let mut disarm = Vec::new();
+        let mut disarm = [None; NW];
         let mut mode_event = false;
-        let mut forced: [Option<Vec2<f64>>; 2] = [None; 2];
-        let mut stuck = [false; 2];
+        let mut forced: [Option<Vec2<f64>>; MAX_CONTACTS] = [None; MAX_CONTACTS];
+        let mut stuck = [false; MAX_CONTACTS];
         let z0 = self.state();
-        let hold = self.field().forces(&z0).forces;
-        for c in fired.iter().flatten() {
+        let hold = self.field().forces(&z0);
+        for (k, c) in fired.iter().enumerate() {
+            let Some(c) = c else { continue };
             match c.witness {
-                Witness::Cone(i) => {
-                    // RR: release the wheel whose equal-split force is further outside its cone.
-                    let i = if self.modes == [Mode::Rolling; 2] {
-                        let excess = hold.map(|f| cone_margin(&self.params, f));
-                        usize::from(excess[1] > excess[0])
-                    } else {
-                        i
-                    };
-                    forced[i] = Some(hold[i]);
+                Witness::Cone => {
+                    // The stuck set stopped being admissible: release the worst violator of the
+                    // minimum-norm force (the first stuck wheel if roundoff left it a hair inside).
+                    let i = worst_violator(&self.robot, &self.set, &hold)
+                        .or_else(|| self.first_stuck_wheel());
+                    if let Some(i) = i {
+                        forced[i] = Some(hold[i]);
+                    }
                     mode_event = true;
                 }
                 Witness::Stick(i) => {
                     stuck[i] = true;
                     if ball[i] {
-                        stuck = [0, 1].map(|k| stuck[k] || ball[k]);
+                        for k in 0..MAX_CONTACTS {
+                            stuck[k] |= ball[k];
+                        }
                     }
                     mode_event = true;
                 }
-                Witness::BrakeKink(_) => disarm.push(c.witness),
+                Witness::BrakeKink(_) => disarm[k] = Some(c.witness),
             }
         }
         if mode_event {
-            // Both sliding (2-D slips): a wheel whose slip is within 10 δ₂ of zero when the other one
-            // sticks is tried as rolling too. Otherwise the pair can end up sliding at a slip below δ₂
-            // where the coupled friction directions chatter (the first wheel released at zero slip,
-            // the second one never crossing δ₂ from above).
-            let tol = if self.modes == [Mode::Sliding; 2] {
-                self.settings
-                    .stick_tol
-                    .max(10.0 * self.settings.stick_delta_2d)
-            } else {
-                self.settings.stick_tol
+            // A contact sliding with planar free directions (2-D slip) whose slip is within 10 δ₂
+            // of zero when another one sticks is tried as rolling too. Otherwise the set can end up
+            // sliding at a slip below δ₂ where the coupled friction directions chatter (the first
+            // contact released at zero slip, the second one never crossing δ₂ from above).
+            let s = &self.settings;
+            let wide = s.stick_tol.max(10.0 * s.stick_delta_2d);
+            let set = self.set;
+            let tol = |i: usize| match set.free[i] {
+                FreeDirections::Planar { .. } if set.modes.get(i) == Mode::Sliding => wide,
+                _ => s.stick_tol,
             };
-            let mut cand = candidates(&self.params, &z0, tol);
-            for i in 0..2 {
+            let mut cand = candidates(&self.robot, &z0, tol);
+            for i in 0..MAX_CONTACTS {
                 cand[i] |= stuck[i];
             }
-            let sel = self.select_booked(cand, forced);
-            self.set_modes(sel.modes, sel.hints);
+            let sel = self.select_booked(&cand, &forced);
+            self.set_modes(sel);
         } else {
             self.integ.restart(0.0);
         }
         self.push_sample_now();
         Ok(disarm)
     }
+
+    /// The first wheel of the stuck set, if any.
+    fn first_stuck_wheel(&self) -> Option<usize> {
+        (0..self.robot.contacts.len()).find(|&i| {
+            self.set.modes.get(i) == Mode::Rolling && self.robot.contacts[i].wheel().is_some()
+        })
+    }
+}
+
+/// Checks that the plant can take the robot: finite positive mass and inertias, at least one
+/// wheel, every wheel with a finite positive radius, every contact with a finite non-negative
+/// static load (a negative one lifts off: not a contact the plant can hold), at most
+/// `MAX_CONTACTS` contacts and two spin DOFs. The error names the contact or the field.
+pub fn check_robot(robot: &Robot) -> Result<(), SimError> {
+    let fail = |field: String, value: f64, reason: &'static str| {
+        Err(SimError::InvalidRobot {
+            field,
+            value,
+            reason,
+        })
+    };
+    if robot.contacts.len() > MAX_CONTACTS {
+        return fail(
+            "contacts".into(),
+            robot.contacts.len() as f64,
+            "more contacts than the plant's capacity (12)",
+        );
+    }
+    if robot.dofs.len() != 2 {
+        return fail(
+            "dofs".into(),
+            robot.dofs.len() as f64,
+            "the plant integrates robots with two spin DOFs (nx = 8)",
+        );
+    }
+    if robot.wheel_count() == 0 {
+        return fail(
+            "contacts".into(),
+            0.0,
+            "no wheel: a caster-only robot cannot be driven",
+        );
+    }
+    let mut md = [0.0; crate::model::robot::MAX_NV];
+    robot.mass_diagonal(&mut md);
+    let names = ["mass", "mass", "yaw_inertia"];
+    for (j, m) in md.iter().enumerate().take(robot.nv()) {
+        if !(m.is_finite() && *m > 0.0) {
+            let field = names
+                .get(j)
+                .map_or(format!("dof[{}].inertia", j - 3), |n| n.to_string());
+            return fail(field, *m, "must be a positive finite number");
+        }
+    }
+    for (i, c) in robot.contacts.iter().enumerate() {
+        let load = robot.loads[i];
+        if !(load.is_finite() && load >= 0.0) {
+            return fail(
+                format!("contact[{i}] `{}`.load", c.name),
+                load,
+                "must be finite and non-negative (a negative static load lifts the contact off)",
+            );
+        }
+        if let Some(w) = c.wheel() {
+            if !(w.radius.is_finite() && w.radius > 0.0) {
+                return fail(
+                    format!("contact[{i}] `{}`.radius", c.name),
+                    w.radius,
+                    "must be a positive finite number",
+                );
+            }
+            if !c.position.iter().all(|x| x.is_finite()) {
+                return fail(
+                    format!("contact[{i}] `{}`.position", c.name),
+                    c.position[0] + c.position[1],
+                    "must be finite",
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks a phase: a finite duration ≥ 0, finite torques, a fast PWM's duty in `[0, 1]` and a
