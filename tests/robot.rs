@@ -793,7 +793,9 @@ fn a_wheel_set_scenario_loads_but_the_commands_refuse_it() {
     let s = slipmpc::scenario::Scenario::load(&path).unwrap();
     assert_eq!(s.layout.source, RobotSource::WheelList);
     assert_eq!(s.layout.model.wheel_count(), 4);
-    for command in ["run", "solve", "simulate"] {
+    // `simulate` (the plant alone) takes any wheel set (tests/plant_wheelset.rs); the optimiser's
+    // commands not yet.
+    for command in ["run", "solve"] {
         let e = s.require_two_wheeler(command).unwrap_err().to_string();
         assert!(
             e.contains(&path.display().to_string())

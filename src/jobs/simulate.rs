@@ -1,5 +1,8 @@
 //! `slipmpc simulate`: the exact plant alone, from the scenario's initial state with the `[plant]`
-//! parameters, under constant motor torques or the regenerative brake for a given time; written to
+//! parameters, under constant motor torques or the regenerative brake for a given time, for any
+//! wheel layout (the paper's keys, a `[[robot.wheel]]` list, a URDF; `u1`, `u2` and `mode1`,
+//! `mode2` are then the two spin DOFs: a side's mode is `rolling` iff all its wheels roll, and the
+//! events name the contact, numbered in the robot's order); written to
 //! `simulation.csv` (t, the 8 states, each wheel's mode, the applied torques, the brake flag),
 //! `events.csv` (t, wheel, from, to) and `simulation.json` ([`SimulationSummary`], last).
 
@@ -122,7 +125,7 @@ pub fn simulate(
     duration: f64,
     out: &Path,
 ) -> Result<SimulationSummary, JobError> {
-    scenario.require_two_wheeler("simulate")?;
+    // The plant integrates any wheel set (`sim`): no two-wheel requirement here.
     let params = scenario.plant;
     let check = |u: [f64; 2]| match u.iter().find(|x| x.abs() > params.torque_limit) {
         Some(x) => Err(JobError::Invalid {

@@ -490,6 +490,37 @@ pub fn plant_base(robot: &toml::Table, layout: &RobotLayout) -> toml::Table {
     }
 }
 
+/// The plant's parameters of a scenario: for the paper's two-wheeler `resolved` (`[robot]`
+/// overridden by `[plant]`); for a wheel list or a URDF the robot's own `Params` (its wheel set)
+/// with the friction of `resolved`. There `[plant]` may set `mu_static` and `mu_dynamic` only
+/// (the loads were derived with the robot's gravity; a different robot is a different `[robot]`).
+pub fn plant_params(
+    robot: &Params,
+    resolved: Params,
+    plant_table: &toml::Table,
+    layout: &RobotLayout,
+) -> Result<Params, Invalid> {
+    if layout.source == RobotSource::TwoWheel {
+        return Ok(resolved);
+    }
+    if let Some((k, v)) = plant_table
+        .iter()
+        .find(|(k, _)| !["mu_static", "mu_dynamic"].contains(&k.as_str()))
+    {
+        return Err(Invalid::new(
+            format!("plant.{k}"),
+            v,
+            "with a wheel list or a URDF [plant] may set mu_static and mu_dynamic only (the \
+             robot itself comes from [robot])",
+        ));
+    }
+    Ok(Params {
+        mu_static: resolved.mu_static,
+        mu_dynamic: resolved.mu_dynamic,
+        ..*robot
+    })
+}
+
 /// The keys of the paper's two-wheel `[robot]` ([`Params`]' fields).
 fn params_keys() -> Vec<String> {
     toml::Table::try_from(Params::default())

@@ -697,11 +697,13 @@ impl Scenario {
                 .map_err(|e: toml::de::Error| parse(format!("[plant] fast_pwm: {e}")))?,
         };
         // A wheel list's or a URDF's [robot] is not a two-wheeler's table: the plant's parameters
-        // start from the floor keys it has (the commands refuse such a robot anyway).
+        // are the robot's own (its wheel set) with the floor of [robot] and [plant].
         let base = layout::plant_base(&raw.robot, &layout);
         let merged =
             robot::merge_plant(&base, &plant_table).map_err(|m| parse(format!("[plant]: {m}")))?;
         let plant = robot::resolve(&merged, "plant", path)?;
+        let plant = layout::plant_params(&robot_params, plant, &plant_table, &layout)
+            .map_err(|e| e.into_error(path))?;
         ok(raw.mpc.validate())?;
         ok(check_brake_model(&raw.mpc, &cost))?;
         ok(raw.solver.validate())?;
