@@ -231,13 +231,16 @@ pub struct Deltas {
 
 impl Deltas {
     /// Offsets of every contact at state `z` under `field`'s modes: the 2-D one for a sliding
-    /// contact with planar free directions and a nonzero lateral slip (the paper's robot: both
-    /// wheels sliding and `vy ≠ 0`), else the 1-D one.
+    /// contact with planar free directions and a lateral slip above `1e-14` of its slip speed (the
+    /// paper's robot: both wheels sliding and `vy ≠ 0`), else the 1-D one. The relative floor keeps
+    /// a skid-steer sliding straight, whose lateral slip is roundoff (`ω ~ 1e-18` from loads equal
+    /// to the last bit), on the line.
     pub fn at(self, field: &Field<'_>, z: &[f64; NX]) -> [f64; MAX_CONTACTS] {
         let mut out = [self.one_d; MAX_CONTACTS];
         for (i, o) in out.iter_mut().enumerate().take(field.contacts()) {
             let planar = matches!(field.set.free[i], FreeDirections::Planar { .. });
-            if planar && slip_velocity(field.robot, z, i)[1] != 0.0 {
+            let v = slip_velocity(field.robot, z, i);
+            if planar && v[1].abs() > 1e-14 * v[0].hypot(v[1]) {
                 *o = self.two_d;
             }
         }

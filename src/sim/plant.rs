@@ -104,9 +104,13 @@ impl Plant {
     /// `settings.stick_tol` are projected onto rolling first). The input is zero motor torque until the
     /// first [`Plant::advance`].
     pub fn new(params: Params, z0: [f64; NX], settings: Settings) -> Result<Self, SimError> {
+        let robot = Arc::new(Robot::from(&params));
+        if params.wheels.is_some() {
+            // A wheel set's own fields first: its derived scalars would name the wrong one.
+            check_robot(&robot)?;
+        }
         params.validate()?;
         settings.validate()?;
-        let robot = Arc::new(Robot::from(&params));
         check_robot(&robot)?;
         for (i, v) in z0.iter().enumerate() {
             if !v.is_finite() {

@@ -1,0 +1,525 @@
+//! The exact plant on any wheel set (MODEL.md §8 anchors), through the same code as the paper's
+//! two-wheeler (`sim`):
+//!
+//! * a four-wheel skid-steer turning in place at a steady rate (vx = 0, where the quasi-static
+//!   result is exact): side rim speeds `±χ c ω`, `χ = 1 + (a/c)²`, per-wheel friction torque
+//!   `r μ_d N a / sqrt(a² + c²)`;
+//! * a caster robot: its static loads by hand, and the traction they leave the drive wheels (the
+//!   slip threshold of a straight start);
+//! * straight rolling with redundant stuck contacts (four and six wheels): no events, no restarts,
+//!   the analytic speed, the minimum-norm forces;
+//! * an analytic event time: spinning wheels from rest stick together at `r w₀ / (μ_d (g + r² N_side / I_s))`;
+//! * the energy balance on 2-, 3-, 4- and 6-contact robots through runs with slip events, and a
+//!   turning skid-steer in mixed modes without chatter;
+//! * bad input: errors naming the field, never a panic.
+
+mod common;
+
+use common::{root, Rng};
+use slipmpc::model::build::{Body, BrakeSpec, MotorSpec, RobotSpec, WheelSpec};
+use slipmpc::model::mechanics::{slip_velocity, StuckSet};
+use slipmpc::model::robot::{ContactKind, Floor, Robot};
+use slipmpc::model::{Mode, Params, NX};
+use slipmpc::scenario::layout::load;
+use slipmpc::sim::{Phase, Plant, Settings, SimError};
+
+fn zoo(name: &str) -> Robot {
+    load(&root().join(format!("scenarios/robots/wheelset/{name}.toml")))
+        .unwrap()
+        .model
+}
+
+fn params(robot: &Robot) -> Params {
+    Params::of_robot(robot).unwrap()
+}
+
+/// A skid-steer with massless wheels at `x ∈ xs` on both sides `y = ±c`, chassis mass `m` at
+/// `com`, wheel radius 0.1 m and spin inertia 0.01 kg m² (a side's wheels on one DOF).
+fn skid_steer(xs: &[f64], c: f64, m: f64, com: [f64; 2]) -> Robot {
+    let wheel = |name: String, x: f64, y: f64, dof: &str| WheelSpec {
+        name,
+        centre: [x, y],
+        radius: 0.1,
+        heading: 0.0,
+        spin_inertia: 0.01,
+        dof: dof.to_owned(),
+        body: None,
+    };
+    let mut wheels = Vec::new();
+    for (k, &x) in xs.iter().enumerate() {
+        wheels.push(wheel(format!("l{k}"), x, c, "left"));
+    }
+    for (k, &x) in xs.iter().enumerate() {
+        wheels.push(wheel(format!("r{k}"), x, -c, "right"));
+    }
+    let motor = |dof: &str| MotorSpec {
+        name: dof.to_owned(),
+        dof: dof.to_owned(),
+        torque_limit: 20.0,
+        gear_ratio: 1.0,
+        rotor_inertia: 0.0,
+    };
+    RobotSpec {
+        name: "skid-steer".to_owned(),
+        bodies: vec![Body {
+            name: "chassis".to_owned(),
+            mass: m,
+            position: com,
+            height: None,
+            yaw_inertia: 1.0,
+        }],
+        wheels,
+        casters: vec![],
+        motors: vec![motor("left"), motor("right")],
+        brakes: vec![BrakeSpec {
+            name: "brake".to_owned(),
+            dofs: vec!["left".to_owned(), "right".to_owned()],
+            gain: 1.0,
+            saturation: 10.0,
+        }],
+        floor: Floor {
+            mu_static: 0.7,
+            mu_dynamic: 0.6,
+            gravity: 9.8,
+        },
+    }
+    .build()
+    .unwrap()
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    v[0].hypot(v[1])
+}
+
+#[test]
+fn a_skid_steer_turning_in_place_holds_model_md_s_steady_state() {
+    // Husky geometry (MODEL.md §8): wheelbase 0.512 m, track 0.5708 m; equal loads.
+    let (a, c) = (0.256, 0.2854);
+    let p = params(&skid_steer(&[a, -a], c, 46.0, [0.0, 0.0]));
+    let robot = Robot::from(&p);
+    let n = robot.loads[0];
+    assert!(robot.loads.iter().all(|x| (x - n).abs() < 1e-12));
+    let (om, rad, mu) = (0.7, 0.1, 0.6);
+    let chi = 1.0 + (a / c).powi(2);
+    let rho = a.hypot(c);
+    let per_wheel = rad * mu * n * a / rho;
+    let z0 = [
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        om,
+        chi * c * om / rad,
+        -chi * c * om / rad,
+    ];
+    let mut plant = Plant::new(p, z0, Settings::default()).unwrap();
+    assert!(plant
+        .contact_modes()
+        .as_slice()
+        .iter()
+        .all(|m| *m == Mode::Sliding));
+    let duration = 2.0;
+    plant
+        .advance(&Phase::motor(duration, [2.0 * per_wheel, -2.0 * per_wheel]))
+        .unwrap();
+    assert!(plant.events().is_empty(), "{:?}", plant.events());
+    let z = plant.state();
+    assert!(z[3].abs() < 1e-9 && z[4].abs() < 1e-9, "{z:?}");
+    assert!((z[5] - om).abs() < 1e-9 && (z[2] - om * duration).abs() < 1e-9);
+    assert!(
+        (rad * z[6] - chi * c * om).abs() < 1e-6,
+        "left rim {}",
+        rad * z[6]
+    );
+    assert!(
+        (rad * z[7] + chi * c * om).abs() < 1e-6,
+        "right rim {}",
+        rad * z[7]
+    );
+    let f = plant.all_contact_forces();
+    for i in 0..4 {
+        let torque = rad * f[i][0].abs();
+        assert!(
+            (torque - per_wheel).abs() < 1e-6,
+            "wheel {i}: {torque} vs {per_wheel}"
+        );
+        assert!(
+            (norm(f[i]) - mu * n).abs() < 1e-9,
+            "wheel {i} slides: |F| = μ_d N"
+        );
+        // Radial slip: the friction points along the wheel's radius from the centre.
+        let pos = robot.contacts[i].position;
+        assert!((f[i][0] * pos[1] - f[i][1] * pos[0]).abs() < 1e-9);
+    }
+    // Steady: the motors' work is the friction's dissipation.
+    let q = plant.quadratures();
+    assert!(q.work_torque > 0.0);
+    assert!((q.work_torque + q.work_friction).abs() < 1e-8 * q.work_torque);
+    assert!(plant.energy_residual().abs() < 1e-9 * q.work_torque);
+}
+
+/// The loads of three contacts by statics (Cramer on `Σ N = mg`, `Σ N a = 0`, `Σ N b = 0`).
+fn statics3(pos: &[[f64; 2]], weight: f64) -> [f64; 3] {
+    let m = [
+        [1.0, 1.0, 1.0],
+        [pos[0][0], pos[1][0], pos[2][0]],
+        [pos[0][1], pos[1][1], pos[2][1]],
+    ];
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(m);
+    [0, 1, 2].map(|k| {
+        let mut mk = m;
+        for (r, b) in [weight, 0.0, 0.0].iter().enumerate() {
+            mk[r][k] = *b;
+        }
+        det(mk) / d
+    })
+}
+
+#[test]
+fn a_caster_robots_loads_are_statics_and_set_its_traction() {
+    // TurtleBot3 Burger: body 0.82573504 kg at x = −0.032, wheels 2 × 0.02849894 kg on the axle
+    // x = 0, ball caster 0.005 kg at x = −0.081 (tests/robot.rs): moments about the axle.
+    let p = params(&zoo("turtlebot3-burger"));
+    let plant = Plant::new(p, [0.0; NX], Settings::default()).unwrap();
+    let robot = plant.robot().clone();
+    let (mb, mw, mc, g) = (0.82573504, 0.02849894, 0.005, 9.8);
+    let m = mb + 2.0 * mw + mc;
+    let x_com = (mb * -0.032 + mc * -0.081) / m;
+    let caster = m * g * x_com / -0.081;
+    assert!(matches!(robot.contacts[2].kind, ContactKind::Caster));
+    assert!((robot.loads[2] - caster).abs() < 1e-12, "{:?}", robot.loads);
+    for i in 0..2 {
+        assert!((robot.loads[i] - (m * g - caster) / 2.0).abs() < 1e-12);
+    }
+    let pos: Vec<[f64; 2]> = robot.contacts.iter().map(|c| c.position).collect();
+    let by_hand = statics3(&pos, m * g);
+    for i in 0..3 {
+        assert!(
+            (robot.loads[i] - by_hand[i]).abs() < 1e-12,
+            "{i}: {by_hand:?}"
+        );
+    }
+    // At rest, no torque: everything stuck, no force.
+    assert!(plant
+        .contact_modes()
+        .as_slice()
+        .iter()
+        .all(|m| *m == Mode::Rolling));
+    assert!(plant.all_contact_forces().iter().all(|f| norm(*f) == 0.0));
+
+    // Straight start under equal torques u: m vx' = 2F, I_s w' = u + r F, vx = −r w, so
+    // F = −r u m / (2 I_s + m r²); the wheels roll iff |F| ≤ μ_s N_wheel, N_wheel = 60 % of mg/2.
+    let (r, is) = (
+        robot.contacts[0].wheel().unwrap().radius,
+        robot.dofs[0].inertia,
+    );
+    let n_wheel = (m * g - caster) / 2.0;
+    let u_star = robot.floor.mu_static * n_wheel * (2.0 * is + m * r * r) / (r * m);
+    assert!(u_star < robot.motors[0].torque_limit);
+    let u = u_star * (1.0 - 1e-6);
+    let mut plant = Plant::new(p, [0.0; NX], Settings::default()).unwrap();
+    plant.advance(&Phase::motor(0.5, [u, u])).unwrap();
+    assert!(plant.events().is_empty(), "{:?}", plant.events());
+    let f = -r * u * m / (2.0 * is + m * r * r);
+    let z = plant.state();
+    assert!(
+        (z[3] - 2.0 * f / m * 0.5).abs() < 1e-10,
+        "vx {} vs {}",
+        z[3],
+        f / m
+    );
+    assert!(z[4].abs() < 1e-12 && z[5].abs() < 1e-12);
+    let forces = plant.all_contact_forces();
+    assert!((forces[0][0] - f).abs() < 1e-9 && (forces[1][0] - f).abs() < 1e-9);
+    assert_eq!(norm(forces[2]), 0.0, "the caster has no tangential force");
+    // A hair above: both drive wheels slip at once (the two-wheel model's N = mg/2 would hold).
+    let mut plant = Plant::new(p, [0.0; NX], Settings::default()).unwrap();
+    plant
+        .advance(&Phase::motor(0.01, [u_star * (1.0 + 1e-6); 2]))
+        .unwrap();
+    // (The worst violator is released first; with it sliding the other one may hold.)
+    let ev = plant.events();
+    assert!(!ev.is_empty(), "{ev:?}");
+    assert_eq!(
+        (ev[0].t, ev[0].from, ev[0].to),
+        (0.0, Mode::Rolling, Mode::Sliding)
+    );
+    assert!(ev[0].wheel <= 2, "a drive wheel, not the caster");
+    assert!(
+        (m * g / 2.0) / n_wheel > 1.5,
+        "the two-wheel model's N would hold it"
+    );
+}
+
+/// `λ` of the stuck contacts in the order of the stuck set's rows (contacts in order, rows 0, 1).
+fn stuck_forces(robot: &Robot, forces: &[[f64; 2]]) -> Vec<f64> {
+    (0..robot.contacts.len())
+        .filter(|&i| robot.contacts[i].wheel().is_some())
+        .flat_map(|i| forces[i])
+        .collect()
+}
+
+/// Rolling straight at `v` under equal torques `u`: no events, no restarts, the speed of
+/// `(m + Σ I_s / r²) vx' = −(u1 + u2)/r`, and the minimum-norm forces (orthogonal to the null
+/// space of the redundant constraints). Returns the plant.
+fn rolls_straight(robot: &Robot, v: f64, u: f64) -> Plant {
+    let p = params(robot);
+    let r = robot.contacts[0].wheel().unwrap().radius;
+    let z0 = [0.0, 0.0, 0.0, v, 0.0, 0.0, -v / r, -v / r];
+    let mut plant = Plant::new(p, z0, Settings::default()).unwrap();
+    let robot = plant.robot().clone();
+    let t = 1.5;
+    plant.advance(&Phase::motor(t, [u, u])).unwrap();
+    assert!(
+        plant.events().is_empty(),
+        "{}: {:?}",
+        robot.name,
+        plant.events()
+    );
+    assert_eq!(plant.stats().1, 0, "no witness restarts (no chatter)");
+    assert!(plant
+        .contact_modes()
+        .as_slice()
+        .iter()
+        .all(|m| *m == Mode::Rolling));
+    let m_eff = robot.mass + (robot.dofs[0].inertia + robot.dofs[1].inertia) / (r * r);
+    let acc = -2.0 * u / (r * m_eff);
+    let z = plant.state();
+    assert!(
+        (z[3] - (v + acc * t)).abs() < 1e-9,
+        "{}: vx {}",
+        robot.name,
+        z[3]
+    );
+    assert!((z[0] - (v * t + 0.5 * acc * t * t)).abs() < 1e-9);
+    assert!(z[1].abs() < 1e-12 && z[2].abs() < 1e-12 && z[4].abs() < 1e-12 && z[5].abs() < 1e-12);
+    for i in 0..robot.contacts.len() {
+        assert!(norm(slip_velocity(&robot, &z, i)) < 1e-12);
+    }
+    let f = plant.all_contact_forces();
+    let sum_x: f64 = f.iter().map(|x| x[0]).sum();
+    let sum_y: f64 = f.iter().map(|x| x[1]).sum();
+    assert!((sum_x - robot.mass * acc).abs() < 1e-9 && sum_y.abs() < 1e-9);
+    let stuck = StuckSet::new(&robot, &vec![Mode::Rolling; robot.contacts.len()]);
+    assert!(
+        stuck.rank() < stuck.row_count(),
+        "redundant: rank {}",
+        stuck.rank()
+    );
+    let lambda = stuck_forces(&robot, &f);
+    let scale = lambda.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    let mut basis = [[0.0; 16]; 16];
+    let dim = stuck.null_space(&mut basis);
+    assert_eq!(dim, stuck.row_count() - stuck.rank());
+    for j in 0..dim {
+        let dot: f64 = (0..lambda.len()).map(|k| basis[k][j] * lambda[k]).sum();
+        assert!(
+            dot.abs() < 1e-9 * scale,
+            "{}: null-space component {dot}",
+            robot.name
+        );
+    }
+    plant
+}
+
+#[test]
+fn straight_rolling_with_redundant_stuck_contacts_has_no_events_and_min_norm_forces() {
+    // A centred six-wheeler: by symmetry every wheel carries (I_s w' − u)/(3 r) and no lateral force.
+    let six = skid_steer(&[0.25, 0.0, -0.25], 0.2, 8.0, [0.0, 0.0]);
+    let (u, r, is) = (0.8, 0.1, 0.03);
+    let plant = rolls_straight(&six, 1.0, u);
+    let m_eff = plant.robot().mass + 2.0 * is / (r * r);
+    let w_dot = 2.0 * u / (r * r * m_eff);
+    for f in &plant.all_contact_forces()[..6] {
+        assert!((f[0] - (is * w_dot - u) / (3.0 * r)).abs() < 1e-9, "{f:?}");
+        assert!(f[1].abs() < 1e-9);
+    }
+    // The zoo's Husky (CoM 8.5 cm right of centre: unequal loads, lateral forces balance the
+    // yaw moment) and six-wheeler.
+    rolls_straight(&zoo("husky"), 1.2, 5.0);
+    rolls_straight(&zoo("wildthumper-6wd"), 0.8, 0.3);
+}
+
+#[test]
+fn spinning_wheels_of_a_skid_steer_stick_together_at_the_analytic_time() {
+    // From rest with every wheel spinning at w₀ and no torque, all slide longitudinally: the body
+    // decelerates at μ_d g, each side's spin at r μ_d N_side / I_s, so the slip r w₀ closes at
+    // t = r w₀ / (μ_d (g + r² N_side / I_s)) (MODEL.md §2's 4/29.4 s for the paper's robot).
+    for xs in [&[0.25, -0.25][..], &[0.3, 0.0, -0.3]] {
+        let robot = skid_steer(xs, 0.25, 12.0, [0.0, 0.0]);
+        let p = params(&robot);
+        let (r, is, g, mu) = (0.1, 0.01 * xs.len() as f64, 9.8, 0.6);
+        let n_side = robot.mass * g / 2.0;
+        let w0 = 3.0;
+        let t_s = r * w0 / (mu * (g + r * r * n_side / is));
+        let mut plant = Plant::new(
+            p,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, w0, w0],
+            Settings::default(),
+        )
+        .unwrap();
+        plant
+            .advance(&Phase::motor(2.0 * t_s + 0.5, [0.0, 0.0]))
+            .unwrap();
+        let ev = plant.events();
+        assert_eq!(ev.len(), 2 * xs.len(), "{ev:?}");
+        for e in ev {
+            assert_eq!((e.from, e.to), (Mode::Sliding, Mode::Rolling));
+            assert!((e.t - t_s).abs() < 1e-9, "stick at {} vs {t_s}", e.t);
+        }
+        let z = plant.state();
+        assert!(
+            (z[3] + mu * g * t_s).abs() < 1e-9,
+            "rolls on at −μ_d g t_s: {}",
+            z[3]
+        );
+        assert!((r * z[6] + z[3]).abs() < 1e-12 && (z[6] - z[7]).abs() < 1e-12);
+        assert!(plant.energy_residual().abs() < 1e-10);
+    }
+}
+
+/// Random phases: torques within the limits, brake phases, short ones.
+fn random_phases(rng: &mut Rng, limit: f64, total: f64) -> Vec<Phase> {
+    let mut phases = vec![];
+    let mut t = 0.0;
+    while t < total {
+        let d = if rng.next() < 0.3 {
+            rng.range(0.005, 0.05)
+        } else {
+            rng.range(0.05, 0.3)
+        };
+        phases.push(if rng.next() < 0.3 {
+            Phase::brake(d)
+        } else {
+            Phase::motor(d, [rng.range(-limit, limit), rng.range(-limit, limit)])
+        });
+        t += d;
+    }
+    phases
+}
+
+#[test]
+fn energy_balances_on_2_3_4_and_6_contacts_through_slip_events() {
+    let slippery = |mut p: Params| {
+        p.mu_static = 0.35;
+        p.mu_dynamic = 0.3;
+        p
+    };
+    let robots = [
+        ("paper", Params::default()),
+        ("burger", params(&zoo("turtlebot3-burger"))),
+        ("husky", params(&zoo("husky"))),
+        ("wildthumper", params(&zoo("wildthumper-6wd"))),
+    ];
+    let mut rng = Rng(0x5eed_0024);
+    for (name, p) in robots {
+        let p = slippery(p);
+        let limit = Robot::from(&p).motors[0].torque_limit;
+        for run in 0..3 {
+            let mut plant = Plant::new(p, [0.0; NX], Settings::default()).unwrap();
+            let phases = random_phases(&mut rng, limit, 2.0);
+            plant.run(&phases).unwrap();
+            let q = plant.quadratures();
+            let scale = q.work_torque.abs() + q.work_friction.abs() + plant.kinetic_energy();
+            assert!(
+                plant.energy_residual().abs() < 1e-9 * scale,
+                "{name} run {run}: residual {} of {scale}",
+                plant.energy_residual()
+            );
+            assert!(q.work_friction < 0.0, "{name}: friction dissipates");
+            let slips = plant
+                .events()
+                .iter()
+                .filter(|e| e.to == Mode::Sliding)
+                .count();
+            assert!(slips > 0, "{name} run {run}: no slip event");
+        }
+    }
+}
+
+#[test]
+fn a_turning_skid_steer_in_mixed_modes_does_not_chatter() {
+    // The Husky driving at 1 m/s and turning with unequal side torques: wheels slide sideways while
+    // their sides roll or slide along. The run completes (no Zeno guard), with few events.
+    let robot = zoo("husky");
+    let p = params(&robot);
+    let r = robot.contacts[0].wheel().unwrap().radius;
+    let z0 = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0 / r, -1.0 / r];
+    // (u, whether some wheels roll while others slide, whether it turns). Two stuck wheels on one
+    // side fix ω = 0 (their lateral constraints at different a): the first case drives straight
+    // with its left side spinning.
+    let cases = [
+        ([-40.0, 10.0], true, false),
+        ([-60.0, 60.0], false, true),
+        ([50.0, -30.0], false, true),
+        ([5.0, -50.0], true, true),
+    ];
+    for (u, want_mixed, turns) in cases {
+        let mut plant = Plant::new(p, z0, Settings::default()).unwrap();
+        plant.advance(&Phase::motor(2.0, u)).unwrap();
+        let mixed = plant.samples().iter().any(|s| {
+            let m = s.contact_modes.as_slice();
+            m.contains(&Mode::Rolling) && m.contains(&Mode::Sliding)
+        });
+        let ev = plant.events().len();
+        assert!(ev < 20, "{u:?}: {ev} events");
+        assert!(plant.stats().1 < 10, "{u:?}: {} restarts", plant.stats().1);
+        if want_mixed {
+            assert!(mixed, "{u:?}: mixed modes expected");
+        }
+        assert_eq!(
+            plant.state()[5].abs() > 1.0,
+            turns,
+            "{u:?}: ω = {}",
+            plant.state()[5]
+        );
+        let ke = plant.kinetic_energy().max(plant.initial_kinetic_energy());
+        assert!(plant.energy_residual().abs() < 1e-9 * ke, "{u:?}");
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_naming_the_field() {
+    let p = params(&zoo("husky"));
+    let mut z = [0.0; NX];
+    z[3] = f64::NAN;
+    match Plant::new(p, z, Settings::default()) {
+        Err(SimError::InvalidState { name, .. }) => assert_eq!(name, "vx"),
+        other => panic!("{other:?}"),
+    }
+    // A contact with a negative static load (it would lift off).
+    let mut robot = zoo("turtlebot3-burger");
+    robot.loads[2] = -0.5;
+    let e = Plant::new(params(&robot), [0.0; NX], Settings::default()).unwrap_err();
+    assert!(
+        matches!(&e, SimError::InvalidRobot { field, .. } if field.starts_with("contact[2]") && field.ends_with(".load")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("-0.5"), "{e}");
+    // Casters only: nothing to drive.
+    let mut robot = zoo("turtlebot3-burger");
+    for c in &mut robot.contacts {
+        c.kind = ContactKind::Caster;
+    }
+    if let Ok(p) = Params::of_robot(&robot) {
+        let e = Plant::new(p, [0.0; NX], Settings::default()).unwrap_err();
+        assert!(e.to_string().contains("no wheel"), "{e}");
+    }
+    // A non-finite mass.
+    let mut robot = zoo("husky");
+    robot.mass = f64::NAN;
+    let e = Plant::new(params(&robot), [0.0; NX], Settings::default()).unwrap_err();
+    assert!(e.to_string().contains("mass"), "{e}");
+    // A non-finite torque in a phase.
+    let mut plant = Plant::new(p, [0.0; NX], Settings::default()).unwrap();
+    let e = plant
+        .advance(&Phase::motor(0.1, [f64::NAN, 0.0]))
+        .unwrap_err();
+    assert!(matches!(e, SimError::InvalidInput(_)), "{e}");
+}
