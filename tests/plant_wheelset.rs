@@ -523,3 +523,71 @@ fn bad_input_is_an_error_naming_the_field() {
         .unwrap_err();
     assert!(matches!(e, SimError::InvalidInput(_)), "{e}");
 }
+
+#[test]
+fn simulate_runs_the_husky_scenario_and_names_the_contacts() {
+    use slipmpc::jobs::simulate::{simulate, Input};
+    let path = root().join("scenarios/husky-simulate.toml");
+    let s = slipmpc::scenario::Scenario::load(&path).unwrap();
+    assert_eq!(
+        Robot::from(&s.plant).contacts.len(),
+        4,
+        "the plant is the URDF's Husky"
+    );
+    let out = common::tmp("plant_wheelset", "husky-simulate");
+    let sum = simulate(&s, Input::Torque([-60.0, 60.0]), 1.0, &out).unwrap();
+    assert!(
+        sum.final_state[5].abs() > 1.0,
+        "turns in place: ω = {}",
+        sum.final_state[5]
+    );
+    assert!(
+        !sum.events.is_empty() && sum.events.len() < 20,
+        "{:?}",
+        sum.events
+    );
+    let ke = sum.kinetic_energy[1];
+    assert!(
+        sum.energy_residual.abs() < 1e-9 * ke,
+        "{} of {ke}",
+        sum.energy_residual
+    );
+    for f in ["simulation.csv", "events.csv", "simulation.json"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let contacts: Vec<usize> = events
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(contacts.iter().all(|c| (1..=4).contains(c)), "{events}");
+    // The torque limit is the URDF scenario's 60 N m per side.
+    assert!(simulate(&s, Input::Torque([61.0, 0.0]), 0.1, &out).is_err());
+    // [plant] may change the floor of a wheel set, nothing else (the key is named).
+    let text = std::fs::read_to_string(&path).unwrap();
+    let with = |extra: &str| {
+        let p = out.join("with-plant.toml");
+        let t = text.replace(
+            "urdf = \"robots/wheelset/husky.urdf\"",
+            &format!(
+                "urdf = \"{}\"",
+                root()
+                    .join("scenarios/robots/wheelset/husky.urdf")
+                    .display()
+            ),
+        );
+        std::fs::write(&p, t + extra).unwrap();
+        slipmpc::scenario::Scenario::load(&p)
+    };
+    let s = with("\n[plant]\nmu_static = 0.3\nmu_dynamic = 0.25\n").unwrap();
+    assert_eq!((s.plant.mu_static, s.plant.mu_dynamic), (0.3, 0.25));
+    assert!(s.plant.wheels.is_some());
+    let e = with("\n[plant]\nbody_mass = 3.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plant.body_mass") && e.contains("mu_static"),
+        "{e}"
+    );
+}
