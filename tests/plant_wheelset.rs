@@ -138,6 +138,7 @@ fn a_skid_steer_turning_in_place_holds_model_md_s_steady_state() {
         rad * z[7]
     );
     let f = plant.all_contact_forces();
+    #[allow(clippy::needless_range_loop)]
     for i in 0..4 {
         let torque = rad * f[i][0].abs();
         assert!(
@@ -318,7 +319,7 @@ fn rolls_straight(robot: &Robot, v: f64, u: f64) -> Plant {
     let dim = stuck.null_space(&mut basis);
     assert_eq!(dim, stuck.row_count() - stuck.rank());
     for j in 0..dim {
-        let dot: f64 = (0..lambda.len()).map(|k| basis[k][j] * lambda[k]).sum();
+        let dot: f64 = lambda.iter().enumerate().map(|(k, l)| basis[k][j] * l).sum();
         assert!(
             dot.abs() < 1e-9 * scale,
             "{}: null-space component {dot}",

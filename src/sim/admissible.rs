@@ -207,7 +207,7 @@ fn cholesky_solve(h: &[[f64; NMAX]; NMAX], g: &[f64; NMAX], n: usize) -> Option<
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return None;
                 }
                 l[i][i] = s.sqrt();
