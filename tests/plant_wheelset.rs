@@ -319,7 +319,11 @@ fn rolls_straight(robot: &Robot, v: f64, u: f64) -> Plant {
     let dim = stuck.null_space(&mut basis);
     assert_eq!(dim, stuck.row_count() - stuck.rank());
     for j in 0..dim {
-        let dot: f64 = lambda.iter().enumerate().map(|(k, l)| basis[k][j] * l).sum();
+        let dot: f64 = lambda
+            .iter()
+            .enumerate()
+            .map(|(k, l)| basis[k][j] * l)
+            .sum();
         assert!(
             dot.abs() < 1e-9 * scale,
             "{}: null-space component {dot}",

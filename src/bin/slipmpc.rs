@@ -40,6 +40,11 @@ enum Command {
     /// applied torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t,
     /// wheel, from, to) and `simulation.json` (final state, events, energy residual, running
     /// integrals).
+    ///
+    /// Any wheel layout (the paper's keys, a `[[robot.wheel]]` list or a URDF, e.g.
+    /// `scenarios/husky-simulate.toml`): U1, U2 and `mode1`, `mode2` are then the two spin DOFs
+    /// (a side rolls iff all its wheels roll), and an event's `wheel` is the contact's number in
+    /// the robot's order (`slipmpc robot FILE` lists them).
     Simulate(SimulateArgs),
     /// Solve the open-loop embedded optimal control problem (the paper's scheme).
     ///
@@ -364,8 +369,8 @@ struct ReportArgs {
 struct SimulateArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Constant motor torques of wheel 1 and wheel 2 [N m], e.g. `--torque 0,0` or
-    /// `--torque=-5,5`; each within ±torque_limit of the plant.
+    /// Constant motor torques of wheel 1 and wheel 2 (of a wheel set: spin DOF 1 and 2) [N m],
+    /// e.g. `--torque 0,0` or `--torque=-5,5`; each within ±torque_limit of the plant.
     #[arg(long, value_name = "U1,U2", value_parser = parse_torque, allow_hyphen_values = true)]
     torque: Option<[f64; 2]>,
     /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).
