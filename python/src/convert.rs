@@ -195,6 +195,7 @@ pub fn sim_err(e: SimError) -> PyErr {
         SimError::Params(_)
         | SimError::InvalidSettings { .. }
         | SimError::InvalidInput(_)
+        | SimError::InvalidRobot { .. }
         | SimError::InvalidState { .. } => PyValueError::new_err(e.to_string()),
         _ => PyRuntimeError::new_err(format!("plant: {e}")),
     }
