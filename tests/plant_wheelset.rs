@@ -596,3 +596,100 @@ fn simulate_runs_the_husky_scenario_and_names_the_contacts() {
         "{e}"
     );
 }
+
+/// A differential drive on the axle through the CoM (wheels at `(0, ±c)`, radius 0.1 m, spin
+/// inertia 0.01 kg m²) with ball casters at `(±d, 0)`: by symmetry every contact carries `mg/4`.
+fn on_casters(c: f64, d: f64, m: f64) -> Robot {
+    use slipmpc::model::build::CasterSpec;
+    let wheel = |name: &str, y: f64, dof: &str| WheelSpec {
+        name: name.to_owned(),
+        centre: [0.0, y],
+        radius: 0.1,
+        heading: 0.0,
+        spin_inertia: 0.01,
+        dof: dof.to_owned(),
+        body: None,
+    };
+    let motor = |dof: &str| MotorSpec {
+        name: dof.to_owned(),
+        dof: dof.to_owned(),
+        torque_limit: 20.0,
+        gear_ratio: 1.0,
+        rotor_inertia: 0.0,
+    };
+    let caster = |name: &str, x: f64| CasterSpec {
+        name: name.to_owned(),
+        contact: [x, 0.0],
+        body: None,
+    };
+    RobotSpec {
+        name: "on-casters".to_owned(),
+        bodies: vec![Body {
+            name: "chassis".to_owned(),
+            mass: m,
+            position: [0.0, 0.0],
+            height: None,
+            yaw_inertia: 1.0,
+        }],
+        wheels: vec![wheel("w1", -c, "1"), wheel("w2", c, "2")],
+        casters: vec![caster("front", d), caster("rear", -d)],
+        motors: vec![motor("1"), motor("2")],
+        brakes: vec![BrakeSpec {
+            name: "brake".to_owned(),
+            dofs: vec!["1".to_owned(), "2".to_owned()],
+            gain: 1.0,
+            saturation: 10.0,
+        }],
+        floor: Floor {
+            mu_static: 0.7,
+            mu_dynamic: 0.6,
+            gravity: 9.8,
+        },
+    }
+    .build()
+    .unwrap()
+}
+
+#[test]
+fn opposite_torques_while_driving_on_casters_slip_at_the_hand_derived_time() {
+    // MODEL.md §2's anchor of the paper's robot (tests/plant.rs), with the casters taking half the
+    // weight: driving at vx = V with opposite torques ±u, the wheels' longitudinal force is
+    // f = −(r u / I_s) / (2c²/I + r²/I_s), ω grows at ω' = 2 c f / I, and the lateral force m ω V
+    // is split between the wheels (the best split of the redundant pair: equal, by symmetry) until
+    // |F| = μ_s N at |ω_s| = 2 sqrt((μ_s N)² − f²) / (m V): t_s = |ω_s| / |ω'|. With N = mg/4 the
+    // stuck set's convex margin (over the null space of the two lateral rows) crosses zero there.
+    let (c, v, u) = (0.2, 1.0, 0.5);
+    let robot = on_casters(c, 0.3, 8.0);
+    let p = params(&robot);
+    let robot = Robot::from(&p);
+    let (m, g) = (robot.mass, 9.8);
+    for n in &robot.loads {
+        assert!((n - m * g / 4.0).abs() < 1e-12, "{:?}", robot.loads);
+    }
+    let (r, is, yaw) = (0.1, 0.01, robot.yaw_inertia);
+    let f = -(r * u / is) / (2.0 * c * c / yaw + r * r / is);
+    let om_dot = 2.0 * c * f / yaw;
+    let lim = robot.floor.mu_static * m * g / 4.0;
+    let om_s = 2.0 * (lim * lim - f * f).sqrt() / (m * v);
+    let t_s = om_s / om_dot.abs();
+    let z0 = [0.0, 0.0, 0.0, v, 0.0, 0.0, -v / r, -v / r];
+    let mut plant = Plant::new(p, z0, Settings::default()).unwrap();
+    plant.advance(&Phase::motor(t_s + 0.2, [u, -u])).unwrap();
+    let ev = plant.events();
+    assert!(!ev.is_empty(), "no slip");
+    assert_eq!((ev[0].from, ev[0].to), (Mode::Rolling, Mode::Sliding));
+    assert!(ev[0].wheel <= 2, "a wheel slips, not a caster: {ev:?}");
+    assert!(
+        (ev[0].t - t_s).abs() < 1e-9,
+        "onset at {} vs {t_s}",
+        ev[0].t
+    );
+    for s in plant.samples().iter().filter(|s| s.t < t_s) {
+        assert!((s.z[3] - v).abs() < 1e-10);
+        assert!((s.z[5] - om_dot * s.t).abs() < 1e-10);
+    }
+    // With the two-wheel model's N = mg/2 the onset would come about twice as late.
+    let om_2w = 2.0 * ((2.0 * lim).powi(2) - f * f).sqrt() / (m * v);
+    assert!(om_2w / om_dot.abs() > 1.9 * t_s);
+    assert!(plant.energy_residual().abs() < 1e-9);
+}

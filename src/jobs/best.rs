@@ -63,7 +63,8 @@ pub const HEADER: [&str; 7] = [
     "default_starts",
 ];
 
-/// Every case: the scenario files of `dir` and `dir/robots`, the zoo's cases and compare's N.
+/// Every case: the scenario files of `dir` and `dir/robots` (those of a layout the optimiser
+/// takes: the paper's two-wheeler), the zoo's cases and compare's N.
 pub fn cases(dir: &Path) -> Result<Vec<Case>, JobError> {
     let mut out = Vec::new();
     for folder in [dir.to_path_buf(), dir.join("robots")] {
@@ -75,6 +76,11 @@ pub fn cases(dir: &Path) -> Result<Vec<Case>, JobError> {
         files.sort();
         for f in files {
             let scenario = Scenario::load(&f)?;
+            // A wheel-set scenario (e.g. `husky-simulate.toml`, for `simulate`) is not a problem
+            // the optimiser takes yet (`Scenario::require_two_wheeler`).
+            if scenario.require_two_wheeler("best").is_err() {
+                continue;
+            }
             out.push(Case {
                 name: scenario.name.clone(),
                 scenario,
