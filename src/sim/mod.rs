@@ -62,12 +62,12 @@ pub struct Settings {
     pub sample_interval: f64,
     /// Keep trajectory samples at all. Default `true`.
     pub record_samples: bool,
-    /// Slip speed `δ` at which a sliding wheel with a 1-D slip (beside a rolling wheel, or with exactly
-    /// zero lateral slip) is taken to have stopped slipping [m/s]: the witness `|v_r| − δ` falls
-    /// through zero there. The stick comes `δ / |d|v_r|/dt|` early (3.4e-12 s for task 1).
-    /// Default `1e-10`.
+    /// Slip speed `δ` at which a sliding wheel with a 1-D slip (confined to a line by a stuck
+    /// contact, e.g. beside a rolling wheel, or with a lateral slip below `1e-14` of its slip speed)
+    /// is taken to have stopped slipping [m/s]: the witness `|v_r| − δ` falls through zero there.
+    /// The stick comes `δ / |d|v_r|/dt|` early (3.4e-12 s for task 1). Default `1e-10`.
     pub stick_delta: f64,
-    /// `δ` for a genuinely 2-D slip (both wheels sliding, lateral slip nonzero) [m/s]. Its direction
+    /// `δ` for a genuinely 2-D slip (free in the plane, lateral slip nonzero) [m/s]. Its direction
     /// turns at a rate ∝ 1/|v_r| as it shrinks, so the integration error (≈ `rtol·|ν|` per step) swamps
     /// its decay below some level; δ must sit well above it. Default `1e-6`.
     pub stick_delta_2d: f64,
