@@ -318,6 +318,8 @@ fn rolls_straight(robot: &Robot, v: f64, u: f64) -> Plant {
     let mut basis = [[0.0; 16]; 16];
     let dim = stuck.null_space(&mut basis);
     assert_eq!(dim, stuck.row_count() - stuck.rank());
+    // Column j of the basis: basis[k][j] over the rows k.
+    #[allow(clippy::needless_range_loop)]
     for j in 0..dim {
         let dot: f64 = lambda
             .iter()
