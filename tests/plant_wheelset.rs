@@ -569,6 +569,27 @@ fn simulate_runs_the_husky_scenario_and_names_the_contacts() {
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
     assert!(contacts.iter().all(|c| (1..=4).contains(c)), "{events}");
+    // simulation.csv: one mode column per wheel contact, each filled from the plant's per-contact
+    // modes, and the sides' modes in simulation.json agree with them at the end.
+    let csv = std::fs::read_to_string(out.join("simulation.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let mode_cols: Vec<usize> = (0..header.len())
+        .filter(|&k| header[k].starts_with("mode_"))
+        .collect();
+    assert_eq!(mode_cols.len(), 4, "{header:?}");
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    for &k in &mode_cols {
+        assert!(
+            ["rolling", "sliding"].contains(&last[k]),
+            "{}: {:?}",
+            header[k],
+            last[k]
+        );
+    }
+    let side_rolls =
+        |a: usize, b: usize| last[mode_cols[a]] == "rolling" && last[mode_cols[b]] == "rolling";
+    let want = [side_rolls(0, 1), side_rolls(2, 3)].map(|r| if r { "rolling" } else { "sliding" });
+    assert_eq!(sum.final_modes, want);
     // The torque limit is the URDF scenario's 60 N m per side.
     assert!(simulate(&s, Input::Torque([61.0, 0.0]), 0.1, &out).is_err());
     // [plant] may change the floor of a wheel set, nothing else (the key is named).

@@ -37,14 +37,15 @@ enum Command {
     /// Starts from the scenario's initial state with the `[plant]` parameters and applies either
     /// constant motor torques (`--torque U1,U2`) or the regenerative brake (`--brake`) for
     /// `--duration` seconds. Writes `simulation.csv` (t, the 8 states, each wheel's mode, the
-    /// applied torques, brake flag; 100 rows per second plus one at every event), `events.csv` (t,
-    /// wheel, from, to) and `simulation.json` (final state, events, energy residual, running
-    /// integrals).
+    /// applied torques, brake flag, each wheel's slip speed; 100 rows per second plus one at every
+    /// event), `events.csv` (t, wheel, from, to, contact) and `simulation.json` (output schema 2:
+    /// the robot's layout and the CSV files' columns; final state, events, energy residual,
+    /// running integrals).
     ///
     /// Any wheel layout (the paper's keys, a `[[robot.wheel]]` list or a URDF, e.g.
-    /// `scenarios/husky-simulate.toml`): U1, U2 and `mode1`, `mode2` are then the two spin DOFs
-    /// (a side rolls iff all its wheels roll), and an event's `wheel` is the contact's number in
-    /// the robot's order (`slipmpc robot FILE` lists them).
+    /// `scenarios/husky-simulate.toml`): U1, U2 are then the torques of the two spin DOFs, the
+    /// mode and slip columns and the events are per wheel contact (`slipmpc robot FILE` lists
+    /// them in order).
     Simulate(SimulateArgs),
     /// Solve the open-loop embedded optimal control problem (the paper's scheme).
     ///
@@ -77,8 +78,10 @@ enum Command {
     /// interval's control, with α realised as an on/off brake (`[mpc] realization`). With
     /// `[task] reference` (tracking) a receding window rolls forward for `[task] duration`. Writes
     /// `summary.json`, `trajectory.csv`, `events.csv`, `plans.csv` (each step's predicted path),
-    /// `reference.csv` (tracking), `figure.png` and `figure.svg`. A run that misses its target
-    /// exits 0: `success` in `summary.json` says so.
+    /// `reference.csv` (tracking), `figure.png` and `figure.svg`; `summary.json` carries the
+    /// output schema (2), the plant's robot (`layout`) and the CSV files' columns, `trajectory.csv`
+    /// a mode and a slip-speed column per wheel. A run that misses its target exits 0: `success`
+    /// in `summary.json` says so.
     Run(RunArgs),
     /// Measure the paper's claim: the embedded problem against combinatorial search over brake
     /// schedules.
