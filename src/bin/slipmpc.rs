@@ -226,6 +226,12 @@ struct ZooArgs {
     /// every row and in zoo.json.
     #[arg(long, value_name = "mpc.KEY=VALUE")]
     set: Vec<slipmpc::jobs::zoo::MpcOverride>,
+    /// Instead of the closed loops: every case's open-loop problem with one start (the paper's
+    /// scheme) and with K starts (multi-start, seed 0); writes OUT/zoo-starts.csv and prints both
+    /// objectives, the improvement and the winning start per case (the committed table:
+    /// docs/zoo-starts.csv, K = 32).
+    #[arg(long, value_name = "K")]
+    starts: Option<NonZeroUsize>,
     #[command(flatten)]
     output: Output,
 }
@@ -332,6 +338,12 @@ struct CompareArgs {
     /// Worker threads for the enumeration, at least 1 [default: all cores].
     #[arg(long, value_name = "N")]
     jobs: Option<NonZeroUsize>,
+    /// Starts of each branch-and-bound node's relaxation: with K > 1, every node is also solved
+    /// by a K-start multi-start (its fixed α bounded, every start projected into the bounds), the
+    /// lower converged objective is the node's bound, and the report lists the nodes whose bound
+    /// the multi-start lowered. 1: the node's single solve alone (K + 1 NLPs per node otherwise).
+    #[arg(long, value_name = "K", default_value = "1")]
+    bnb_starts: NonZeroUsize,
     /// Output folder (created if needed) [default: out/compare/<scenario name>/].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -564,7 +576,11 @@ fn solve(args: &SolveArgs) -> CliResult {
                 m.winner
             );
             for c in &m.candidates {
-                let status = c.status.map_or("skipped", |st| st.name());
+                let status = match (c.status, c.duplicate) {
+                    (Some(st), _) => st.name(),
+                    (None, true) => "= paper's",
+                    (None, false) => "skipped",
+                };
                 let _ = writeln!(
                     t,
                     "    {:<13} {:<15} J = {:<12.6} defect {:.1e} {:>5} it {:8.1} ms",
@@ -855,6 +871,7 @@ fn compare(args: &CompareArgs) -> CliResult {
         planner: slipmpc::jobs::planner_settings(&scenario),
         threads: args.jobs,
         max_enumeration_intervals: args.max_enumeration,
+        bnb_starts: args.bnb_starts.get(),
         ..slipmpc::compare::CompareConfig::default()
     };
     let report = slipmpc::compare::run_compare_with(&config, &mut |row| {
@@ -958,6 +975,20 @@ fn zoo(args: &ZooArgs) -> CliResult {
         plots: args.plots,
         set: args.set.clone(),
     };
+    if let Some(k) = args.starts {
+        use slipmpc::jobs::zoo_starts;
+        let output = args.output;
+        let rows = zoo_starts::zoo_starts(&options, &args.out, k.get(), &|r| {
+            output.note(format_args!("{} done", r.case));
+        })?;
+        return args.output.print(&rows, || {
+            format!(
+                "{}wrote {}/zoo-starts.csv\n",
+                zoo_starts::format_starts_table(&rows),
+                args.out.display()
+            )
+        });
+    }
     let progress = ZooProgress {
         output: args.output,
     };

@@ -23,15 +23,30 @@
 //!    ([`Candidate::skipped`]). Start 0 is never cut, so the result is never worse than the
 //!    single start's. When the budget is hit the answer depends on timing
 //!    ([`MultiStartResult::budget_hit`] says so); when it is not, it does not.
-//! 4. **Choice.** Among the converged plans (each within the planner's defect tolerance), the
+//! 4. **Duplicates.** A start whose guess (projected into the bounds) is the zero guess itself and
+//!    whose rows keep their weights (in practice [`StartKind::Brake`] without bounds: the zero
+//!    guess already has `α = 0`) would solve the paper's scheme from the paper's start, the first
+//!    attempt of start 0 (bit for bit: `tests/multistart.rs`). Its plan would equal start 0's
+//!    when that attempt converged, and is not converged otherwise, so it can never win; it is not
+//!    run ([`Candidate::duplicate`]; measured: 28 of task 1's 282 iterations of 8 starts, 39 of
+//!    task 2's 393).
+//! 5. **Choice.** Among the converged plans (each within the planner's defect tolerance), the
 //!    lowest objective wins; a later start must beat an earlier one by more than
 //!    a relative [`TIE_TOLERANCE`] (ties go to the lower start index, so the same optimum found
 //!    twice keeps the earlier plan bit for bit). With no converged start, start 0's plan is kept.
 //!
 //! `K = 1` is [`Planner::solve_cold`] itself, bit for bit.
+//!
+//! **Bounded `α`.** [`solve_bounded`] solves the problem with `α_j ∈ [l_j, u_j]` per interval
+//! (a branch-and-bound node's fixed or bounded brake inputs, `crate::compare`): every start's
+//! planner gets the bounds ([`Transcription::set_alpha_bounds`]) and every guess's `α_j` is
+//! projected into them (clamped; the solver then pushes it strictly inside by its bound push).
+//! The paper's start keeps the zero guess, whose `α = 0` the solver pushes into the bounds, as
+//! the branch and bound's single cold solve of the node does.
 
 use super::planner::{Plan, PlanError, Planner, PlannerSettings};
 use crate::model::{NU, NX};
+use crate::ocp::smooth::AlphaBoundsError;
 use crate::ocp::{OcpConfig, Transcription};
 use crate::solver::{Deadline, Silent, SolverStatus};
 use rayon::prelude::*;
@@ -197,6 +212,9 @@ pub struct Candidate {
     pub ms: f64,
     /// Whether the start was not run because the budget had passed.
     pub skipped: bool,
+    /// Whether the start was not run because its solve is the first attempt of start 0's (module
+    /// docs, step 4).
+    pub duplicate: bool,
 }
 
 /// The result of a multi-start solve.
@@ -237,6 +255,10 @@ pub enum MultiStartError {
     /// A planner could not be built or refused a start.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The bounds of `α` were rejected (not one pair per interval, not `0 ≤ l < u ≤ 1`, or a
+    /// transcription that keeps `α ∈ [0, 1]`).
+    #[error("multi-start bounds of α: {0}")]
+    AlphaBounds(#[from] AlphaBoundsError),
 }
 
 impl MultiStartSettings {
@@ -267,39 +289,56 @@ pub fn solve(
     settings: &PlannerSettings,
     multi: &MultiStartSettings,
 ) -> Result<MultiStartResult, MultiStartError> {
+    solve_bounded(config, settings, multi, &[])
+}
+
+/// [`solve`] with `α_j ∈ [bounds[j].0, bounds[j].1]` (module docs, *Bounded `α`*); `bounds` holds
+/// one pair per interval, or none for `[0, 1]` everywhere.
+pub fn solve_bounded(
+    config: OcpConfig,
+    settings: &PlannerSettings,
+    multi: &MultiStartSettings,
+    bounds: &[(f64, f64)],
+) -> Result<MultiStartResult, MultiStartError> {
     multi.validate()?;
+    if !bounds.is_empty() && bounds.len() != config.intervals {
+        return Err(AlphaBoundsError::NoSuchInterval {
+            interval: bounds.len() - 1,
+            intervals: config.intervals,
+        }
+        .into());
+    }
     let begin = Instant::now();
     let kinds = StartKind::sequence(multi.starts);
     let deadline = multi
         .budget
         .map(|b| Deadline::new(begin + b, Duration::ZERO));
-    let outcomes: Vec<Option<Plan>> = kinds
+    let outcomes: Vec<Outcome> = kinds
         .par_iter()
         .enumerate()
         .map(|(i, &kind)| {
-            run_start(
-                config,
-                settings,
-                multi.seed,
+            let start = Start {
+                seed: multi.seed,
                 kind,
-                deadline.filter(|_| i > 0),
-            )
+                deadline: deadline.filter(|_| i > 0),
+                bounds,
+            };
+            run_start(config, settings, &start)
         })
-        .collect::<Result<_, PlanError>>()?;
+        .collect::<Result<_, MultiStartError>>()?;
     let candidates: Vec<Candidate> = kinds
         .iter()
         .zip(&outcomes)
-        .map(|(&kind, plan)| candidate(kind, plan.as_ref()))
+        .map(|(&kind, outcome)| candidate(kind, outcome))
         .collect();
     let winner = choose(&candidates);
     let budget_hit = candidates
         .iter()
         .any(|c| c.skipped || c.status == Some(SolverStatus::TimeLimit));
-    let plan = outcomes
-        .into_iter()
-        .nth(winner)
-        .flatten()
-        .expect("start 0 always runs and the winner ran");
+    let Some(Outcome::Ran(plan)) = outcomes.into_iter().nth(winner) else {
+        unreachable!("start 0 always runs and the winner ran");
+    };
+    let plan = *plan;
     Ok(MultiStartResult {
         plan,
         winner,
@@ -309,40 +348,87 @@ pub fn solve(
     })
 }
 
-/// One start on a planner of its own; `None` when the deadline has passed before it began.
-fn run_start(
-    config: OcpConfig,
-    settings: &PlannerSettings,
+/// What one start runs.
+struct Start<'a> {
+    /// [`MultiStartSettings::seed`].
     seed: u64,
     kind: StartKind,
     deadline: Option<Deadline>,
-) -> Result<Option<Plan>, PlanError> {
+    /// The bounds of `α` ([`solve_bounded`]; empty for `[0, 1]`).
+    bounds: &'a [(f64, f64)],
+}
+
+/// What became of one start.
+enum Outcome {
+    /// It ran and ended with this plan (boxed: the other outcomes carry nothing).
+    Ran(Box<Plan>),
+    /// The deadline had passed before it began.
+    Skipped,
+    /// Its solve is start 0's first attempt (module docs, step 4).
+    Duplicate,
+}
+
+/// One start on a planner of its own.
+fn run_start(
+    config: OcpConfig,
+    settings: &PlannerSettings,
+    start: &Start<'_>,
+) -> Result<Outcome, MultiStartError> {
+    let Start {
+        seed,
+        kind,
+        deadline,
+        bounds,
+    } = *start;
     if deadline.is_some_and(|d| d.passed(Instant::now())) {
-        return Ok(None);
+        return Ok(Outcome::Skipped);
     }
     let mut planner = Planner::new(config, settings)?;
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        planner.transcription_mut().set_alpha_bounds(j, lo, hi)?;
+    }
     planner.set_deadline(deadline);
     let observer = &mut Silent;
     let plan = match kind {
         StartKind::Paper => planner.solve_cold(settings, observer)?,
         StartKind::Rescaled => {
             let t = planner.transcription();
-            let x0 = t.zero_guess();
+            let mut x0 = t.zero_guess();
+            project_alphas(t, bounds, &mut x0);
             let factors = rescaled_rows(t);
             planner.solve_scheme_from(&settings.scheme, &x0, &factors, observer)?
         }
         _ => {
-            let x0 = guess(planner.transcription(), kind, seed);
+            let t = planner.transcription();
+            let mut x0 = guess(t, kind, seed);
+            project_alphas(t, bounds, &mut x0);
+            let zero = t.zero_guess();
+            if x0
+                .iter()
+                .zip(&zero)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                return Ok(Outcome::Duplicate);
+            }
             planner.solve_scheme_from(&settings.scheme, &x0, &[], observer)?
         }
     };
-    Ok(Some(plan))
+    Ok(Outcome::Ran(Box::new(plan)))
+}
+
+/// Clamps every `α_j` of the guess `x` into `bounds[j]` (nothing for empty bounds).
+fn project_alphas(t: &dyn Transcription, bounds: &[(f64, f64)], x: &mut [f64]) {
+    let layout = t.layout();
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        let c = layout.control(j);
+        x[c] = x[c].clamp(lo, hi);
+    }
 }
 
 /// A start's summary.
-fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
-    match plan {
-        Some(p) => Candidate {
+fn candidate(start: StartKind, outcome: &Outcome) -> Candidate {
+    match outcome {
+        Outcome::Ran(p) => Candidate {
             start,
             name: start.name(),
             status: Some(p.status()),
@@ -351,8 +437,9 @@ fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
             iterations: p.result.iterations,
             ms: p.result.time.as_secs_f64() * 1e3,
             skipped: false,
+            duplicate: false,
         },
-        None => Candidate {
+        Outcome::Skipped | Outcome::Duplicate => Candidate {
             start,
             name: start.name(),
             status: None,
@@ -360,7 +447,8 @@ fn candidate(start: StartKind, plan: Option<&Plan>) -> Candidate {
             max_defect: f64::NAN,
             iterations: 0,
             ms: 0.0,
-            skipped: true,
+            skipped: matches!(outcome, Outcome::Skipped),
+            duplicate: matches!(outcome, Outcome::Duplicate),
         },
     }
 }
@@ -588,6 +676,7 @@ mod tests {
             iterations: 0,
             ms: 0.0,
             skipped: false,
+            duplicate: false,
         };
         use SolverStatus::*;
         let cs = [

@@ -4,7 +4,11 @@
 //! stage); a warm plan is the hard stage alone from a given guess (the shifted previous solution).
 //!
 //! **Rescue.** When the paper's scheme ends without a converged hard stage, [`Planner::solve_cold`]
-//! runs the schemes of [`PlannerSettings::rescue`] in turn from the zero guess, until one
+//! runs the brake-gain continuation where the brake is stiff for the interval (before the paper's
+//! scheme where [`Planner::brake_continuation_first`])
+//! ([`Planner::solve_brake_continuation`], module `brake_continuation`: the scheme with the brake
+//! softened to `h K_0/I_s = 2`, `α` lifted to the same brake torque, the hard stage with the real
+//! brake), then the schemes of [`PlannerSettings::rescue`] in turn from the zero guess, until one
 //! converges; the plan reports the iterations of every attempt. The paper's robot never needs them;
 //! robots whose motors are strong for their grip and whose brake is stiff for the interval (the
 //! TurtleBot3s of `scenarios/robots/`) do on some floors: the TurtleBot3 Waffle's dry point and wet
@@ -29,6 +33,10 @@
 //! median warm iterations go from 20–34 to 23–36, the sums by −10…+40 %. A plan converged less
 //! tightly is a worse warm start for the next step. So the tolerance is not what keeps the small
 //! robots' warm steps at 20–30 iterations against the paper robot's 4; that gap is open.
+
+mod brake_continuation;
+
+pub use brake_continuation::BrakeContinuation;
 
 use crate::model::NX;
 use crate::ocp::InitialStateStep;
@@ -160,6 +168,9 @@ pub struct PlannerSettings {
     /// scenario's default is `Auto`, see `[mpc] brake_model`). With `Auto`, a predictor other
     /// than the smooth one keeps the blend.
     pub brake_model: BrakeModel,
+    /// The brake-gain continuation, the first rescue of a cold plan when the brake is stiff
+    /// ([`BrakeContinuation`], module `brake_continuation`). Default on; `None`: off.
+    pub brake_continuation: Option<BrakeContinuation>,
 }
 
 impl Default for PlannerSettings {
@@ -176,6 +187,7 @@ impl Default for PlannerSettings {
             rescue: default_rescue(),
             defect_tol: 1e-9,
             brake_model: BrakeModel::Blend,
+            brake_continuation: Some(BrakeContinuation::default()),
         }
     }
 }
@@ -479,7 +491,15 @@ impl Planner {
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Plan, PlanError> {
-        let plan = self.solve_scheme(&settings.scheme, observer)?;
+        let first = self.brake_continuation_first(settings);
+        let plan = match first {
+            true => self.solve_brake_continuation(settings, observer)?,
+            false => None,
+        };
+        let plan = match plan {
+            Some(plan) => plan,
+            None => self.solve_scheme(&settings.scheme, observer)?,
+        };
         if plan.status() == SolverStatus::Converged {
             return Ok(plan);
         }
@@ -493,15 +513,25 @@ impl Planner {
         })
     }
 
-    /// The rescue schemes of `settings` in turn from the zero guess, until one converges: its plan,
-    /// or the last attempt's, with the iterations and time of every attempt added up; `None` when
-    /// there are no rescue schemes.
+    /// The rescues of `settings` in turn, until one converges: the brake-gain continuation (when
+    /// it applies, [`Planner::solve_brake_continuation`]), then the rescue schemes from the zero
+    /// guess. Its plan, or the last attempt's, with the iterations and time of every attempt added
+    /// up; `None` when there is nothing to try.
     pub fn solve_rescue(
         &mut self,
         settings: &PlannerSettings,
         observer: &mut dyn Observer,
     ) -> Result<Option<Plan>, PlanError> {
-        let mut last: Option<Plan> = None;
+        let mut last = match self.brake_continuation_first(settings) {
+            true => None, // it ran before the paper's scheme
+            false => self.solve_brake_continuation(settings, observer)?,
+        };
+        if last
+            .as_ref()
+            .is_some_and(|p| p.status() == SolverStatus::Converged)
+        {
+            return Ok(last);
+        }
         for scheme in &settings.rescue {
             let mut plan = self.solve_scheme(scheme, observer)?;
             if let Some(prev) = &last {
