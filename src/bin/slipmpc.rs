@@ -41,6 +41,11 @@ enum Command {
     /// event), `events.csv` (t, wheel, from, to, contact) and `simulation.json` (output schema 2:
     /// the robot's layout and the CSV files' columns; final state, events, energy residual,
     /// running integrals).
+    ///
+    /// Any wheel layout (the paper's keys, a `[[robot.wheel]]` list or a URDF, e.g.
+    /// `scenarios/husky-simulate.toml`): U1, U2 are then the torques of the two spin DOFs, the
+    /// mode and slip columns and the events are per wheel contact (`slipmpc robot FILE` lists
+    /// them in order).
     Simulate(SimulateArgs),
     /// Solve the open-loop embedded optimal control problem (the paper's scheme).
     ///
@@ -379,8 +384,8 @@ struct ReportArgs {
 struct SimulateArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Constant motor torques of wheel 1 and wheel 2 [N m], e.g. `--torque 0,0` or
-    /// `--torque=-5,5`; each within ±torque_limit of the plant.
+    /// Constant motor torques of wheel 1 and wheel 2 (of a wheel set: spin DOF 1 and 2) [N m],
+    /// e.g. `--torque 0,0` or `--torque=-5,5`; each within ±torque_limit of the plant.
     #[arg(long, value_name = "U1,U2", value_parser = parse_torque, allow_hyphen_values = true)]
     torque: Option<[f64; 2]>,
     /// Apply the regenerative brake instead of motor torques (u_i = −K_b clip(w_i, ±u_max/K_b)).

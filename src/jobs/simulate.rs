@@ -1,5 +1,8 @@
 //! `slipmpc simulate`: the exact plant alone, from the scenario's initial state with the `[plant]`
-//! parameters, under constant motor torques or the regenerative brake for a given time; written to
+//! parameters, under constant motor torques or the regenerative brake for a given time, for any
+//! wheel layout (the paper's keys, a `[[robot.wheel]]` list, a URDF; the torques are those of the
+//! two spin DOFs, `initial_modes`/`final_modes` the two DOFs' (a side rolls iff all its wheels
+//! roll), the mode and slip columns and the events per wheel contact); written to
 //! `simulation.csv` (t, the states, each wheel's mode, the applied torques, the brake flag, each
 //! wheel's slip speed; [`super::trajectory`]), `events.csv` (t, wheel, from, to, contact) and
 //! `simulation.json` ([`SimulationSummary`], last; with the output schema and the robot's layout,
@@ -148,7 +151,7 @@ pub fn simulate(
     duration: f64,
     out: &Path,
 ) -> Result<SimulationSummary, JobError> {
-    scenario.require_two_wheeler("simulate")?;
+    // The plant integrates any wheel set (`sim`): no two-wheel requirement here.
     let params = scenario.plant;
     let check = |u: [f64; 2]| match u.iter().find(|x| x.abs() > params.torque_limit) {
         Some(x) => Err(JobError::Invalid {

@@ -69,7 +69,9 @@ impl TrajectoryTable {
         for (i, v) in slips.iter_mut().enumerate().take(contacts) {
             *v = slip_velocity(&self.plant, &s.z, i);
         }
-        let cells = self.names.contact_cells(&s.modes, &slips[..contacts]);
+        let cells = self
+            .names
+            .contact_cells(s.contact_modes.as_slice(), &slips[..contacts]);
         let (modes, slip_cells) = cells.split_at(self.names.modes.len());
         row.extend(modes.iter().cloned());
         row.extend(
