@@ -15,10 +15,10 @@
 
 mod common;
 
+use common::robots::{caster, wheel, TestRobot};
 use common::{root, Rng};
-use slipmpc::model::build::{Body, BrakeSpec, MotorSpec, RobotSpec, WheelSpec};
 use slipmpc::model::mechanics::{slip_velocity, StuckSet};
-use slipmpc::model::robot::{ContactKind, Floor, Robot};
+use slipmpc::model::robot::{ContactKind, Robot};
 use slipmpc::model::{Mode, Params, NX};
 use slipmpc::scenario::layout::load;
 use slipmpc::sim::{Phase, Plant, Settings, SimError};
@@ -36,55 +36,23 @@ fn params(robot: &Robot) -> Params {
 /// A skid-steer with massless wheels at `x ∈ xs` on both sides `y = ±c`, chassis mass `m` at
 /// `com`, wheel radius 0.1 m and spin inertia 0.01 kg m² (a side's wheels on one DOF).
 fn skid_steer(xs: &[f64], c: f64, m: f64, com: [f64; 2]) -> Robot {
-    let wheel = |name: String, x: f64, y: f64, dof: &str| WheelSpec {
-        name,
-        centre: [x, y],
-        radius: 0.1,
-        heading: 0.0,
-        spin_inertia: 0.01,
-        dof: dof.to_owned(),
-        body: None,
+    let side = |s: &str, y: f64, dof: &str| {
+        xs.iter()
+            .enumerate()
+            .map(move |(k, &x)| wheel(&format!("{s}{k}"), [x, y], dof))
+            .collect::<Vec<_>>()
     };
-    let mut wheels = Vec::new();
-    for (k, &x) in xs.iter().enumerate() {
-        wheels.push(wheel(format!("l{k}"), x, c, "left"));
-    }
-    for (k, &x) in xs.iter().enumerate() {
-        wheels.push(wheel(format!("r{k}"), x, -c, "right"));
-    }
-    let motor = |dof: &str| MotorSpec {
-        name: dof.to_owned(),
-        dof: dof.to_owned(),
-        torque_limit: 20.0,
-        gear_ratio: 1.0,
-        rotor_inertia: 0.0,
-    };
-    RobotSpec {
-        name: "skid-steer".to_owned(),
-        bodies: vec![Body {
-            name: "chassis".to_owned(),
-            mass: m,
-            position: com,
-            height: None,
-            yaw_inertia: 1.0,
-        }],
-        wheels,
+    TestRobot {
+        name: "skid-steer",
+        mass: m,
+        com,
+        height: None,
+        wheels: [side("l", c, "left"), side("r", -c, "right")].concat(),
         casters: vec![],
-        motors: vec![motor("left"), motor("right")],
-        brakes: vec![BrakeSpec {
-            name: "brake".to_owned(),
-            dofs: vec!["left".to_owned(), "right".to_owned()],
-            gain: 1.0,
-            saturation: 10.0,
-        }],
-        floor: Floor {
-            mu_static: 0.7,
-            mu_dynamic: 0.6,
-            gravity: 9.8,
-        },
+        dofs: ["left", "right"],
+        torque_limit: 20.0,
     }
     .build()
-    .unwrap()
 }
 
 fn norm(v: [f64; 2]) -> f64 {
@@ -623,54 +591,17 @@ fn simulate_runs_the_husky_scenario_and_names_the_contacts() {
 /// A differential drive on the axle through the CoM (wheels at `(0, ±c)`, radius 0.1 m, spin
 /// inertia 0.01 kg m²) with ball casters at `(±d, 0)`: by symmetry every contact carries `mg/4`.
 fn on_casters(c: f64, d: f64, m: f64) -> Robot {
-    use slipmpc::model::build::CasterSpec;
-    let wheel = |name: &str, y: f64, dof: &str| WheelSpec {
-        name: name.to_owned(),
-        centre: [0.0, y],
-        radius: 0.1,
-        heading: 0.0,
-        spin_inertia: 0.01,
-        dof: dof.to_owned(),
-        body: None,
-    };
-    let motor = |dof: &str| MotorSpec {
-        name: dof.to_owned(),
-        dof: dof.to_owned(),
+    TestRobot {
+        name: "on-casters",
+        mass: m,
+        com: [0.0, 0.0],
+        height: None,
+        wheels: vec![wheel("w1", [0.0, -c], "1"), wheel("w2", [0.0, c], "2")],
+        casters: vec![caster("front", [d, 0.0]), caster("rear", [-d, 0.0])],
+        dofs: ["1", "2"],
         torque_limit: 20.0,
-        gear_ratio: 1.0,
-        rotor_inertia: 0.0,
-    };
-    let caster = |name: &str, x: f64| CasterSpec {
-        name: name.to_owned(),
-        contact: [x, 0.0],
-        body: None,
-    };
-    RobotSpec {
-        name: "on-casters".to_owned(),
-        bodies: vec![Body {
-            name: "chassis".to_owned(),
-            mass: m,
-            position: [0.0, 0.0],
-            height: None,
-            yaw_inertia: 1.0,
-        }],
-        wheels: vec![wheel("w1", -c, "1"), wheel("w2", c, "2")],
-        casters: vec![caster("front", d), caster("rear", -d)],
-        motors: vec![motor("1"), motor("2")],
-        brakes: vec![BrakeSpec {
-            name: "brake".to_owned(),
-            dofs: vec!["1".to_owned(), "2".to_owned()],
-            gain: 1.0,
-            saturation: 10.0,
-        }],
-        floor: Floor {
-            mu_static: 0.7,
-            mu_dynamic: 0.6,
-            gravity: 9.8,
-        },
     }
     .build()
-    .unwrap()
 }
 
 #[test]

@@ -16,7 +16,7 @@ mod common;
 use common::{root, tmp, Rng};
 use num_dual::Dual64;
 use slipmpc::model::mechanics as mech;
-use slipmpc::model::robot::{Floor, Robot, MAX_CONTACTS};
+use slipmpc::model::robot::{Robot, MAX_CONTACTS};
 use slipmpc::model::{contact, dynamics, Mode, Params, NX};
 use slipmpc::scenario::layout::{load, RobotSource};
 use std::path::{Path, PathBuf};
@@ -229,54 +229,24 @@ fn a_caster_robots_static_loads_are_statics_by_hand() {
 /// A four-wheel rectangle (wheelbase `l`, track `b`) with a chassis of mass `m` whose CoM is
 /// `(xc, yc)` off the wheels' centre at height `h`, massless wheels.
 fn rectangle(l: f64, b: f64, m: f64, com: [f64; 2], h: Option<f64>) -> Robot {
-    use slipmpc::model::build::*;
-    let wheel = |name: &str, x: f64, y: f64, dof: &str| WheelSpec {
-        name: name.to_owned(),
-        centre: [x, y],
-        radius: 0.1,
-        heading: 0.0,
-        spin_inertia: 0.01,
-        dof: dof.to_owned(),
-        body: None,
-    };
-    let motor = |dof: &str| MotorSpec {
-        name: dof.to_owned(),
-        dof: dof.to_owned(),
-        torque_limit: 10.0,
-        gear_ratio: 1.0,
-        rotor_inertia: 0.0,
-    };
-    RobotSpec {
-        name: "rectangle".to_owned(),
-        bodies: vec![Body {
-            name: "chassis".to_owned(),
-            mass: m,
-            position: com,
-            height: h,
-            yaw_inertia: 1.0,
-        }],
+    use common::robots::{wheel, TestRobot};
+    let (x, y) = (l / 2.0, b / 2.0);
+    TestRobot {
+        name: "rectangle",
+        mass: m,
+        com,
+        height: h,
         wheels: vec![
-            wheel("fl", l / 2.0, b / 2.0, "left"),
-            wheel("rl", -l / 2.0, b / 2.0, "left"),
-            wheel("fr", l / 2.0, -b / 2.0, "right"),
-            wheel("rr", -l / 2.0, -b / 2.0, "right"),
+            wheel("fl", [x, y], "left"),
+            wheel("rl", [-x, y], "left"),
+            wheel("fr", [x, -y], "right"),
+            wheel("rr", [-x, -y], "right"),
         ],
         casters: vec![],
-        motors: vec![motor("left"), motor("right")],
-        brakes: vec![BrakeSpec {
-            name: "brake".to_owned(),
-            dofs: vec!["left".to_owned(), "right".to_owned()],
-            gain: 1.0,
-            saturation: 10.0,
-        }],
-        floor: Floor {
-            mu_static: 0.7,
-            mu_dynamic: 0.6,
-            gravity: 9.8,
-        },
+        dofs: ["left", "right"],
+        torque_limit: 10.0,
     }
     .build()
-    .unwrap()
 }
 
 #[test]

@@ -7,6 +7,7 @@
 
 pub mod defects;
 pub mod derivatives;
+pub mod robots;
 
 use std::path::{Path, PathBuf};
 
