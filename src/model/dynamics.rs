@@ -76,9 +76,14 @@ pub fn state_derivative<T: Scalar>(
     torque: [T; 2],
     forces: [Vec2<T>; 2],
 ) -> [T; NX] {
+    with_pose_rates(z, accelerations(p, z, torque, forces))
+}
+
+/// `ż` from the accelerations `a = ν̇`: the pose rates `(ẋ, ẏ, θ̇)` of the body-frame velocity,
+/// then `a`.
+fn with_pose_rates<T: Scalar>(z: &[T; NX], a: [T; 5]) -> [T; NX] {
     let (s, c) = z[idx::THETA].sin_cos();
     let (vx, vy) = (z[idx::VX], z[idx::VY]);
-    let a = accelerations(p, z, torque, forces);
     [
         vx * c - vy * s,
         vx * s + vy * c,
@@ -308,19 +313,7 @@ impl Field {
         torque: [T; 2],
         forces: &[Vec2<T>],
     ) -> [T; NX] {
-        let (s, c) = z[idx::THETA].sin_cos();
-        let (vx, vy) = (z[idx::VX], z[idx::VY]);
-        let a = self.accelerations(z, torque, forces);
-        [
-            vx * c - vy * s,
-            vx * s + vy * c,
-            z[idx::OMEGA],
-            a[0],
-            a[1],
-            a[2],
-            a[3],
-            a[4],
-        ]
+        with_pose_rates(z, self.accelerations(z, torque, forces))
     }
 
     /// The smooth wheel forces at `z` into `out[..wheels]`.

@@ -525,22 +525,7 @@ pub fn select_modes(
 /// `J_a ν = 0` (the smallest kinetic-energy change that zeroes their slip; redundant constraints
 /// are handled by the minimum-norm solve).
 pub fn project_onto_stuck(robot: &Robot, z: &mut [f64], modes: &[Mode]) {
-    let stuck = StuckSet::new(robot, modes);
-    if stuck.count == 0 {
-        return;
-    }
-    let mut b = [0.0; CAP];
-    for (k, bk) in b.iter_mut().enumerate().take(stuck.count) {
-        *bk = stuck.jac[k / 2].apply(k % 2, &z[3..]);
-    }
-    let mut lambda = [0.0; CAP];
-    stuck.eig.solve_min_norm(&b, &mut lambda);
-    for k in 0..stuck.count {
-        let r = &stuck.jac[k / 2];
-        for j in 0..robot.nv() {
-            z[3 + j] -= stuck.minv[j] * r.entry(k % 2, j) * lambda[k];
-        }
-    }
+    project_onto_stuck_with(robot, &StuckSet::new(robot, modes), z);
 }
 
 /// The directions a sliding contact can slip in while the contacts of a [`StuckSet`] stay stuck:
