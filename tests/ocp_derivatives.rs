@@ -74,69 +74,110 @@ fn random_point(
     x
 }
 
+fn check_smooth(seed: u64, intervals: usize) {
+    let mut rng = Rng::new(seed);
+    let cfg = random_config(&mut rng, intervals);
+    let mut nlp = SmoothTranscription::new(cfg).unwrap();
+    let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
+    let lambda: Vec<f64> = (0..nlp.num_constraints())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
+    let sigma = rng.uniform(0.1, 2.0);
+    check_derivatives(&mut nlp, &x, sigma, &lambda);
+}
+
+fn check_complementarity(seed: u64, intervals: usize) {
+    let mut rng = Rng::new(seed);
+    let cfg = random_config(&mut rng, intervals);
+    let tau = rng.uniform(0.0, 1e-2);
+    let mut nlp = ComplementarityTranscription::new(cfg, tau).unwrap();
+    // Per wheel [F_x, F_y, s, q, p].
+    let alg = |rng: &mut Rng, k: usize| match k % 5 {
+        0 | 1 => rng.uniform(-6.0, 6.0),
+        2 => rng.uniform(0.0, 1.0),
+        3 => rng.uniform(0.0, 40.0),
+        _ => rng.uniform(0.0, 1e-2),
+    };
+    let x = random_point(&mut rng, intervals, &alg, 10);
+    let lambda: Vec<f64> = (0..nlp.num_constraints())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
+    let sigma = rng.uniform(0.1, 2.0);
+    check_derivatives(&mut nlp, &x, sigma, &lambda);
+}
+
+fn check_pulse(seed: u64, intervals: usize) {
+    // Soft to shorted-winding brakes (brake time constant I_s/K_b from 0.4 s to 8 ms), wheel
+    // speeds on both sides of the brake's saturation.
+    let mut rng = Rng::new(seed);
+    let mut cfg = random_config(&mut rng, intervals);
+    cfg.params.brake_gain = 10f64.powf(rng.uniform(1.0, 2.7));
+    cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
+    let mut nlp = PulseTranscription::new(cfg).unwrap();
+    // The switch node z_a of each interval.
+    let alg = |rng: &mut Rng, k: usize| {
+        if k >= 6 {
+            rng.uniform(-4.5, 4.5)
+        } else {
+            rng.uniform(-2.0, 2.0)
+        }
+    };
+    let x = random_point(&mut rng, intervals, &alg, 8);
+    let lambda: Vec<f64> = (0..nlp.num_constraints())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
+    let sigma = rng.uniform(0.1, 2.0);
+    check_derivatives(&mut nlp, &x, sigma, &lambda);
+}
+
+fn check_fitted_brake_point(seed: u64, intervals: usize) {
+    // The blend with the brake at the fitted point (ocp::stiff_brake): soft to shorted-winding
+    // brakes (x = h (1 − α) K_b / I_s from ~0.1 to ~100 on both sides of the series switch at
+    // 0.1), wheel speeds on both sides of the brake's saturation.
+    let mut rng = Rng::new(seed);
+    let mut cfg = random_config(&mut rng, intervals);
+    cfg.params.brake_gain = 10f64.powf(rng.uniform(-0.5, 2.7));
+    cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
+    let mut nlp = SmoothTranscription::with_brake_point(cfg, BrakePoint::Fitted).unwrap();
+    let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
+    let lambda: Vec<f64> = (0..nlp.num_constraints())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
+    let sigma = rng.uniform(0.1, 2.0);
+    check_derivatives(&mut nlp, &x, sigma, &lambda);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
     fn smooth_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=4) {
-        let mut rng = Rng::new(seed);
-        let cfg = random_config(&mut rng, intervals);
-        let mut nlp = SmoothTranscription::new(cfg).unwrap();
-        let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
-        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
-        let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda);
+        check_smooth(seed, intervals);
     }
 
     #[test]
     fn complementarity_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
-        let mut rng = Rng::new(seed);
-        let cfg = random_config(&mut rng, intervals);
-        let tau = rng.uniform(0.0, 1e-2);
-        let mut nlp = ComplementarityTranscription::new(cfg, tau).unwrap();
-        // Per wheel [F_x, F_y, s, q, p].
-        let alg = |rng: &mut Rng, k: usize| match k % 5 {
-            0 | 1 => rng.uniform(-6.0, 6.0),
-            2 => rng.uniform(0.0, 1.0),
-            3 => rng.uniform(0.0, 40.0),
-            _ => rng.uniform(0.0, 1e-2),
-        };
-        let x = random_point(&mut rng, intervals, &alg, 10);
-        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
-        let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda);
+        check_complementarity(seed, intervals);
     }
 
     #[test]
     fn pulse_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
-        // Soft to shorted-winding brakes (brake time constant I_s/K_b from 0.4 s to 8 ms), wheel
-        // speeds on both sides of the brake's saturation.
-        let mut rng = Rng::new(seed);
-        let mut cfg = random_config(&mut rng, intervals);
-        cfg.params.brake_gain = 10f64.powf(rng.uniform(1.0, 2.7));
-        cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
-        let mut nlp = PulseTranscription::new(cfg).unwrap();
-        // The switch node z_a of each interval.
-        let alg = |rng: &mut Rng, k: usize| if k >= 6 { rng.uniform(-4.5, 4.5) } else { rng.uniform(-2.0, 2.0) };
-        let x = random_point(&mut rng, intervals, &alg, 8);
-        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
-        let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda);
+        check_pulse(seed, intervals);
     }
 
     #[test]
     fn fitted_brake_point_derivatives_match_finite_differences(seed in 1u64.., intervals in 1usize..=3) {
-        // The blend with the brake at the fitted point (ocp::stiff_brake): soft to shorted-winding
-        // brakes (x = h (1 − α) K_b / I_s from ~0.1 to ~100 on both sides of the series switch at
-        // 0.1), wheel speeds on both sides of the brake's saturation.
-        let mut rng = Rng::new(seed);
-        let mut cfg = random_config(&mut rng, intervals);
-        cfg.params.brake_gain = 10f64.powf(rng.uniform(-0.5, 2.7));
-        cfg.params.torque_limit = 3.0 * cfg.params.brake_gain;
-        let mut nlp = SmoothTranscription::with_brake_point(cfg, BrakePoint::Fitted).unwrap();
-        let x = random_point(&mut rng, intervals, &|_, _| 0.0, 0);
-        let lambda: Vec<f64> = (0..nlp.num_constraints()).map(|_| rng.uniform(-1.0, 1.0)).collect();
-        let sigma = rng.uniform(0.1, 2.0);
-        check_derivatives(&mut nlp, &x, sigma, &lambda);
+        check_fitted_brake_point(seed, intervals);
     }
+
+}
+
+/// Seeds that once put a finite-difference stencil across the brake's saturation kink (the
+/// complementarity form at one interval; the fitted brake point within 1.3e-4 of the kink): the
+/// checker skips those entries (two step sizes disagree) instead of failing on them, and checks
+/// the rest.
+#[test]
+fn stencils_across_the_brake_kink_are_skipped_not_failed() {
+    check_complementarity(10722750890609429, 1);
+    check_fitted_brake_point(4087218269563694932, 3);
 }
