@@ -1,13 +1,23 @@
 """slipmpc's controller driving a robot simulated by MuJoCo, side by side with slipmpc's own plant.
 
     python examples/mujoco/closed_loop.py scenarios/paper-point.toml [--seconds S] [--out DIR] [--mjcf]
+        [--controller-robot ROBOT.toml]
 
 Any scenario: the paper's two-wheel ``[robot]`` keys get `robot.py`'s model, a wheel list or a URDF
 (``[[robot.wheel]]``, ``urdf = …``) the model `wheelset.py` builds from the scenario's robot
 (``slipmpc.Scenario.layout``, the document ``slipmpc robot`` writes). ``--mjcf`` only writes the
-MuJoCo model (``model.xml``) and prints its mass and static loads. A wheel set's closed loop needs
-the wheel-set optimiser: until it lands, ``slipmpc.Controller`` refuses such a scenario and this
-script says so (exit status 2).
+MuJoCo model (``model.xml``) and prints its mass and static loads. A wheel set's controller plans
+with the wheel set (``slipmpc.Controller`` takes any layout), e.g. the Husky as the four-wheel
+skid-steer it is (``scenarios/husky-point.toml``).
+
+``--controller-robot ROBOT.toml``: the controller plans with that file's ``[robot]`` table instead
+(the task, cost and settings stay the scenario's), on the MuJoCo robot built from the scenario's
+robot, e.g. the zoo's two-wheel-equivalent Husky (``scenarios/robots/husky.toml``) driving the
+four-wheel MuJoCo Husky: the comparison of issue 24. A two-wheel controller's wheel 1 (at ``-L``)
+is the plant's spin DOF whose wheels lie at negative ``b`` (the right side), wheel 2 the other;
+its states and torques are permuted accordingly (plants and controllers of equal DOF count only).
+Only the MuJoCo loop runs then (slipmpc's own plant of the other model is another engineer's
+``run`` comparison).
 
 Both loops use the same `slipmpc.Controller` (built from the scenario with ``[mpc] adapt_friction =
 true``: MuJoCo's contact model is not slipmpc's, so the controller learns the friction it meets) at
@@ -110,6 +120,8 @@ def _summary(scenario, z, grip, motor_energy, solve_ms, wall, path, cmd) -> dict
         "final_error": scenario.terminal_error(z),
         # The success measure: the same error in the robot's units (tolerance bounds it).
         "final_error_units": scenario.terminal_error_units(z),
+        "final_heading": float(z[2]),
+        "final_speed": float(math.hypot(z[3], z[4])),
         "first_grip": grip,
         "both_grip": both,
         "motor_energy": motor_energy,
@@ -132,6 +144,64 @@ def run_mujoco(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict
         cmd = ctrl.step(k * h, robot.state())
         solve_ms.append(cmd.solve_ms)
         robot.apply(cmd.phases)
+        path.append((robot.time, *robot.state()[:3]))
+    wall = time.perf_counter() - start
+    return _summary(scenario, robot.state(), list(robot.totals.first_grip),
+                    robot.totals.motor_energy, solve_ms, wall, path, cmd)
+
+
+def controller_scenario(scenario_path, robot_path, adapt_friction: bool = True) -> slipmpc.Scenario:
+    """The scenario file with its ``[robot]`` (and ``[plant]``) replaced by ``robot_path``'s
+    ``[robot]``: the controller's model for `run_mujoco_with` (declared noise as `load`)."""
+    table = tomllib.loads(pathlib.Path(scenario_path).read_text())
+    table["robot"] = tomllib.loads(pathlib.Path(robot_path).read_text())["robot"]
+    table.pop("plant", None)
+    table.setdefault("mpc", {})["adapt_friction"] = adapt_friction
+    s = slipmpc.Scenario.from_dict(table, str(scenario_path))
+    sigma = SLIP_RESOLUTION * math.sqrt(s.layout["floor"]["gravity"] * half_track(s.layout))
+    table.setdefault("disturbance", {})["noise"] = [0, 0, 0, sigma, sigma, 0] + [0] * (s.nx - 6)
+    return slipmpc.Scenario.from_dict(table, str(scenario_path))
+
+
+def dof_order(plant: slipmpc.Scenario, controller: slipmpc.Scenario) -> list[int]:
+    """For each of the controller's spin DOFs, the plant's DOF it drives: the DOFs of both robots
+    sorted by their wheels' mean lateral position ``b`` (a two-wheeler's wheel 1 is at ``-L``)."""
+    def by_side(layout: dict) -> list[int]:
+        names = [d["name"] for d in layout["dofs"]]
+        mean_b = [np.mean([c["position"][1] for c in layout["contacts"]
+                           if c["kind"] == "wheel" and c["dof"] == n]) for n in names]
+        return list(np.argsort(mean_b))
+    p, c = by_side(plant.layout), by_side(controller.layout)
+    if len(p) != len(c):
+        raise ValueError(f"the controller's robot has {len(c)} spin DOFs, the plant's {len(p)}")
+    order = [0] * len(c)
+    for pk, ck in zip(p, c):
+        order[ck] = int(pk)
+    return order
+
+
+def run_mujoco_with(scenario: slipmpc.Scenario, controller: slipmpc.Scenario,
+                    seconds: float | None = None) -> dict:
+    """The MuJoCo robot of ``scenario`` driven by the controller of ``controller`` (another robot
+    model of the same task): states and torques mapped by `dof_order`."""
+    h = scenario.step
+    robot = mujoco_robot(scenario, physics_step(h))
+    robot.reset(scenario.task["initial_state"])
+    ctrl = slipmpc.Controller(controller)
+    order = dof_order(scenario, controller)
+    to_ctrl = lambda z: np.concatenate([z[:6], [z[6 + k] for k in order]])
+    solve_ms, path = [], [(0.0, *robot.state()[:3])]
+    start = time.perf_counter()
+    for k in range(_steps(scenario, seconds)):
+        cmd = ctrl.step(k * h, to_ctrl(robot.state()))
+        solve_ms.append(cmd.solve_ms)
+        phases = []
+        for ph in cmd.phases:
+            tq = [0.0] * len(order)
+            for ck, pk in enumerate(order):
+                tq[pk] = ph[2][ck]
+            phases.append((ph[0], ph[1], tuple(tq), *ph[3:]))
+        robot.apply(phases)
         path.append((robot.time, *robot.state()[:3]))
     wall = time.perf_counter() - start
     return _summary(scenario, robot.state(), list(robot.totals.first_grip),
@@ -164,6 +234,8 @@ def table(name: str, mj: dict, ours: dict, tolerance: float) -> str:
     rows = [
         ("final error", "final_error", ".5f"),
         ("  in robot units", "final_error_units", ".5f"),
+        ("final heading (rad)", "final_heading", ".4f"),
+        ("final speed (m/s)", "final_speed", ".4f"),
         ("both wheels grip (s)", "both_grip", ".3f"),
         ("motor energy", "motor_energy", ".4g"),
         ("solve ms median", "solve_ms_median", ".2f"),
@@ -174,6 +246,19 @@ def table(name: str, mj: dict, ours: dict, tolerance: float) -> str:
     out += [f"{label:24}{fmt(mj[key], f):>12}{fmt(ours[key], f):>16}" for label, key, f in rows]
     mu = lambda run: "-" if run["planned_friction"] is None else format(run["planned_friction"][0], ".3f")
     out.append(f"{'planned mu_d (last)':24}{mu(mj):>12}{mu(ours):>16}")
+    return "\n".join(out)
+
+
+def comparison(scenario, controller, mj: dict) -> str:
+    """The MuJoCo loop of another controller model, as text."""
+    fmt = lambda v, f: "never" if v is None else format(v, f)
+    rows = [("final error", "final_error", ".5f"), ("  in robot units", "final_error_units", ".5f"),
+            ("final heading (rad)", "final_heading", ".4f"), ("final speed (m/s)", "final_speed", ".4f"),
+            ("motor energy", "motor_energy", ".4g"), ("solve ms median", "solve_ms_median", ".2f"),
+            ("wall (s)", "wall_s", ".2f")]
+    out = [f"{scenario.name} in MuJoCo, planned with {controller.layout['source']['kind']} robot "
+           f"({len(controller.wheel_names)} wheels), tolerance {scenario.task['tolerance']} in robot units"]
+    out += [f"{label:24}{fmt(mj[key], f):>12}" for label, key, f in rows]
     return "\n".join(out)
 
 
@@ -217,6 +302,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=None, help="simulate only this long")
     ap.add_argument("--out", type=pathlib.Path, default=None,
                     help="output folder [default: out/mujoco/<scenario name>]")
+    ap.add_argument("--controller-robot", type=pathlib.Path, default=None,
+                    help="plan with this robot file's [robot] (e.g. scenarios/robots/husky.toml) on the "
+                         "MuJoCo robot of the scenario's; only the MuJoCo loop runs")
     ap.add_argument("--mjcf", action="store_true",
                     help="only write the MuJoCo model (model.xml) and print its mass and static loads")
     args = ap.parse_args(argv)
@@ -231,12 +319,17 @@ def main(argv=None) -> int:
         print(f"{scenario.name}: mass {scenario.layout['mass']:.6g} kg; static loads {loads}")
         print(f"wrote {out}/model.xml")
         return 0
-    try:
-        slipmpc.Controller(scenario)
-    except ValueError as e:
-        print(f"{args.scenario}: {e}\nThe MuJoCo model of this robot builds (--mjcf writes it); its closed "
-              "loop needs the wheel-set optimiser, which the controller does not have yet.", file=sys.stderr)
-        return 2
+    if args.controller_robot is not None:
+        ctrl = controller_scenario(args.scenario, args.controller_robot)
+        mj = run_mujoco_with(scenario, ctrl, args.seconds)
+        print(comparison(scenario, ctrl, mj))
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "results.json").write_text(json.dumps(
+            {"scenario": scenario.name, "controller_robot": str(args.controller_robot),
+             "tolerance": scenario.task["tolerance"],
+             "mujoco": {k: v for k, v in mj.items() if k != "path"}}, indent=2))
+        print(f"wrote {out}/results.json")
+        return 0
     mj, ours = run_mujoco(scenario, args.seconds), run_ours(scenario, args.seconds)
     print(table(scenario.name, mj, ours, scenario.task["tolerance"]))
     write_outputs(out, scenario, mj, ours)

@@ -225,7 +225,6 @@ impl PyController {
     #[new]
     fn new(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Self> {
         let s = &scenario.inner;
-        crate::scenario::require_two_wheeler(s, "the Python Controller")?;
         let (ocp, settings) = (jobs::ocp_config(s), jobs::controller_settings(s));
         let inner = py
             .detach(|| Controller::new(&ocp, &settings))

@@ -116,7 +116,6 @@ impl PyPlant {
     #[pyo3(signature = (scenario, state = None))]
     fn new(scenario: PyRef<'_, PyScenario>, state: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let s = &scenario.inner;
-        crate::scenario::require_two_wheeler(s, "the Python Plant")?;
         let z0 = match state {
             Some(z) => scenario.sizes.state(z, "state")?,
             None => s.task.initial_state,

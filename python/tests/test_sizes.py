@@ -49,7 +49,7 @@ def test_the_paper_robot_keeps_its_names():
     assert sum(c["load"] for c in lay["contacts"]) == pytest.approx(m_g, rel=1e-12)
 
 
-def test_a_wheel_set_tells_its_sizes_and_names_and_the_controller_refuses_it_for_now():
+def test_a_wheel_set_tells_its_sizes_and_names():
     s = wheel_set_scenario()
     lay = s.layout
     wheels = [c["name"] for c in lay["contacts"] if c["kind"] == "wheel"]
@@ -60,9 +60,10 @@ def test_a_wheel_set_tells_its_sizes_and_names_and_the_controller_refuses_it_for
     assert (s.nx, s.nu) == (len(s.state_names), len(s.control_names)) == (8, 3)
     # Statics: the loads carry the weight.
     assert sum(c["load"] for c in lay["contacts"]) == pytest.approx(lay["mass"] * lay["floor"]["gravity"], rel=1e-12)
-    for cls in (slipmpc.Controller, slipmpc.Plant):
-        with pytest.raises(ValueError, match="not yet supported"):
-            cls(s)
+    # The controller and the plant take the layout, with its names.
+    c, p = slipmpc.Controller(s), slipmpc.Plant(s)
+    assert (c.state_names, c.control_names, c.wheel_names) == (s.state_names, s.control_names, s.wheel_names)
+    assert (p.state_names, p.wheel_names) == (s.state_names, s.wheel_names)
 
 
 @pytest.mark.parametrize("n", [7, 9])
