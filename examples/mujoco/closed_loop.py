@@ -68,11 +68,20 @@ except ModuleNotFoundError:  # pragma: no cover
 SLIP_RESOLUTION = 1e-4
 
 
-def load(path, adapt_friction: bool = True) -> slipmpc.Scenario:
+def load(path, adapt_friction: bool | None = None) -> slipmpc.Scenario:
     """The scenario file with ``[mpc] adapt_friction`` set and the measured body velocities'
     resolution declared as ``[disturbance] noise`` (which sets the friction estimator's slip
-    threshold; the loops here add no noise)."""
+    threshold; the loops here add no noise).
+
+    ``adapt_friction`` defaults to on for the paper's two-wheel keys and off for a wheel set: the
+    controller's friction estimator reads an interval with the two-wheeler's contact model, and
+    on the Husky's skid-steer turn (four wheels sliding sideways) it estimated mu_d = 1.06 for
+    the floor's 0.6, on MuJoCo and on slipmpc's own plant alike, which wrecks both loops
+    (final error 10 robot units against 0.006 with the declared friction)."""
     table = tomllib.loads(pathlib.Path(path).read_text())
+    if adapt_friction is None:
+        probe = slipmpc.Scenario.from_dict(table, str(path))
+        adapt_friction = is_two_wheeler(probe)
     table.setdefault("mpc", {})["adapt_friction"] = adapt_friction
     scenario = slipmpc.Scenario.from_dict(table, str(path))
     lay = scenario.layout
@@ -112,9 +121,11 @@ def _steps(scenario: slipmpc.Scenario, seconds: float | None) -> int:
     return n if seconds is None else min(n, max(1, round(seconds / scenario.step)))
 
 
-def _summary(scenario, z, grip, motor_energy, solve_ms, wall, path, cmd) -> dict:
+def _summary(scenario, z, grip, motor_energy, solve_ms, wall, path, cmd, fallbacks=0) -> dict:
     both = None if None in grip else max(grip)
     return {
+        "steps": len(solve_ms),
+        "fallbacks": fallbacks,
         "planned_friction": None if cmd.friction is None else cmd.friction["planned"],
         "final_state": [float(v) for v in z],
         "final_error": scenario.terminal_error(z),
@@ -138,24 +149,27 @@ def run_mujoco(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict
     robot = mujoco_robot(scenario, physics_step(h))
     robot.reset(scenario.task["initial_state"])
     ctrl = slipmpc.Controller(scenario)
-    solve_ms, path = [], [(0.0, *robot.state()[:3])]
+    solve_ms, path, fallbacks = [], [(0.0, *robot.state()[:3])], 0
     start = time.perf_counter()
     for k in range(_steps(scenario, seconds)):
         cmd = ctrl.step(k * h, robot.state())
         solve_ms.append(cmd.solve_ms)
+        fallbacks += bool(cmd.fallback)
         robot.apply(cmd.phases)
         path.append((robot.time, *robot.state()[:3]))
     wall = time.perf_counter() - start
     return _summary(scenario, robot.state(), list(robot.totals.first_grip),
-                    robot.totals.motor_energy, solve_ms, wall, path, cmd)
+                    robot.totals.motor_energy, solve_ms, wall, path, cmd, fallbacks)
 
 
-def controller_scenario(scenario_path, robot_path, adapt_friction: bool = True) -> slipmpc.Scenario:
+def controller_scenario(scenario_path, robot_path, adapt_friction: bool | None = None) -> slipmpc.Scenario:
     """The scenario file with its ``[robot]`` (and ``[plant]``) replaced by ``robot_path``'s
     ``[robot]``: the controller's model for `run_mujoco_with` (declared noise as `load`)."""
     table = tomllib.loads(pathlib.Path(scenario_path).read_text())
     table["robot"] = tomllib.loads(pathlib.Path(robot_path).read_text())["robot"]
     table.pop("plant", None)
+    if adapt_friction is None:  # as `load` decides for the plant's robot
+        adapt_friction = is_two_wheeler(slipmpc.Scenario.load(scenario_path))
     table.setdefault("mpc", {})["adapt_friction"] = adapt_friction
     s = slipmpc.Scenario.from_dict(table, str(scenario_path))
     sigma = SLIP_RESOLUTION * math.sqrt(s.layout["floor"]["gravity"] * half_track(s.layout))
@@ -190,11 +204,12 @@ def run_mujoco_with(scenario: slipmpc.Scenario, controller: slipmpc.Scenario,
     ctrl = slipmpc.Controller(controller)
     order = dof_order(scenario, controller)
     to_ctrl = lambda z: np.concatenate([z[:6], [z[6 + k] for k in order]])
-    solve_ms, path = [], [(0.0, *robot.state()[:3])]
+    solve_ms, path, fallbacks = [], [(0.0, *robot.state()[:3])], 0
     start = time.perf_counter()
     for k in range(_steps(scenario, seconds)):
         cmd = ctrl.step(k * h, to_ctrl(robot.state()))
         solve_ms.append(cmd.solve_ms)
+        fallbacks += bool(cmd.fallback)
         phases = []
         for ph in cmd.phases:
             tq = [0.0] * len(order)
@@ -205,18 +220,19 @@ def run_mujoco_with(scenario: slipmpc.Scenario, controller: slipmpc.Scenario,
         path.append((robot.time, *robot.state()[:3]))
     wall = time.perf_counter() - start
     return _summary(scenario, robot.state(), list(robot.totals.first_grip),
-                    robot.totals.motor_energy, solve_ms, wall, path, cmd)
+                    robot.totals.motor_energy, solve_ms, wall, path, cmd, fallbacks)
 
 
 def run_ours(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict:
     """The same loop on slipmpc's exact plant."""
     plant = slipmpc.Plant(scenario)
     ctrl = slipmpc.Controller(scenario)
-    solve_ms = []
+    solve_ms, fallbacks = [], 0
     start = time.perf_counter()
     for _ in range(_steps(scenario, seconds)):
         cmd = ctrl.step(plant.time, plant.state)
         solve_ms.append(cmd.solve_ms)
+        fallbacks += bool(cmd.fallback)
         plant.apply(cmd.phases)
     wall = time.perf_counter() - start
     grip = []
@@ -226,7 +242,7 @@ def run_ours(scenario: slipmpc.Scenario, seconds: float | None = None) -> dict:
     traj = plant.trajectory()
     path = [(float(t), *map(float, z[:3])) for t, z in zip(traj["t"], traj["state"])]
     return _summary(scenario, plant.state, grip, sum(plant.quadratures["motor_effort"]),
-                    solve_ms, wall, path, cmd)
+                    solve_ms, wall, path, cmd, fallbacks)
 
 
 def table(name: str, mj: dict, ours: dict, tolerance: float) -> str:
@@ -236,6 +252,8 @@ def table(name: str, mj: dict, ours: dict, tolerance: float) -> str:
         ("  in robot units", "final_error_units", ".5f"),
         ("final heading (rad)", "final_heading", ".4f"),
         ("final speed (m/s)", "final_speed", ".4f"),
+        ("steps", "steps", "d"),
+        ("fallbacks", "fallbacks", "d"),
         ("both wheels grip (s)", "both_grip", ".3f"),
         ("motor energy", "motor_energy", ".4g"),
         ("solve ms median", "solve_ms_median", ".2f"),
@@ -254,6 +272,7 @@ def comparison(scenario, controller, mj: dict) -> str:
     fmt = lambda v, f: "never" if v is None else format(v, f)
     rows = [("final error", "final_error", ".5f"), ("  in robot units", "final_error_units", ".5f"),
             ("final heading (rad)", "final_heading", ".4f"), ("final speed (m/s)", "final_speed", ".4f"),
+            ("steps", "steps", "d"), ("fallbacks", "fallbacks", "d"),
             ("motor energy", "motor_energy", ".4g"), ("solve ms median", "solve_ms_median", ".2f"),
             ("wall (s)", "wall_s", ".2f")]
     out = [f"{scenario.name} in MuJoCo, planned with {controller.layout['source']['kind']} robot "

@@ -194,11 +194,3 @@ impl PyScenario {
         )
     }
 }
-
-/// `Ok` for a scenario whose robot `what` (a controller, a plant) supports: the paper's two-wheel
-/// `[robot]` keys; a wheel list or a URDF is refused with a `ValueError` naming the layout, until
-/// the plant and the optimiser are generalised (a `Scenario` of any layout loads, and tells its
-/// sizes and names).
-pub fn require_two_wheeler(scenario: &Scenario, what: &str) -> PyResult<()> {
-    scenario.require_two_wheeler(what).map_err(scenario_err)
-}

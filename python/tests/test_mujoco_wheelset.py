@@ -126,10 +126,9 @@ def test_a_skid_steer_turning_in_place_needs_the_anchors_torque():
     assert -rows[:, 7].mean() == pytest.approx(rows[:, 6].mean(), rel=1e-9)
 
 
-def test_closed_loop_takes_a_wheel_set_scenario(tmp_path, capsys):
+def test_closed_loop_takes_a_wheel_set_scenario(tmp_path):
     # examples/mujoco/closed_loop.py on a skid-steer: --mjcf writes a model MuJoCo loads with the
-    # robot's mass; the loop itself is refused with a message (the controller has no wheel-set
-    # optimiser yet), exit status 2.
+    # robot's mass (the closed loop itself: test_mujoco_husky_loop.py).
     from closed_loop import main
 
     paper = scenario_path("paper-point.toml").read_text().splitlines(keepends=True)
@@ -143,5 +142,3 @@ def test_closed_loop_takes_a_wheel_set_scenario(tmp_path, capsys):
     lay = layout_of("husky")
     assert model.body_subtreemass[model.body("chassis").id] == pytest.approx(lay["mass"], rel=1e-12)
     assert model.nu == len(lay["dofs"]) and model.ntendon == len(lay["dofs"])
-    assert main([str(path), "--out", str(out)]) == 2
-    assert "not yet supported" in capsys.readouterr().err

@@ -50,20 +50,24 @@ def test_husky_closes_its_loop_on_our_plant():
 
 def test_wheel_set_plant_is_the_rust_plant(cli, tmp_path):
     # Opposite side torques from rest turn the Husky (read from its URDF) in place, in mixed
-    # modes; the CLI's `simulate` writes the Rust plant's samples with every digit.
+    # modes; the CLI's `simulate` writes the Rust plant's samples with every digit. 30 N m per side
+    # is 15 per wheel, above the r mu_s N a / sqrt(a^2 + c^2) ~ 10.7 N m that static friction
+    # holds (MODEL.md section 8 with mu_s = 0.7; 20 N m per side stays stuck).
     s = slipmpc.Scenario.load(HUSKY_SIMULATE)
-    subprocess.run([cli, "simulate", str(HUSKY_SIMULATE), "--torque=-20,20", "--duration", "1",
+    subprocess.run([cli, "simulate", str(HUSKY_SIMULATE), "--torque=-30,30", "--duration", "1",
                     "--out", str(tmp_path), "--quiet"], check=True)
     with open(tmp_path / "simulation.csv") as f:
         rows = list(csv.DictReader(f))
     plant = slipmpc.Plant(s)
-    plant.apply([(1.0, False, (-20.0, 20.0))])
+    plant.apply([(1.0, False, (-30.0, 30.0))])
     traj = plant.trajectory()
     assert len(traj["t"]) == len(rows) > 100
     t = np.array([float(r["t"]) for r in rows])
     z = np.array([[float(r[name]) for name in s.state_names] for r in rows])
     np.testing.assert_allclose(traj["t"], t, rtol=0, atol=1e-12)
     np.testing.assert_allclose(traj["state"], z, rtol=0, atol=1e-12)
-    # It turns: the sides spin opposite ways and the body yaws.
-    assert plant.state[5] > 0 and plant.state[6] < 0 < plant.state[7]
+    # It turns: the sides spin opposite ways (slip = v + r w: a negative rate drives forward) and the
+    # body yaws clockwise, left side forward.
+    assert plant.state[5] < -0.1 and plant.state[6] < 0 < plant.state[7]
+    assert len(plant.events) > 0
     assert abs(plant.energy_residual) < 1e-6
