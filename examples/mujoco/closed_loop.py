@@ -20,8 +20,9 @@ Only the MuJoCo loop runs then (slipmpc's own plant of the other model is anothe
 ``run`` comparison).
 
 Both loops use the same `slipmpc.Controller` (built from the scenario with ``[mpc] adapt_friction =
-true``: MuJoCo's contact model is not slipmpc's, so the controller learns the friction it meets) at
-the scenario's rate ``h = T/N``:
+true`` for the paper's keys: MuJoCo's contact model is not slipmpc's, so the controller learns the
+friction it meets; off for a wheel set, whose skid-steer turns the estimator misreads, see `load`)
+at the scenario's rate ``h = T/N``:
 
 * **MuJoCo**: the robot of `robot.py` (physics at >= 1 kHz, the largest step <= 1 ms dividing h);
   the controller sees the state estimate from qpos/qvel; the command's phases become actuator
