@@ -307,7 +307,7 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         scenario: scenario.name.clone(),
         layout: describe(&plant_layout(scenario)),
         files: run_files(scenario),
-        contacts: contact_summaries(&scenario.layout.model, &m.first_rolling_time),
+        contacts: contact_summaries(&scenario.layout.model, &mpc::contact_first_rolling(run)),
         plant: scenario.plant,
         final_state: plant.state(),
         final_error,
@@ -356,7 +356,6 @@ pub fn run_closed_loop(
     scenario: &Scenario,
     observer: &mut dyn StepObserver,
 ) -> Result<ClosedLoop, JobError> {
-    scenario.require_two_wheeler("run")?;
     Ok(mpc::run(
         &closed_loop_problem(scenario),
         &mpc_settings(scenario),
@@ -579,7 +578,6 @@ pub fn run(
     options: RunOptions,
     observer: &mut dyn StepObserver,
 ) -> Result<RunSummary, JobError> {
-    scenario.require_two_wheeler("run")?;
     create_output_dir(out)?;
     remove_stale(&out.join("summary.json"))?;
     let closed = run_closed_loop(scenario, observer)?;

@@ -14,6 +14,7 @@
 
 use super::ClosedLoop;
 use crate::model::Mode;
+use crate::sim::ContactModes;
 use crate::ocp::OcpConfig;
 use serde::Serialize;
 
@@ -59,7 +60,9 @@ pub struct LoopMetrics {
     /// The same in the robot's own units (`|(z(T) − z_f)/s|`, [`crate::model::distance_in_units`]):
     /// what [`LoopMetrics::success`] judges.
     pub final_error_units: f64,
-    /// First time each wheel rolls (s) (`None` for a wheel that never rolls).
+    /// First time each spin DOF rolls (s), a DOF rolling when every wheel on it rolls
+    /// ([`crate::sim::ContactModes::per_dof`]; for the paper's robot its wheels 1 and 2); `None`
+    /// for a DOF that never rolls.
     pub first_rolling_time: [Option<f64>; 2],
     /// `∫ u1² + u2² dt` over the motor phases on the plant.
     pub motor_energy: f64,
@@ -73,27 +76,67 @@ pub struct LoopMetrics {
     pub cold_steps: usize,
 }
 
+/// The plant's contact modes through the run: the first sample's, then after each event in order
+/// (`f` sees the modes and the time after every change, the first sample's time first).
+fn replay_modes(run: &ClosedLoop, mut f: impl FnMut(f64, &ContactModes)) {
+    let plant = &run.plant;
+    let Some(first) = plant.samples().first() else {
+        return;
+    };
+    let mut modes = first.contact_modes;
+    f(first.t, &modes);
+    for e in plant.events() {
+        if (1..=modes.len()).contains(&e.wheel) {
+            modes.set(e.wheel - 1, e.to);
+            f(e.t, &modes);
+        }
+    }
+}
+
+/// First time each spin DOF rolls ([`LoopMetrics::first_rolling_time`]): the contact modes replayed
+/// from the first sample through the plant's events, a DOF rolling once every wheel on it rolls.
+/// At the start a rolling DOF counts from 0.
+fn dof_first_rolling(run: &ClosedLoop) -> [Option<f64>; 2] {
+    let robot = run.plant.robot();
+    let mut out = [None; 2];
+    let mut start = true;
+    replay_modes(run, |t, modes| {
+        let dof = modes.per_dof(robot);
+        for (o, m) in out.iter_mut().zip(dof) {
+            if o.is_none() && m == Mode::Rolling {
+                *o = Some(if start { 0.0 } else { t });
+            }
+        }
+        start = false;
+    });
+    out
+}
+
+/// First time each contact rolls (s), in the robot's contact order (`None` for one that never
+/// rolls; a caster counts as rolling from the start): the contact modes replayed from the first
+/// sample through the plant's events. At the start a rolling contact counts from 0.
+pub fn contact_first_rolling(run: &ClosedLoop) -> Vec<Option<f64>> {
+    let mut out: Vec<Option<f64>> = Vec::new();
+    let mut start = true;
+    replay_modes(run, |t, modes| {
+        out.resize(modes.len(), None);
+        for (o, &m) in out.iter_mut().zip(modes.as_slice()) {
+            if o.is_none() && m == Mode::Rolling {
+                *o = Some(if start { 0.0 } else { t });
+            }
+        }
+        start = false;
+    });
+    out
+}
+
 impl LoopMetrics {
     /// The measures of `run`, with the target and the weights of `ocp` (the full-horizon problem).
     pub fn of(run: &ClosedLoop, ocp: &OcpConfig) -> Self {
         let plant = &run.plant;
         let final_error = ocp.terminal_error(&plant.state());
         let final_error_units = ocp.terminal_error_units(&plant.state());
-        let initial_modes = plant
-            .samples()
-            .first()
-            .map_or([Mode::Sliding; 2], |s| s.modes);
-        let first_rolling_time = std::array::from_fn(|w| {
-            if initial_modes[w] == Mode::Rolling {
-                Some(0.0)
-            } else {
-                plant
-                    .events()
-                    .iter()
-                    .find(|e| e.wheel == w + 1 && e.to == Mode::Rolling)
-                    .map(|e| e.t)
-            }
-        });
+        let first_rolling_time = dof_first_rolling(run);
         let q = plant.quadratures();
         let closed_loop_cost = ocp.terminal * final_error * final_error
             + ocp.motor[0] * q.motor_effort[0]

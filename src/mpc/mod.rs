@@ -19,7 +19,7 @@ pub use controller::{
     realize, Command, Controller, ControllerSettings, GuardMultiStart, Horizon, Phases, Scheme,
     StepFaults, Tracking, DEFAULT_PWM_HZ,
 };
-pub use metrics::{LoopMetrics, SolveTimes};
+pub use metrics::{contact_first_rolling, LoopMetrics, SolveTimes};
 pub use planner::{
     BrakeContinuation, BrakeModel, Plan, PlanError, Planner, PlannerSettings, Predictor, WarmStart,
 };
