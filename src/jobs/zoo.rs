@@ -340,7 +340,6 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let scenario = Scenario::load(&path)?;
-            scenario.require_two_wheeler("zoo")?;
             robots.push((name, scenario));
         }
     }
@@ -354,6 +353,31 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
             ),
         }
         .into());
+    }
+    robots.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(robots)
+}
+
+/// The folder of wheel-set robots inside a robot folder (`scenarios/robots/wheelset/`).
+pub const WHEELSET_FOLDER: &str = "wheelset";
+
+/// The name suffix of a wheel-set robot in the zoo (`husky-wheelset` beside the two-wheel
+/// equivalent `husky`).
+pub const WHEELSET_SUFFIX: &str = "-wheelset";
+
+/// The zoo's robots: those of `dir` ([`load_robots`]: the two-wheel equivalents) and, when
+/// `dir/wheelset/` exists, its hand-written wheel sets (files not ending in `-urdf.toml`: the
+/// URDF-derived files are the same models, `tests/robot.rs`), each named `<stem>-wheelset`.
+/// Sorted by name, so that a robot and its wheel set sit side by side.
+pub fn load_zoo(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
+    let mut robots = load_robots(dir)?;
+    let sets = dir.join(WHEELSET_FOLDER);
+    if sets.is_dir() {
+        for (name, s) in load_robots(&sets)? {
+            if !name.ends_with("-urdf") {
+                robots.push((format!("{name}{WHEELSET_SUFFIX}"), s));
+            }
+        }
     }
     robots.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(robots)
@@ -454,7 +478,7 @@ pub fn zoo(
     out: &Path,
     observer: &dyn ZooObserver,
 ) -> Result<Vec<ZooRow>, JobError> {
-    let mut robots = load_robots(&options.robots)?;
+    let mut robots = load_zoo(&options.robots)?;
     if !options.only.is_empty() {
         robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
     }
