@@ -109,8 +109,7 @@ pub const EVENT_COLUMNS: [&str; 5] = ["t", "wheel", "from", "to", "contact"];
 
 /// The contact names of a scenario's robot, in its contact order.
 pub fn contact_names(scenario: &crate::scenario::Scenario) -> Vec<String> {
-    scenario
-        .layout
+    robot::plant_layout(scenario)
         .model
         .contacts
         .iter()

@@ -188,6 +188,9 @@ pub fn describe(layout: &RobotLayout) -> RobotDescription {
 /// A wheel set whose plant parameters carry no wheel set (`[plant]` overrides of a wheel list
 /// or a URDF are not read yet: the scenario's plant is its floor) is the layout's robot itself.
 pub fn plant_layout(scenario: &crate::scenario::Scenario) -> RobotLayout {
+    if let Some(plant) = &scenario.plant_layout {
+        return plant.clone();
+    }
     let named = &scenario.layout.model;
     if scenario.layout.source != RobotSource::TwoWheel && scenario.plant.wheels.is_none() {
         return scenario.layout.clone();

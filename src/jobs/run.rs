@@ -307,7 +307,10 @@ pub fn summarize(scenario: &Scenario, run: &ClosedLoop) -> RunSummary {
         scenario: scenario.name.clone(),
         layout: describe(&plant_layout(scenario)),
         files: run_files(scenario),
-        contacts: contact_summaries(&scenario.layout.model, &mpc::contact_first_rolling(run)),
+        contacts: contact_summaries(
+            &plant_layout(scenario).model,
+            &mpc::contact_first_rolling(run),
+        ),
         plant: scenario.plant,
         final_state: plant.state(),
         final_error,

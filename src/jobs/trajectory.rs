@@ -27,10 +27,11 @@ pub struct TrajectoryTable {
 impl TrajectoryTable {
     /// The table of `scenario`'s plant; `alpha`: with the `alpha` column (`run`).
     pub fn of(scenario: &Scenario, alpha: bool) -> Self {
-        let paper = scenario.layout.source == RobotSource::TwoWheel;
+        let plant = super::robot::plant_layout(scenario);
+        let paper = plant.source == RobotSource::TwoWheel;
         Self {
-            names: ColumnNames::of(&scenario.layout.model, paper),
-            plant: super::robot::plant_layout(scenario).model,
+            names: ColumnNames::of(&plant.model, paper),
+            plant: plant.model,
             alpha,
         }
     }

@@ -373,14 +373,37 @@ pub fn load_zoo(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
     let mut robots = load_robots(dir)?;
     let sets = dir.join(WHEELSET_FOLDER);
     if sets.is_dir() {
-        for (name, s) in load_robots(&sets)? {
-            if !name.ends_with("-urdf") {
-                robots.push((format!("{name}{WHEELSET_SUFFIX}"), s));
+        let io = InputError::io("robot folder", &sets);
+        for entry in std::fs::read_dir(&sets).map_err(io)? {
+            let path = entry.map_err(io)?.path();
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+            match stem {
+                Some(stem) if path.extension().is_some_and(|e| e == "toml") => {
+                    if !stem.ends_with("-urdf") {
+                        robots.push((format!("{stem}{WHEELSET_SUFFIX}"), load_robot_file(&path)?));
+                    }
+                }
+                _ => {}
             }
         }
     }
     robots.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(robots)
+}
+
+/// A robot file that may have no `[task]` (the wheel sets' files describe the robot only): read
+/// as a scenario, with a placeholder task (at rest at the origin, one interval) when it has none;
+/// [`cases`] replaces the task anyway.
+fn load_robot_file(path: &Path) -> Result<Scenario, JobError> {
+    let text = crate::scenario::input::read("robot file", path)?;
+    let table: toml::Table = crate::scenario::input::parse_toml(&text, path)?;
+    if table.contains_key("task") {
+        return Ok(Scenario::from_toml(&text, path)?);
+    }
+    let placeholder = "\n[task]\ninitial_state = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+                       target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+                       horizon = 1.0\nintervals = 1\n";
+    Ok(Scenario::from_toml(&format!("{text}{placeholder}"), path)?)
 }
 
 /// Every case: each robot × floor × task.

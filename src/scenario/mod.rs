@@ -54,6 +54,7 @@
 pub mod disturbance;
 pub mod input;
 pub mod layout;
+pub mod plant_robot;
 pub mod robot;
 pub mod settings;
 pub mod solver;
@@ -647,6 +648,9 @@ pub struct Scenario {
     pub cost: Cost,
     /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
     pub plant: Params,
+    /// The plant's robot when `[plant] robot = "file.toml"` names one ([`plant_robot`]: the
+    /// controller's model and the plant's robot differ); `None`: the plant is `[robot]`'s robot.
+    pub plant_layout: Option<layout::RobotLayout>,
     /// How the plant integrates a fast-PWM phase (`[plant] fast_pwm`; default averaged).
     pub plant_pwm: crate::sim::PwmIntegration,
     /// The closed loop's settings.
@@ -705,12 +709,22 @@ impl Scenario {
         };
         // A wheel list's or a URDF's [robot] is not a two-wheeler's table: the plant's parameters
         // are the robot's own (its wheel set) with the floor of [robot] and [plant].
-        let base = layout::plant_base(&raw.robot, &layout);
-        let merged =
-            robot::merge_plant(&base, &plant_table).map_err(|m| parse(format!("[plant]: {m}")))?;
-        let plant = robot::resolve(&merged, "plant", path)?;
-        let plant = layout::plant_params(&robot_params, plant, &plant_table, &layout)
-            .map_err(|e| e.into_error(path))?;
+        let (plant, plant_layout) = match plant_table.remove("robot") {
+            Some(file) => {
+                let (p, l) =
+                    plant_robot::load(&file, &plant_table, (&robot_params, &layout), path)?;
+                (p, Some(l))
+            }
+            None => {
+                let base = layout::plant_base(&raw.robot, &layout);
+                let merged = robot::merge_plant(&base, &plant_table)
+                    .map_err(|m| parse(format!("[plant]: {m}")))?;
+                let plant = robot::resolve(&merged, "plant", path)?;
+                let plant = layout::plant_params(&robot_params, plant, &plant_table, &layout)
+                    .map_err(|e| e.into_error(path))?;
+                (plant, None)
+            }
+        };
         ok(raw.mpc.validate())?;
         ok(check_brake_model(&raw.mpc, &cost))?;
         ok(raw.solver.validate())?;
@@ -727,6 +741,7 @@ impl Scenario {
             task,
             cost,
             plant,
+            plant_layout,
             plant_pwm,
             mpc: raw.mpc,
             disturbance,
