@@ -263,7 +263,17 @@ fn exit_codes_are_0_done_1_error_2_usage() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let command = "run";
+    // `run` closes the loop on any wheel set (cut 3b): at rest at the target, it stays there, and
+    // summary.json lists the four wheel contacts.
+    let run_out = d.join("run-out");
+    let o = slipmpc(&d, &["run", path(&wheels), "--out", path(&run_out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_out.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(sum["contacts"].as_array().unwrap().len(), 4);
+    assert_eq!(sum["success"], true);
+    let command = "compare";
     let o = slipmpc(&d, &[command, path(&wheels), "--out", out]);
     assert_eq!(o.status.code(), Some(1), "{command}");
     let err = String::from_utf8_lossy(&o.stderr);

@@ -793,9 +793,9 @@ fn a_wheel_set_scenario_loads_solves_and_the_plant_commands_refuse_it() {
     let s = slipmpc::scenario::Scenario::load(&path).unwrap();
     assert_eq!(s.layout.source, RobotSource::WheelList);
     assert_eq!(s.layout.model.wheel_count(), 4);
-    // `simulate` (the plant alone) takes any wheel set (tests/plant_wheelset.rs); the optimiser's
-    // commands not yet.
-    for command in ["run", "solve"] {
+    // `simulate`, `solve` and `run` take any wheel set (tests/plant_wheelset.rs,
+    // tests/closed_loop_wheelset.rs); `compare` and `sweep` not yet.
+    for command in ["compare", "sweep"] {
         let e = s.require_two_wheeler(command).unwrap_err().to_string();
         assert!(
             e.contains(&path.display().to_string())

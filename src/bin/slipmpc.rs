@@ -130,7 +130,9 @@ enum Command {
     /// both objectives (agreement to 1e-4 relative) and the speed-ups (IPOPT time / slipmpc time).
     /// Writes `bench.json` (the document `--json` prints).
     Bench(BenchArgs),
-    /// Run the robot zoo: every robot of `scenarios/robots/` on a dry, a wet and an icy floor, on the
+    /// Run the robot zoo: every robot of `scenarios/robots/` (the two-wheel equivalents) and of its
+    /// `wheelset/` folder (the robots as they are, named `<robot>-wheelset`; `-urdf` files skipped)
+    /// on a dry, a wet and an icy floor, on the
     /// paper's two tasks in the robot's own units, open loop and closed loop.
     ///
     /// Writes `zoo.csv` and `zoo.json` (one row per case: open-loop status, iterations, cold-scheme

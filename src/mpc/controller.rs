@@ -729,12 +729,19 @@ impl Controller {
         let model = self.planning_model(z);
         let mut start = *z;
         if self.settings.planner.predictor == super::planner::Predictor::Rolling {
-            // The slip-unaware baseline plans from the nearest rolling state (M-orthogonal).
-            crate::model::contact::project_onto_rolling(
-                &model,
-                &mut start,
-                [crate::model::Mode::Rolling; 2],
-            );
+            // The slip-unaware baseline plans from the nearest rolling state (M-orthogonal): for a
+            // wheel set the baseline's own model (the driven wheels' differential drive with the
+            // effective track, `ocp::rolling::RollingModel::project`), for the paper's two-wheeler
+            // the two-wheel projection.
+            if model.wheels.is_some() {
+                start = crate::ocp::rolling::RollingModel::of(&model).project(&start);
+            } else {
+                crate::model::contact::project_onto_rolling(
+                    &model,
+                    &mut start,
+                    [crate::model::Mode::Rolling; 2],
+                );
+            }
         }
         let config = OcpConfig {
             intervals: remaining,

@@ -38,6 +38,7 @@
 //! [plant]                         # optional: any [robot] key; the real robot differs from the model
 //! mu_static = 0.5
 //! fast_pwm = "averaged"           # or "pulsed": how the plant integrates fast PWM (see `robot`)
+//! # robot = "robots/wheelset/husky.toml"  # or: the plant is this file's robot (`plant_robot`)
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
 //! [solver]                        # optional: multi-start (see `solver`)
@@ -646,7 +647,8 @@ pub struct Scenario {
     pub task: Task,
     /// Cost weights and the predictor's friction model.
     pub cost: Cost,
-    /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
+    /// The real robot the plant simulates: `[robot]` overridden by `[plant]`, or the robot of
+    /// `[plant] robot = "file.toml"` on the scenario's floor ([`plant_robot`]).
     pub plant: Params,
     /// The plant's robot when `[plant] robot = "file.toml"` names one ([`plant_robot`]: the
     /// controller's model and the plant's robot differ); `None`: the plant is `[robot]`'s robot.
@@ -787,8 +789,8 @@ impl Scenario {
                 m.dof_count()
             ),
             format!(
-                "this layout is not yet supported by `{command}` (the plant and the optimiser \
-                 know the paper's two-wheeler only; `slipmpc robot` prints its model)"
+                "this layout is not yet supported by `{command}` (`simulate`, `solve`, `run` \
+                 and `zoo` take any wheel set; `slipmpc robot` prints its model)"
             ),
         )
         .into_error(&self.source))
