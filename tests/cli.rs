@@ -267,7 +267,12 @@ fn exit_codes_are_0_done_1_error_2_usage() {
     // summary.json lists the four wheel contacts.
     let run_out = d.join("run-out");
     let o = slipmpc(&d, &["run", path(&wheels), "--out", path(&run_out)]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let sum: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run_out.join("summary.json")).unwrap())
             .unwrap();

@@ -69,8 +69,16 @@ fn tracking_on_a_wheel_set_stays_at_the_reference() {
     let run = run_closed_loop(&s, &mut Silent).unwrap();
     let sum = summarize(&s, &run);
     let t = sum.tracking.expect("a tracking summary");
-    assert!(t.max_lateral_error <= 0.3 + 1e-9, "max {}", t.max_lateral_error);
-    assert!(t.final_position_error < 0.1, "final {}", t.final_position_error);
+    assert!(
+        t.max_lateral_error <= 0.3 + 1e-9,
+        "max {}",
+        t.max_lateral_error
+    );
+    assert!(
+        t.final_position_error < 0.1,
+        "final {}",
+        t.final_position_error
+    );
     // The plant's trajectory is the wheel set's: four contacts.
     assert_eq!(run.plant.robot().contacts.len(), 4);
 }
@@ -102,7 +110,11 @@ fn with_plant(plant: &str) -> String {
 #[test]
 fn a_bad_plant_robot_is_a_clear_error() {
     let p = path("husky-point-two-wheel-model");
-    let err = |plant: &str| Scenario::from_toml(&with_plant(plant), &p).unwrap_err().to_string();
+    let err = |plant: &str| {
+        Scenario::from_toml(&with_plant(plant), &p)
+            .unwrap_err()
+            .to_string()
+    };
     let e = err("robot = \"robots/wheelset/husky.toml\"\nbody_mass = 3.0");
     assert!(e.contains("plant.body_mass"), "{e}");
     let e = err("robot = \"robots/no-such-robot.toml\"");

@@ -14,8 +14,8 @@
 
 use super::ClosedLoop;
 use crate::model::Mode;
-use crate::sim::ContactModes;
 use crate::ocp::OcpConfig;
+use crate::sim::ContactModes;
 use serde::Serialize;
 
 /// Median and maximum of the per-step solve times (ms).

@@ -33,8 +33,9 @@ pub fn load(
 ) -> Result<(Params, RobotLayout), InputError> {
     let bad = |value: String, reason: String| Invalid::new("plant.robot", value, reason);
     let Some(name) = file.as_str() else {
-        return Err(bad(file.to_string(), "a robot file's path (a string)".into())
-            .into_error(scenario));
+        return Err(
+            bad(file.to_string(), "a robot file's path (a string)".into()).into_error(scenario),
+        );
     };
     if let Some((k, v)) = plant_table
         .iter()
@@ -52,8 +53,9 @@ pub fn load(
     let text = input::read("plant robot file", &path)?;
     let mut table: toml::Table = input::parse_toml(&text, &path)?;
     let Some(toml::Value::Table(robot)) = table.remove("robot") else {
-        return Err(bad(name.to_owned(), "the file has no [robot] table".into())
-            .into_error(scenario));
+        return Err(
+            bad(name.to_owned(), "the file has no [robot] table".into()).into_error(scenario)
+        );
     };
     let (params, mut plant) = layout::parse(robot, &path)?;
     plant.model.name = input::default_name(&path);
@@ -72,9 +74,12 @@ pub fn load(
     let mu = |key: &str, default: f64| -> Result<f64, InputError> {
         match plant_table.get(key) {
             None => Ok(default),
-            Some(v) => v.as_float().or(v.as_integer().map(|i| i as f64)).ok_or_else(|| {
-                Invalid::new(format!("plant.{key}"), v, "a number").into_error(scenario)
-            }),
+            Some(v) => v
+                .as_float()
+                .or(v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| {
+                    Invalid::new(format!("plant.{key}"), v, "a number").into_error(scenario)
+                }),
         }
     };
     let plant_params = Params {
