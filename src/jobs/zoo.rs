@@ -376,14 +376,12 @@ pub fn load_zoo(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
         let io = InputError::io("robot folder", &sets);
         for entry in std::fs::read_dir(&sets).map_err(io)? {
             let path = entry.map_err(io)?.path();
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-            match stem {
-                Some(stem) if path.extension().is_some_and(|e| e == "toml") => {
-                    if !stem.ends_with("-urdf") {
-                        robots.push((format!("{stem}{WHEELSET_SUFFIX}"), load_robot_file(&path)?));
-                    }
-                }
-                _ => {}
+            let Some(stem) = path.file_stem().map(|s| s.to_string_lossy().into_owned()) else {
+                continue;
+            };
+            if path.extension().is_some_and(|e| e == "toml") && !stem.ends_with("-urdf") {
+                let scenario = load_robot_file(&path)?;
+                robots.push((format!("{stem}{WHEELSET_SUFFIX}"), scenario));
             }
         }
     }
