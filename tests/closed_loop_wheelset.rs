@@ -130,3 +130,43 @@ fn a_bad_plant_robot_is_a_clear_error() {
     assert_eq!((s.plant.mu_static, s.plant.mu_dynamic), (0.3, 0.2));
     assert_eq!(s.robot.mu_static, 0.7);
 }
+
+#[test]
+fn the_zoo_has_the_wheel_sets_beside_the_two_wheel_equivalents() {
+    use slipmpc::jobs::zoo::{cases, load_zoo, run_case};
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots");
+    let robots = load_zoo(&dir).unwrap();
+    let names: Vec<&str> = robots.iter().map(|(n, _)| n.as_str()).collect();
+    for want in [
+        "husky",
+        "husky-wheelset",
+        "turtlebot3-burger-wheelset",
+        "wildthumper-6wd-wheelset",
+    ] {
+        assert!(names.contains(&want), "{want} missing: {names:?}");
+    }
+    // The URDF-derived files are the same models: left out.
+    assert!(!names.iter().any(|n| n.contains("urdf")), "{names:?}");
+    let husky = &robots
+        .iter()
+        .find(|(n, _)| n == "husky-wheelset")
+        .unwrap()
+        .1;
+    assert_eq!(husky.layout.model.contacts.len(), 4);
+    // One skid-steer case closes its loop (the zoo's floor replaces the file's).
+    let all = cases(&robots);
+    let case = all
+        .iter()
+        .find(|c| c.name() == "husky-wheelset-wet-point")
+        .unwrap();
+    assert_eq!(case.scenario.plant.mu_dynamic, 0.3);
+    let out = std::env::temp_dir().join(format!("slipmpc-zoo-ws-{}", std::process::id()));
+    let row = run_case(case, &out, false, "as written").unwrap();
+    assert!(
+        row.converged && row.success,
+        "final error {}",
+        row.final_error
+    );
+    assert_eq!(row.fallbacks, 0);
+    let _ = std::fs::remove_dir_all(&out);
+}
