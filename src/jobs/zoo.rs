@@ -340,7 +340,6 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let scenario = Scenario::load(&path)?;
-            scenario.require_two_wheeler("zoo")?;
             robots.push((name, scenario));
         }
     }
@@ -357,6 +356,52 @@ pub fn load_robots(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
     }
     robots.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(robots)
+}
+
+/// The folder of wheel-set robots inside a robot folder (`scenarios/robots/wheelset/`).
+pub const WHEELSET_FOLDER: &str = "wheelset";
+
+/// The name suffix of a wheel-set robot in the zoo (`husky-wheelset` beside the two-wheel
+/// equivalent `husky`).
+pub const WHEELSET_SUFFIX: &str = "-wheelset";
+
+/// The zoo's robots: those of `dir` ([`load_robots`]: the two-wheel equivalents) and, when
+/// `dir/wheelset/` exists, its hand-written wheel sets (files not ending in `-urdf.toml`: the
+/// URDF-derived files are the same models, `tests/robot.rs`), each named `<stem>-wheelset`.
+/// Sorted by name, so that a robot and its wheel set sit side by side.
+pub fn load_zoo(dir: &Path) -> Result<Vec<(String, Scenario)>, JobError> {
+    let mut robots = load_robots(dir)?;
+    let sets = dir.join(WHEELSET_FOLDER);
+    if sets.is_dir() {
+        let io = InputError::io("robot folder", &sets);
+        for entry in std::fs::read_dir(&sets).map_err(io)? {
+            let path = entry.map_err(io)?.path();
+            let Some(stem) = path.file_stem().map(|s| s.to_string_lossy().into_owned()) else {
+                continue;
+            };
+            if path.extension().is_some_and(|e| e == "toml") && !stem.ends_with("-urdf") {
+                let scenario = load_robot_file(&path)?;
+                robots.push((format!("{stem}{WHEELSET_SUFFIX}"), scenario));
+            }
+        }
+    }
+    robots.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(robots)
+}
+
+/// A robot file that may have no `[task]` (the wheel sets' files describe the robot only): read
+/// as a scenario, with a placeholder task (at rest at the origin, one interval) when it has none;
+/// [`cases`] replaces the task anyway.
+fn load_robot_file(path: &Path) -> Result<Scenario, JobError> {
+    let text = crate::scenario::input::read("robot file", path)?;
+    let table: toml::Table = crate::scenario::input::parse_toml(&text, path)?;
+    if table.contains_key("task") {
+        return Ok(Scenario::from_toml(&text, path)?);
+    }
+    let placeholder = "\n[task]\ninitial_state = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+                       target = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+                       horizon = 1.0\nintervals = 1\n";
+    Ok(Scenario::from_toml(&format!("{text}{placeholder}"), path)?)
 }
 
 /// Every case: each robot × floor × task.
@@ -454,7 +499,7 @@ pub fn zoo(
     out: &Path,
     observer: &dyn ZooObserver,
 ) -> Result<Vec<ZooRow>, JobError> {
-    let mut robots = load_robots(&options.robots)?;
+    let mut robots = load_zoo(&options.robots)?;
     if !options.only.is_empty() {
         robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
     }

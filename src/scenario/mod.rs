@@ -38,6 +38,7 @@
 //! [plant]                         # optional: any [robot] key; the real robot differs from the model
 //! mu_static = 0.5
 //! fast_pwm = "averaged"           # or "pulsed": how the plant integrates fast PWM (see `robot`)
+//! # robot = "robots/wheelset/husky.toml"  # or: the plant is this file's robot (`plant_robot`)
 //! [disturbance]                   # optional: noise, a push, a friction patch (see `disturbance`)
 //! seed = 7
 //! [solver]                        # optional: multi-start (see `solver`)
@@ -54,6 +55,7 @@
 pub mod disturbance;
 pub mod input;
 pub mod layout;
+pub mod plant_robot;
 pub mod robot;
 pub mod settings;
 pub mod solver;
@@ -645,8 +647,12 @@ pub struct Scenario {
     pub task: Task,
     /// Cost weights and the predictor's friction model.
     pub cost: Cost,
-    /// The real robot the plant simulates: `[robot]` overridden by `[plant]`.
+    /// The real robot the plant simulates: `[robot]` overridden by `[plant]`, or the robot of
+    /// `[plant] robot = "file.toml"` on the scenario's floor ([`plant_robot`]).
     pub plant: Params,
+    /// The plant's robot when `[plant] robot = "file.toml"` names one ([`plant_robot`]: the
+    /// controller's model and the plant's robot differ); `None`: the plant is `[robot]`'s robot.
+    pub plant_layout: Option<layout::RobotLayout>,
     /// How the plant integrates a fast-PWM phase (`[plant] fast_pwm`; default averaged).
     pub plant_pwm: crate::sim::PwmIntegration,
     /// The closed loop's settings.
@@ -705,12 +711,22 @@ impl Scenario {
         };
         // A wheel list's or a URDF's [robot] is not a two-wheeler's table: the plant's parameters
         // are the robot's own (its wheel set) with the floor of [robot] and [plant].
-        let base = layout::plant_base(&raw.robot, &layout);
-        let merged =
-            robot::merge_plant(&base, &plant_table).map_err(|m| parse(format!("[plant]: {m}")))?;
-        let plant = robot::resolve(&merged, "plant", path)?;
-        let plant = layout::plant_params(&robot_params, plant, &plant_table, &layout)
-            .map_err(|e| e.into_error(path))?;
+        let (plant, plant_layout) = match plant_table.remove("robot") {
+            Some(file) => {
+                let (p, l) =
+                    plant_robot::load(&file, &plant_table, (&robot_params, &layout), path)?;
+                (p, Some(l))
+            }
+            None => {
+                let base = layout::plant_base(&raw.robot, &layout);
+                let merged = robot::merge_plant(&base, &plant_table)
+                    .map_err(|m| parse(format!("[plant]: {m}")))?;
+                let plant = robot::resolve(&merged, "plant", path)?;
+                let plant = layout::plant_params(&robot_params, plant, &plant_table, &layout)
+                    .map_err(|e| e.into_error(path))?;
+                (plant, None)
+            }
+        };
         ok(raw.mpc.validate())?;
         ok(check_brake_model(&raw.mpc, &cost))?;
         ok(raw.solver.validate())?;
@@ -727,6 +743,7 @@ impl Scenario {
             task,
             cost,
             plant,
+            plant_layout,
             plant_pwm,
             mpc: raw.mpc,
             disturbance,
@@ -772,8 +789,8 @@ impl Scenario {
                 m.dof_count()
             ),
             format!(
-                "this layout is not yet supported by `{command}` (the plant and the optimiser \
-                 know the paper's two-wheeler only; `slipmpc robot` prints its model)"
+                "this layout is not yet supported by `{command}` (`simulate`, `solve`, `run` \
+                 and `zoo` take any wheel set; `slipmpc robot` prints its model)"
             ),
         )
         .into_error(&self.source))
