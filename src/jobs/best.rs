@@ -109,7 +109,7 @@ pub fn cases(dir: &Path) -> Result<Vec<Case>, JobError> {
     Ok(out)
 }
 
-/// Reads a table written by [`write`] (rows by case name; an absent file is an empty table).
+/// Reads a table written by [`write()`] (rows by case name; an absent file is an empty table).
 pub fn read(path: &Path) -> Result<Vec<Row>, JobError> {
     if !path.exists() {
         return Ok(Vec::new());

@@ -63,7 +63,7 @@
 //!
 //! Exact, as the smooth transcription's: first derivatives of each phase's field with first-order
 //! `num-dual` numbers, the second derivatives of `λᵀ(α f_motor)` and `λᵀ((1 − α) f_brake)` from
-//! the analytic [`vector_field_hessian`] at `α = 1` and `α = 0` (at a fixed `α` the field's
+//! the analytic `vector_field_hessian` at `α = 1` and `α = 0` (at a fixed `α` the field's
 //! Hessian over `(z, u1, u2)` is the blend's there) plus the product rule's cross terms
 //! `∂/∂α ∇ = ±∇(λᵀ f)`. `tests/ocp_derivatives.rs`
 //! checks both against finite differences, for brake time constants from 0.4 s to 8 ms.

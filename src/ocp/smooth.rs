@@ -1,7 +1,7 @@
 //! The smooth-friction transcription (the default, `[cost] friction = "smooth"`).
 //!
 //! Variables `x = [u_0, z_1, u_1, z_2, …, u_{N−1}, z_N]`, `n = 11 N`; constraints, 8 per interval,
-//! `c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j)` with `f` = [`model::smooth_dynamics`] at
+//! `c_j = (z_{j+1} − z_j)/h − f(z_mid, u_j)` with `f` = [`crate::model::smooth_dynamics`] at
 //! `z_mid = (z_j + z_{j+1})/2`. See the [module docs](super) for the whole formulation.
 //!
 //! Derivatives: per interval, the vector field is evaluated once with first-order duals over its 9

@@ -74,7 +74,7 @@ impl Planner {
         })
     }
 
-    /// The brake-gain continuation of the [module docs](self): `None` when it does not apply (no
+    /// The brake-gain continuation of the module docs: `None` when it does not apply (no
     /// settings, a brake not stiffer than `start_stiffness`, another predictor); else its plan,
     /// with the iterations and time of every solve it ran added up.
     pub fn solve_brake_continuation(
