@@ -404,6 +404,33 @@ fn load_robot_file(path: &Path) -> Result<Scenario, JobError> {
     Ok(Scenario::from_toml(&format!("{text}{placeholder}"), path)?)
 }
 
+/// `robots` narrowed to `options.only` (names containing one of them; all when empty), with
+/// `options.set`'s `[mpc]` overrides applied.
+pub fn selected(
+    mut robots: Vec<(String, Scenario)>,
+    options: &ZooOptions,
+) -> Result<Vec<(String, Scenario)>, JobError> {
+    if !options.only.is_empty() {
+        robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
+    }
+    for (_, s) in &mut robots {
+        s.mpc = apply_overrides(&s.mpc, &options.set)?;
+    }
+    Ok(robots)
+}
+
+/// The thread pool of `options.jobs` workers the zoo's cases run on.
+pub fn job_pool(options: &ZooOptions) -> Result<rayon::ThreadPool, JobError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.get())
+        .build()
+        .map_err(|e| JobError::Invalid {
+            field: "jobs",
+            value: options.jobs.to_string(),
+            reason: e.to_string(),
+        })
+}
+
 /// Every case: each robot × floor × task.
 pub fn cases(robots: &[(String, Scenario)]) -> Vec<ZooCase> {
     let mut out = Vec::new();
@@ -499,24 +526,11 @@ pub fn zoo(
     out: &Path,
     observer: &dyn ZooObserver,
 ) -> Result<Vec<ZooRow>, JobError> {
-    let mut robots = load_zoo(&options.robots)?;
-    if !options.only.is_empty() {
-        robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
-    }
-    for (_, s) in &mut robots {
-        s.mpc = apply_overrides(&s.mpc, &options.set)?;
-    }
+    let robots = selected(load_zoo(&options.robots)?, options)?;
     let variant = options.variant();
     let cases = cases(&robots);
     create_output_dir(out)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs.get())
-        .build()
-        .map_err(|e| JobError::Invalid {
-            field: "jobs",
-            value: options.jobs.to_string(),
-            reason: e.to_string(),
-        })?;
+    let pool = job_pool(options)?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let rows: Result<Vec<ZooRow>, JobError> = pool.install(|| {
         cases

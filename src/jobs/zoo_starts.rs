@@ -14,7 +14,7 @@
 //! converged (`tests/zoo_starts.rs` holds every case to it). The cases run on the current rayon
 //! pool, each multi-start's starts nested in it.
 
-use super::zoo::{apply_overrides, cases, load_robots, ZooCase, ZooOptions};
+use super::zoo::{cases, job_pool, load_robots, selected, ZooCase, ZooOptions};
 use super::{ocp_config, planner_settings, JobError};
 use crate::mpc::multistart::{self, MultiStartSettings};
 use crate::mpc::Planner;
@@ -108,23 +108,10 @@ pub fn zoo_starts(
     starts: usize,
     on_case: &(dyn Fn(&StartsRow) + Sync),
 ) -> Result<Vec<StartsRow>, JobError> {
-    let mut robots = load_robots(&options.robots)?;
-    if !options.only.is_empty() {
-        robots.retain(|(name, _)| options.only.iter().any(|o| name.contains(o.as_str())));
-    }
-    for (_, s) in &mut robots {
-        s.mpc = apply_overrides(&s.mpc, &options.set)?;
-    }
+    let robots = selected(load_robots(&options.robots)?, options)?;
     let all = cases(&robots);
     create_output_dir(out)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs.get())
-        .build()
-        .map_err(|e| JobError::Invalid {
-            field: "jobs",
-            value: options.jobs.to_string(),
-            reason: e.to_string(),
-        })?;
+    let pool = job_pool(options)?;
     let rows = pool.install(|| starts_table(&all, starts, on_case))?;
     write_starts_table(&out.join("zoo-starts.csv"), &rows)?;
     Ok(rows)
